@@ -1,0 +1,119 @@
+"""Exact stationary statistics, poles and frequency responses of the discrete closed loop."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import warnings
+
+import numpy as np
+import scipy.linalg
+
+from ._checks import SuspensionError, check_positive
+from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .controllers.base import Controller
+from .roads import RandomRoad
+from .sensors import DEFAULT_NOISE, SensorNoise
+from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
+
+__all__ = ["StationaryStats", "stationary_stats", "closed_loop_poles"]
+
+
+@dataclass(frozen=True, eq=False)
+class StationaryStats:
+    """Stationary RMS of every output under a random road, per car.
+
+    Attributes
+    ----------
+    rms : dict of str to ndarray, shape (n,)
+        Keys as :data:`~suspensim.closedloop.OUTPUTS`.
+    covariance : ndarray, shape (n, ny, ny)
+        Output covariance.
+    spectral_radius : ndarray, shape (n,)
+    """
+
+    controller: str
+    rms: dict[str, np.ndarray]
+    covariance: np.ndarray
+    spectral_radius: np.ndarray
+
+    def mean_rms(self) -> dict[str, float]:
+        return {k: float(np.mean(v)) for k, v in self.rms.items()}
+
+
+def stationary_stats(
+    controller: Controller,
+    road: RandomRoad,
+    *,
+    car: QuarterCar = PAPER_VEHICLE,
+    batch: VehicleBatch | None = None,
+    noise: SensorNoise = DEFAULT_NOISE,
+    dt: float = 1e-3,
+) -> StationaryStats:
+    """Stationary output RMS from the Lyapunov equation of the discrete closed loop.
+
+    ``Sigma = F Sigma F^T + G G^T`` for the state covariance of plant, road filter and
+    controller driven by the unit normals of road and sensor noise; the outputs have
+    covariance ``H Sigma H^T + J J^T``. Exact for the simulated system, no sampling error.
+
+    Parameters
+    ----------
+    batch : VehicleBatch, optional
+        Cars to analyse; default the nominal ``car`` alone.
+
+    Raises
+    ------
+    SuspensionError
+        If the road is not random or the loop is unstable for some car.
+    """
+    if not isinstance(road, RandomRoad):
+        raise SuspensionError(
+            f"stationary statistics need a RandomRoad; got {type(road).__name__}"
+        )
+    dt = check_positive("dt", dt)
+    batch = VehicleBatch.repeat(car, 1) if batch is None else batch
+    loop = closed_loop(batch, controller.law(dt), road, noise, dt)
+    require_stable(loop, controller.name)
+    n = len(batch)
+    ny = len(OUTPUTS)
+    cov = np.empty((n, ny, ny))
+    for b in range(n):
+        F, G, H, J = loop.F[b], loop.G[b], loop.H[b], loop.J[b]
+        Q = G @ G.T
+        with warnings.catch_warnings():
+            # the Kronecker system is badly scaled (newtons beside metres), not singular:
+            # the residual check below is what decides
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            S = scipy.linalg.solve_discrete_lyapunov(F, Q, method="direct")
+        S = 0.5 * (S + S.T)
+        scale = np.sqrt(np.outer(np.diag(S), np.diag(S))) + 1e-300
+        residual = np.max(np.abs(F @ S @ F.T + Q - S) / scale)
+        if residual > 1e-8:
+            raise SuspensionError(
+                f"the Lyapunov equation of car {b} is too ill-conditioned to solve "
+                f"(relative residual {residual:.3g})"
+            )
+        cov[b] = H @ S @ H.T + J @ J.T
+    rms = np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2), 0.0, None))
+    return StationaryStats(
+        controller.name, {k: rms[:, i] for i, k in enumerate(OUTPUTS)}, cov,
+        vehicle_spectral_radius(loop),
+    )
+
+
+def closed_loop_poles(
+    controller: Controller, *, car: QuarterCar = PAPER_VEHICLE, dt: float = 1e-3
+) -> np.ndarray:
+    """Poles of car and controller as equivalent continuous-time poles ln(z)/dt, 1/s.
+
+    For a sampled law these are the exact discrete poles mapped back; they tend to the
+    continuous design's poles as dt -> 0. The one-step delay of FSLQR adds a fast pole.
+    """
+    dt = check_positive("dt", dt)
+    loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt),
+                       RandomRoad(), DEFAULT_NOISE.off(), dt)
+    keep = [i for i in range(loop.n_states) if i != 4]
+    z = np.linalg.eigvals(loop.F[0][np.ix_(keep, keep)])
+    with np.errstate(divide="ignore"):
+        s = np.log(z.astype(complex)) / dt
+    return s[np.argsort(-s.real)]

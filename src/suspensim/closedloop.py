@@ -1,0 +1,197 @@
+"""The whole closed loop (plant, road, sensors, controller) as one discrete linear system."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ._checks import SuspensionError, UnstableDesignError, check_positive
+from .controllers.base import DiscreteLaw
+from .roads import RandomRoad
+from .sensors import SensorNoise
+from .vehicle import VehicleBatch
+
+__all__ = [
+    "OUTPUTS",
+    "ClosedLoop",
+    "discretise_plant",
+    "closed_loop",
+    "require_stable",
+    "vehicle_spectral_radius",
+]
+
+#: The outputs of every closed loop, in order.
+OUTPUTS = (
+    "swsc",  # suspension work stroke coefficient, (zs - zu) / z_max
+    "dtlc",  # dynamic tyre load coefficient, kt (zu - zr) / ((ms + mu) g)
+    "acc",  # sprung-mass acceleration, m/s^2
+    "force",  # actuator force u, N
+    "travel_measured",  # suspension-travel sensor, with noise, m
+    "acc_measured",  # accelerometer, with noise, m/s^2
+    "road_height",  # zr, m
+)
+#: The exogenous inputs of each step, in order: the road input (a unit normal for a
+#: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
+N_INPUTS = 3
+
+
+def discretise_plant(batch: VehicleBatch, dt: float):
+    """Exact zero-order-hold discretisation of eq. 2 for every car of ``batch``.
+
+    Returns Phi = e^{A dt}, Gamma_u and Gamma_w (shapes (n, 4, 4), (n, 4, 1), (n, 4, 1)),
+    from one matrix exponential of the augmented matrix [[A, B, E], [0, 0, 0]] dt.
+    """
+    m = batch.matrices()
+    n = len(batch)
+    M = np.zeros((n, 6, 6))
+    M[:, :4, :4] = m.A
+    M[:, :4, 4:5] = m.B
+    M[:, :4, 5:6] = m.E
+    X = scipy.linalg.expm(M * dt)
+    return X[:, :4, :4], X[:, :4, 4:5], X[:, :4, 5:6]
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """``xi[k+1] = F xi[k] + G d[k]``, ``y[k] = H xi[k] + J d[k]`` for each car.
+
+    ``xi = [x (4), zr, c (controller states)]``; ``d`` as :data:`N_INPUTS`; ``y`` as
+    :data:`OUTPUTS`. Arrays have a leading batch axis.
+    """
+
+    F: np.ndarray
+    G: np.ndarray
+    H: np.ndarray
+    J: np.ndarray
+    dt: float
+    random_road: bool
+
+    @property
+    def n_states(self) -> int:
+        return self.F.shape[1]
+
+    def spectral_radius(self) -> np.ndarray:
+        return np.max(np.abs(np.linalg.eigvals(self.F)), axis=-1)
+
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.F)
+
+
+def closed_loop(
+    batch: VehicleBatch,
+    law: DiscreteLaw,
+    road,
+    noise: SensorNoise,
+    dt: float,
+) -> ClosedLoop:
+    """Assemble the discrete closed loop of ``law`` driving every car of ``batch``."""
+    dt = check_positive("dt", dt)
+    if abs(law.dt - dt) > 1e-15 * dt:
+        raise SuspensionError(f"the law runs at dt = {law.dt!r}, the simulation at {dt!r}")
+    n = len(batch)
+    m = batch.matrices()
+    Phi, Gu, Gw = discretise_plant(batch, dt)
+    nc = law.n_states
+    ns = 5 + nc
+    sx, sr, sc = slice(0, 4), 4, slice(5, 5 + nc)
+    std = np.array(noise.std)
+
+    # u = Ku xi + Kv d  (the controller's output, with the algebraic loop through Ds solved)
+    Ku = np.zeros((n, 1, ns))
+    Kd = np.zeros((n, 1, N_INPUTS))
+    if law.measures == "state":
+        Ku[:, :, sx] = law.Dc
+        Ku[:, :, sc] = law.Cc
+    else:
+        loop = 1.0 - (law.Dc[None, :, :] @ m.Ds)[:, 0, 0]
+        if np.any(np.abs(loop) < 1e-12):
+            raise SuspensionError("the law's feed-through on the accelerometer makes the "
+                                  "algebraic loop singular (1 - Dc Ds = 0)")
+        g = (1.0 / loop)[:, None, None]
+        Ku[:, :, sx] = g * (law.Dc[None] @ m.Cs)
+        Ku[:, :, sc] = g * law.Cc[None]
+        Kd[:, :, 1:3] = g * (law.Dc * std)[None]
+    # sensor outputs ys = Cs x + Ds u + v (eq. 7 plus noise)
+    Ys = np.zeros((n, 2, ns))
+    Ys[:, :, sx] = m.Cs
+    Ys = Ys + m.Ds @ Ku
+    Yd = m.Ds @ Kd
+    Yd[:, 0, 1] += std[0]
+    Yd[:, 1, 2] += std[1]
+    # what the law reads
+    if law.measures == "state":
+        Mx = np.zeros((n, 4, ns))
+        Mx[:, :, sx] = np.eye(4)
+        Md = np.zeros((n, 4, N_INPUTS))
+    else:
+        Mx, Md = Ys, Yd
+
+    # road: zr[k+1] = phi zr[k] + sigma e[k]; w[k] = (zr[k+1] - zr[k]) / dt
+    W = np.zeros((n, 1, ns))
+    Wd = np.zeros((n, 1, N_INPUTS))
+    R = np.zeros((n, 1, ns))
+    Rd = np.zeros((n, 1, N_INPUTS))
+    if isinstance(road, RandomRoad):
+        phi, sigma = road.ar1(dt)
+        W[:, 0, sr] = (phi - 1.0) / dt
+        Wd[:, 0, 0] = sigma / dt
+        R[:, 0, sr] = phi
+        Rd[:, 0, 0] = sigma
+    else:
+        Wd[:, 0, 0] = 1.0
+        R[:, 0, sr] = 1.0
+        Rd[:, 0, 0] = dt
+
+    F = np.zeros((n, ns, ns))
+    G = np.zeros((n, ns, N_INPUTS))
+    Px = np.zeros((n, 4, ns))
+    Px[:, :, sx] = Phi
+    F[:, sx, :] = Px + Gu @ Ku + Gw @ W
+    G[:, sx, :] = Gu @ Kd + Gw @ Wd
+    F[:, sr:sr + 1, :] = R
+    G[:, sr:sr + 1, :] = Rd
+    if nc:
+        Cx = np.zeros((n, nc, ns))
+        Cx[:, :, sc] = law.Ac
+        F[:, sc, :] = Cx + law.Bc[None] @ Mx
+        G[:, sc, :] = law.Bc[None] @ Md
+
+    ny = len(OUTPUTS)
+    H = np.zeros((n, ny, ns))
+    J = np.zeros((n, ny, N_INPUTS))
+    H[:, 0, 0] = 1.0 / batch.nominal.z_max
+    H[:, 1, 1] = batch.nominal.kt / ((batch.ms + batch.mu) * batch.nominal.g)
+    H[:, 2:3, sx] = m.Cr[:, 2:3, :]
+    H[:, 2:3, :] += m.Dr[:, 2:3, :] @ Ku
+    J[:, 2:3, :] = m.Dr[:, 2:3, :] @ Kd
+    H[:, 3:4, :] = Ku
+    J[:, 3:4, :] = Kd
+    H[:, 4:6, :] = Ys
+    J[:, 4:6, :] = Yd
+    H[:, 6, sr] = 1.0
+    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad))
+
+
+def require_stable(loop: ClosedLoop, name: str) -> None:
+    """Refuse a closed loop that is not asymptotically stable for every car."""
+    rho = vehicle_spectral_radius(loop)
+    worst = int(np.argmax(rho))
+    if rho[worst] >= 1.0:
+        raise UnstableDesignError(
+            f"controller {name!r} does not stabilise car {worst}: closed-loop spectral "
+            f"radius {rho[worst]:.6g} >= 1 (pass allow_unstable=True / --allow-unstable "
+            "to simulate it anyway)"
+        )
+
+
+def vehicle_spectral_radius(loop: ClosedLoop) -> np.ndarray:
+    """Spectral radius of the car and controller, leaving out the road's own state.
+
+    The road state feeds the car but is never fed back (for a deterministic road it is
+    an integrator by construction), so its pole says nothing about the controller.
+    """
+    keep = [i for i in range(loop.n_states) if i != 4]
+    F = loop.F[:, keep][:, :, keep]
+    return np.max(np.abs(np.linalg.eigvals(F)), axis=-1)

@@ -1,0 +1,123 @@
+"""Full-state LQR with the cross term of eq. 10-14: weights -> Q, N, R -> gain."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .._checks import SuspensionError, check_nonnegative, check_vector
+from ..vehicle import QuarterCar
+from .base import Controller, DiscreteLaw
+
+__all__ = ["LQRDesign", "lqr_weights", "lqr_design", "FullStateLQR", "PAPER_LQR_WEIGHTS"]
+
+#: Table 2: q1..q4 of the full-state LQR.
+PAPER_LQR_WEIGHTS = (2.0, 1.0, 5.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class LQRDesign:
+    """The result of an LQR design.
+
+    Attributes
+    ----------
+    weights : tuple
+        (q1, q2, q3, q4): weights of SWSc, DTLc, sprung acceleration and force.
+    Q, N, R : ndarray
+        The cost matrices of eq. 11.
+    P : ndarray
+        The stabilising solution of the Riccati equation (eq. 13).
+    gain : ndarray, shape (4,)
+        K of eq. 12, ``u = -K x``.
+    poles : ndarray
+        Closed-loop poles of ``A - B K`` on the design car (continuous time).
+    """
+
+    weights: tuple[float, float, float, float]
+    Q: np.ndarray
+    N: np.ndarray
+    R: np.ndarray
+    P: np.ndarray
+    gain: np.ndarray
+    poles: np.ndarray = field(repr=False)
+
+
+def lqr_weights(car: QuarterCar, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Q, N, R of eq. 11 from (q1, q2, q3, q4)."""
+    q = check_vector("weights", weights, 4)
+    for i, value in enumerate(q):
+        check_nonnegative(f"weights[{i}]", value)
+    m = car.matrices()
+    Qr = np.diag(q[:3])
+    Q = m.Cr.T @ Qr @ m.Cr
+    N = m.Cr.T @ Qr @ m.Dr
+    R = m.Dr.T @ Qr @ m.Dr + q[3]
+    return Q, N, R
+
+
+def lqr_design(car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> LQRDesign:
+    """Solve eq. 12-13 for the gain K.
+
+    Raises
+    ------
+    SuspensionError
+        If a weight is negative or not finite, or the Riccati equation has no
+        stabilising solution for these weights (e.g. ``q3 = q4 = 0`` makes R = 0).
+
+    Examples
+    --------
+    >>> d = lqr_design(QuarterCar(), (2, 1, 5, 0))
+    >>> bool(np.all(d.poles.real < 0))
+    True
+    """
+    Q, N, R = lqr_weights(car, weights)
+    q = tuple(float(v) for v in weights)
+    if R[0, 0] <= 0:
+        raise SuspensionError(
+            f"weights {list(q)} make the Riccati equation unsolvable: R = q3/ms^2 + q4 "
+            "must be > 0 (give q3 > 0 or q4 > 0)"
+        )
+    m = car.matrices()
+    try:
+        P = scipy.linalg.solve_continuous_are(m.A, m.B, Q, R, s=N)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SuspensionError(
+            f"weights {list(q)} make the Riccati equation unsolvable: {exc}"
+        ) from None
+    gain = np.linalg.solve(R, m.B.T @ P + N.T).ravel()  # eq. 12
+    poles = np.linalg.eigvals(m.A - m.B @ gain[None, :])
+    if not (np.all(np.isfinite(gain)) and np.all(poles.real < 0)):
+        raise SuspensionError(
+            f"weights {list(q)} make the Riccati equation unsolvable: no stabilising solution"
+        )
+    return LQRDesign(q, Q, N, R, P, gain, poles)
+
+
+@dataclass(frozen=True, eq=False)
+class FullStateLQR(Controller):
+    """``u = -K x`` from the ideal plant state (eq. 14), as the paper runs it."""
+
+    gain: np.ndarray
+    design: LQRDesign | None = None
+    name = "lqr"
+
+    def __post_init__(self):
+        object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))
+
+    @classmethod
+    def from_weights(cls, car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> FullStateLQR:
+        design = lqr_design(car, weights)
+        return cls(design.gain, design)
+
+    def law(self, dt: float) -> DiscreteLaw:
+        return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)),
+                           -self.gain[None, :], "state", dt)
+
+    def describe(self) -> dict:
+        out = {"controller": self.name}
+        if self.design is not None:
+            out["weights"] = list(self.design.weights)
+        out["gain"] = self.gain.tolist()
+        return out

@@ -1,0 +1,301 @@
+"""Batched closed-loop simulation: many cars, one call, reproducible for a seed."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ._checks import (
+    SuspensionError,
+    check_choice,
+    check_int,
+    check_nonnegative,
+    check_positive,
+)
+from ._kernel import run_series, run_stats
+from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .controllers.base import Controller
+from .roads import RandomRoad
+from .sensors import DEFAULT_NOISE, SensorNoise
+from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
+
+__all__ = ["SimulationResult", "simulate", "compare", "vehicle_streams", "sample_batch"]
+
+Record = Literal["series", "stats"]
+
+#: Sub-streams of each car's seed: its masses, its road, its sensor noise.
+_MASS, _ROAD, _NOISE = 0, 1, 2
+
+
+def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
+    """The three generators of car ``index``: masses, road, sensor noise.
+
+    They depend on (seed, index) only, so a car gets the same numbers whatever the batch
+    size, the chunking or the machine it runs on, and every controller meets the same
+    cars, roads and noise.
+    """
+    return tuple(
+        np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(index, j))))
+        for j in (_MASS, _ROAD, _NOISE)
+    )
+
+
+def sample_batch(
+    car: QuarterCar, ranges: ParameterRanges | None, seed: int, indices: Sequence[int]
+) -> VehicleBatch:
+    """The cars ``indices`` of a seeded Monte Carlo over ``ranges`` (None: all nominal)."""
+    u = np.array([vehicle_streams(seed, int(i))[_MASS].random(2) for i in indices])
+    return VehicleBatch.sample(car, ranges, u.reshape(len(indices), 2))
+
+
+@dataclass(eq=False)
+class SimulationResult:
+    """What one controller did to a batch of cars.
+
+    Attributes
+    ----------
+    controller : str
+        The controller's name.
+    time : ndarray, shape (T,)
+        Sample times of the recorded window, s.
+    ms, mu : ndarray, shape (n,)
+        The masses of each car.
+    rms, peak : dict of str to ndarray, shape (n,)
+        RMS and peak |value| of each output in :data:`OUTPUTS`, per car.
+    signals : dict of str to ndarray, shape (n, T), or None
+        The time series, when ``record="series"``.
+    status : ndarray of str, shape (n,)
+        ``"ok"`` or ``"diverged"`` (a non-finite value), per car.
+    spectral_radius : ndarray, shape (n,)
+        Of each car's discrete closed loop (< 1 is stable).
+    """
+
+    controller: str
+    time: np.ndarray
+    ms: np.ndarray
+    mu: np.ndarray
+    rms: dict[str, np.ndarray]
+    peak: dict[str, np.ndarray]
+    signals: dict[str, np.ndarray] | None
+    status: np.ndarray
+    spectral_radius: np.ndarray
+    seed: int
+    first_vehicle: int = 0
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def samples(self) -> int:
+        return self.ms.shape[0]
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == "ok"
+
+    def mean_rms(self) -> dict[str, float]:
+        """Mean over the cars that did not diverge of each output's RMS."""
+        return {k: float(np.mean(v[self.ok])) if self.ok.any() else math.nan
+                for k, v in self.rms.items()}
+
+    def mean_peak(self) -> dict[str, float]:
+        return {k: float(np.mean(v[self.ok])) if self.ok.any() else math.nan
+                for k, v in self.peak.items()}
+
+    def to_pandas(self):
+        """Tidy table, one row per car and time step (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("to_pandas needs pandas: pip install 'suspensim[data]'") from None
+        if self.signals is None:
+            raise SuspensionError("this result kept statistics only; simulate with "
+                                  "record='series' for time series")
+        n, T = self.samples, self.time.shape[0]
+        data = {"vehicle": np.repeat(np.arange(n) + self.first_vehicle, T),
+                "time": np.tile(self.time, n)}
+        for k in OUTPUTS:
+            data[k] = self.signals[k].ravel()
+        return pd.DataFrame(data)
+
+    def to_csv(self, path) -> None:
+        """Write the time series as CSV: vehicle, time, then every output."""
+        if self.signals is None:
+            raise SuspensionError("this result kept statistics only; simulate with "
+                                  "record='series' to write time series")
+        n, T = self.samples, self.time.shape[0]
+        cols = [np.repeat(np.arange(n) + self.first_vehicle, T).astype(float),
+                np.tile(self.time, n)] + [self.signals[k].ravel() for k in OUTPUTS]
+        table = np.column_stack(cols)
+        fmt = ["%d", "%.6f"] + ["%.10g"] * len(OUTPUTS)
+        np.savetxt(path, table, delimiter=",", fmt=fmt,
+                   header=",".join(("vehicle", "time") + OUTPUTS), comments="")
+
+    def plot(self, signal: str = "acc", ax=None, **kwargs):
+        """Time plot of one output (the first car unless ``vehicle=`` is given)."""
+        from .plots import plot_signal
+
+        return plot_signal(self, signal, ax=ax, **kwargs)
+
+
+def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record):
+    duration = check_positive("duration", duration)
+    dt = check_positive("dt", dt)
+    samples = check_int("samples", samples, minimum=1)
+    seed = check_int("seed", seed)
+    warmup = check_nonnegative("warmup", warmup)
+    chunk_size = check_int("chunk_size", chunk_size, minimum=1)
+    check_choice("record", record, ("series", "stats"))
+    steps = int(round(duration / dt))
+    if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(duration, 1.0):
+        raise SuspensionError(
+            f"duration must be a whole number of time steps dt = {dt!r}; got {duration!r}"
+        )
+    return duration, dt, samples, seed, warmup, chunk_size, steps, int(round(warmup / dt))
+
+
+def simulate(
+    controller: Controller,
+    road,
+    *,
+    car: QuarterCar = PAPER_VEHICLE,
+    duration: float = 10.0,
+    dt: float = 1e-3,
+    samples: int = 1,
+    seed: int = 0,
+    noise: SensorNoise = DEFAULT_NOISE,
+    ranges: ParameterRanges | None = PAPER_RANGES,
+    warmup: float = 0.0,
+    record: Record = "series",
+    allow_unstable: bool = False,
+    chunk_size: int = 256,
+    first_vehicle: int = 0,
+    progress: Callable[[int], None] | None = None,
+) -> SimulationResult:
+    """Simulate ``controller`` on ``samples`` cars over ``road``.
+
+    Each car's masses are drawn uniformly from ``ranges`` (None keeps them nominal), its
+    random road and its sensor noise from its own seeded streams; the controller is the
+    one designed on ``car``. Plant, road filter and noise are discretised exactly.
+
+    Parameters
+    ----------
+    controller : Controller
+        E.g. :class:`~suspensim.controllers.FSLQR`.
+    road : Bump, RandomRoad or MeasuredProfile
+    car : QuarterCar
+        The nominal car (design model, and the fixed parameters of every car).
+    duration, dt, warmup : float
+        Recorded time, time step and time simulated before recording starts, s.
+    samples, seed : int
+        Number of cars and the Monte Carlo seed.
+    noise : SensorNoise
+        Noise of the sensors the law reads.
+    record : {"series", "stats"}
+        Keep the time series, or only RMS and peak (memory independent of duration).
+    allow_unstable : bool
+        Simulate a controller that does not stabilise every car (else refuse).
+    chunk_size : int
+        Cars simulated together; results do not depend on it.
+    first_vehicle : int
+        Index of the first car in the Monte Carlo (for splitting a campaign).
+    progress : callable, optional
+        Called with the number of cars finished after each chunk.
+
+    Raises
+    ------
+    SuspensionError
+        Bad settings; UnstableDesignError when the loop is unstable for some car.
+
+    Examples
+    --------
+    >>> from suspensim import Passive, RandomRoad
+    >>> r = simulate(Passive(), RandomRoad("C", 35), duration=1.0, samples=2, seed=1)
+    >>> r.signals["acc"].shape
+    (2, 1000)
+    """
+    duration, dt, samples, seed, warmup, chunk_size, steps, warm = _check_settings(
+        duration, dt, samples, seed, warmup, chunk_size, record
+    )
+    first_vehicle = check_int("first_vehicle", first_vehicle)
+    if not isinstance(controller, Controller):
+        raise SuspensionError(f"controller must be a Controller; got {controller!r}")
+    law = controller.law(dt)
+    random_road = isinstance(road, RandomRoad)
+    if not random_road:
+        w = road.velocity_input(dt, warm + steps, start=-warm * dt)[None, :]
+    n_out = len(OUTPUTS)
+    rms = np.empty((samples, n_out))
+    peak = np.empty((samples, n_out))
+    finite = np.ones(samples, dtype=bool)
+    rho = np.empty(samples)
+    ms = np.empty(samples)
+    mu = np.empty(samples)
+    signals = np.empty((samples, n_out, steps)) if record == "series" else None
+    for lo in range(0, samples, chunk_size):
+        hi = min(lo + chunk_size, samples)
+        idx = range(first_vehicle + lo, first_vehicle + hi)
+        batch = sample_batch(car, ranges, seed, idx)
+        ms[lo:hi], mu[lo:hi] = batch.ms, batch.mu
+        loop = closed_loop(batch, law, road, noise, dt)
+        if not allow_unstable:
+            require_stable(loop, controller.name)
+        rho[lo:hi] = vehicle_spectral_radius(loop)
+        streams = [vehicle_streams(seed, i) for i in idx]
+        xi0 = np.zeros((hi - lo, loop.n_states))
+        if random_road:
+            e = np.array([s[_ROAD].standard_normal(warm + steps + 1) for s in streams])
+            xi0[:, 4] = road.height_std * e[:, 0]
+            road_in, offset = e, 1
+        else:
+            xi0[:, 4] = road.height(np.array([-warm * dt]))[0]
+            road_in, offset = w, 0
+        if any(noise.std):
+            nz = np.array([s[_NOISE].standard_normal((warm + steps, 2)) for s in streams])
+        else:
+            nz = np.zeros((0, 1, 2))
+        if record == "series":
+            out = signals[lo:hi]
+            run_series(loop.F, loop.G, loop.H, loop.J, xi0, road_in, offset, nz, warm, out)
+            finite[lo:hi] = np.all(np.isfinite(out), axis=(1, 2))
+            with np.errstate(invalid="ignore", over="ignore"):
+                rms[lo:hi] = np.sqrt(np.mean(out * out, axis=2))
+                peak[lo:hi] = np.max(np.abs(out), axis=2)
+        else:
+            sq = np.empty((hi - lo, n_out))
+            pk = np.empty((hi - lo, n_out))
+            fin = np.empty(hi - lo, dtype=np.bool_)
+            run_stats(loop.F, loop.G, loop.H, loop.J, xi0, road_in, offset, nz, warm,
+                      steps, sq, pk, fin)
+            rms[lo:hi] = np.sqrt(sq / steps)
+            peak[lo:hi] = pk
+            finite[lo:hi] = fin
+        if progress is not None:
+            progress(hi - lo)
+    status = np.where(finite, "ok", "diverged")
+    return SimulationResult(
+        controller=controller.name,
+        time=dt * np.arange(steps),
+        ms=ms,
+        mu=mu,
+        rms={k: rms[:, i] for i, k in enumerate(OUTPUTS)},
+        peak={k: peak[:, i] for i, k in enumerate(OUTPUTS)},
+        signals=None if signals is None else {k: signals[:, i] for i, k in enumerate(OUTPUTS)},
+        status=status,
+        spectral_radius=rho,
+        seed=seed,
+        first_vehicle=first_vehicle,
+        settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
+                  "noise": noise, "ranges": ranges, "car": car},
+    )
+
+
+def compare(
+    controllers: Mapping[str, Controller] | Sequence[Controller], road, **options
+) -> dict[str, SimulationResult]:
+    """Simulate several controllers on the same cars, roads and noise (same seed)."""
+    items = controllers.items() if isinstance(controllers, Mapping) else (
+        (c.name, c) for c in controllers)
+    return {name: simulate(c, road, **options) for name, c in items}

@@ -1,0 +1,261 @@
+"""Quarter-car parameters, their uncertainty ranges and state-space matrices (eq. 1-7)."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ._checks import SuspensionError, check_finite, check_nonnegative, check_positive
+
+__all__ = [
+    "QuarterCar",
+    "ParameterRanges",
+    "StateSpaceModel",
+    "VehicleBatch",
+    "PAPER_VEHICLE",
+    "PAPER_RANGES",
+    "STATE_NAMES",
+    "PERFORMANCE_NAMES",
+    "SENSOR_NAMES",
+    "load_vehicle_toml",
+]
+
+STATE_NAMES = ("suspension_travel", "tyre_deflection", "sprung_velocity", "unsprung_velocity")
+PERFORMANCE_NAMES = ("swsc", "dtlc", "acc")
+SENSOR_NAMES = ("suspension_travel", "sprung_acceleration")
+
+_POSITIVE = ("ms", "mu", "kt", "ks", "cs", "z_max", "g")
+
+
+class StateSpaceModel(NamedTuple):
+    """Matrices of eq. 2-7: ``x' = A x + B u + E w``, ``yr = Cr x + Dr u``, ``ys = Cs x + Ds u``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    E: np.ndarray
+    Cr: np.ndarray
+    Dr: np.ndarray
+    Cs: np.ndarray
+    Ds: np.ndarray
+
+
+@dataclass(frozen=True)
+class QuarterCar:
+    """Quarter-car parameters in SI units (paper Table 1, nominal = midpoints).
+
+    Parameters
+    ----------
+    ms, mu : float
+        Sprung and unsprung mass, kg.
+    kt, ct : float
+        Tyre stiffness (N/m) and damping (N s/m; may be 0).
+    ks, cs : float
+        Suspension stiffness (N/m) and damping (N s/m).
+    z_max : float
+        Suspension travel limit, m (SWSc = travel / z_max).
+    g : float
+        Gravity, m/s^2 (DTLc = kt (zu - zr) / ((ms + mu) g)).
+
+    Examples
+    --------
+    >>> car = QuarterCar()
+    >>> car.ms, car.mu
+    (962.0, 114.0)
+    >>> QuarterCar(ms=-1)
+    Traceback (most recent call last):
+    ...
+    suspensim._checks.SuspensionError: ms must be > 0; got -1
+    """
+
+    ms: float = 962.0
+    mu: float = 114.0
+    kt: float = 101_115.0
+    ct: float = 14.6
+    ks: float = 42_720.0
+    cs: float = 1095.0
+    z_max: float = 0.1
+    g: float = 9.81
+
+    def __post_init__(self):
+        for name in _POSITIVE:
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        object.__setattr__(self, "ct", check_nonnegative("ct", self.ct))
+
+    def replace(self, **changes) -> QuarterCar:
+        """A copy with some parameters changed (and checked)."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise SuspensionError(
+                f"unknown vehicle parameter(s) {sorted(unknown)}; allowed: "
+                f"{', '.join(f.name for f in dataclasses.fields(self))}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+    @property
+    def static_tyre_load(self) -> float:
+        """(ms + mu) g, the tyre load that DTLc is relative to, N."""
+        return (self.ms + self.mu) * self.g
+
+    def matrices(self) -> StateSpaceModel:
+        """The state-space model of eq. 3, 5 and 7 for this car."""
+        batch = VehicleBatch.repeat(self, 1).matrices()
+        return StateSpaceModel(*(m[0] for m in batch))
+
+
+@dataclass(frozen=True)
+class ParameterRanges:
+    """Uniform ranges of the uncertain masses (paper Table 1), kg.
+
+    ``None`` for a range keeps that mass at the nominal value.
+    """
+
+    ms: tuple[float, float] | None = (950.0, 974.0)
+    mu: tuple[float, float] | None = (110.0, 118.0)
+
+    def __post_init__(self):
+        for name in ("ms", "mu"):
+            rng = getattr(self, name)
+            if rng is None:
+                continue
+            try:
+                low, high = rng
+            except (TypeError, ValueError):
+                raise SuspensionError(f"{name} range must be (low, high); got {rng!r}") from None
+            low = check_positive(f"{name} range low", low)
+            high = check_positive(f"{name} range high", high)
+            if low > high:
+                raise SuspensionError(
+                    f"{name} range must have low <= high; got ({low!r}, {high!r})"
+                )
+            object.__setattr__(self, name, (low, high))
+
+    def corners(self, nominal: QuarterCar) -> list[QuarterCar]:
+        """The cars at the corners of the ranges."""
+        ms = self.ms or (nominal.ms, nominal.ms)
+        mu = self.mu or (nominal.mu, nominal.mu)
+        return [nominal.replace(ms=a, mu=b) for a in ms for b in mu]
+
+
+PAPER_VEHICLE = QuarterCar()
+PAPER_RANGES = ParameterRanges()
+
+
+@dataclass(frozen=True)
+class VehicleBatch:
+    """Many cars that share a nominal design and differ in their masses.
+
+    Attributes
+    ----------
+    nominal : QuarterCar
+        The car the controllers are designed on; also supplies the fixed parameters.
+    ms, mu : ndarray, shape (n,)
+        The masses of each car of the batch.
+    """
+
+    nominal: QuarterCar
+    ms: np.ndarray
+    mu: np.ndarray
+
+    def __post_init__(self):
+        ms = np.atleast_1d(np.asarray(self.ms, dtype=float))
+        mu = np.atleast_1d(np.asarray(self.mu, dtype=float))
+        if ms.shape != mu.shape or ms.ndim != 1:
+            raise SuspensionError(
+                f"ms and mu must be 1-D arrays of one length; got shapes {ms.shape}, {mu.shape}"
+            )
+        for name, arr in (("ms", ms), ("mu", mu)):
+            if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+                bad = arr[~(np.isfinite(arr) & (arr > 0))][0]
+                raise SuspensionError(f"{name} must be finite and > 0; got {bad!r}")
+        object.__setattr__(self, "ms", ms)
+        object.__setattr__(self, "mu", mu)
+
+    def __len__(self) -> int:
+        return self.ms.shape[0]
+
+    @classmethod
+    def repeat(cls, car: QuarterCar, n: int) -> VehicleBatch:
+        return cls(car, np.full(n, car.ms), np.full(n, car.mu))
+
+    @classmethod
+    def sample(
+        cls, car: QuarterCar, ranges: ParameterRanges | None, uniforms: np.ndarray
+    ) -> VehicleBatch:
+        """Masses from uniform variates ``uniforms`` (shape (n, 2), in [0, 1))."""
+        u = np.asarray(uniforms, dtype=float)
+        ms = np.full(u.shape[0], car.ms)
+        mu = np.full(u.shape[0], car.mu)
+        if ranges is not None and ranges.ms is not None:
+            ms = ranges.ms[0] + (ranges.ms[1] - ranges.ms[0]) * u[:, 0]
+        if ranges is not None and ranges.mu is not None:
+            mu = ranges.mu[0] + (ranges.mu[1] - ranges.mu[0]) * u[:, 1]
+        return cls(car, ms, mu)
+
+    def car(self, i: int) -> QuarterCar:
+        return self.nominal.replace(ms=float(self.ms[i]), mu=float(self.mu[i]))
+
+    def matrices(self) -> StateSpaceModel:
+        """Stacked matrices of eq. 3, 5, 7, shape (n, ...) each."""
+        c = self.nominal
+        ms, mu = self.ms, self.mu
+        n = len(self)
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 2], A[:, 0, 3] = 1.0, -1.0  # x1' = zs' - zu'
+        A[:, 1, 3] = 1.0  # x2' = zu' - zr'  (the -zr' is in E)
+        A[:, 2, 0] = -c.ks / ms
+        A[:, 2, 2] = -c.cs / ms
+        A[:, 2, 3] = c.cs / ms
+        A[:, 3, 0] = c.ks / mu
+        A[:, 3, 1] = -c.kt / mu
+        A[:, 3, 2] = c.cs / mu
+        A[:, 3, 3] = -(c.cs + c.ct) / mu
+        B = np.zeros((n, 4, 1))
+        B[:, 2, 0] = 1.0 / ms
+        B[:, 3, 0] = -1.0 / mu
+        E = np.zeros((n, 4, 1))
+        E[:, 1, 0] = -1.0
+        E[:, 3, 0] = c.ct / mu
+        Cr = np.zeros((n, 3, 4))
+        Cr[:, 0, 0] = 1.0 / c.z_max
+        Cr[:, 1, 1] = c.kt / ((ms + mu) * c.g)  # eq. 5, matrix form
+        Cr[:, 2, :] = A[:, 2, :]
+        Dr = np.zeros((n, 3, 1))
+        Dr[:, 2, 0] = 1.0 / ms
+        Cs = np.zeros((n, 2, 4))
+        Cs[:, 0, 0] = 1.0
+        Cs[:, 1, :] = A[:, 2, :]
+        Ds = np.zeros((n, 2, 1))
+        Ds[:, 1, 0] = 1.0 / ms
+        return StateSpaceModel(A, B, E, Cr, Dr, Cs, Ds)
+
+
+def load_vehicle_toml(path: str | Path, base: QuarterCar = PAPER_VEHICLE) -> QuarterCar:
+    """Read vehicle parameters from a TOML file (top level or a ``[vehicle]`` table).
+
+    Keys are the :class:`QuarterCar` fields (``ms``, ``mu``, ``kt``, ``ct``, ``ks``,
+    ``cs``, ``z_max``, ``g``); missing keys keep the values of ``base``.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SuspensionError(f"vehicle file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SuspensionError(f"vehicle file {str(path)!r} is not valid TOML: {exc}") from None
+    table = data.get("vehicle", data)
+    if not isinstance(table, dict):
+        raise SuspensionError(f"vehicle file {str(path)!r}: [vehicle] must be a table")
+    values = {}
+    for key, value in table.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SuspensionError(f"vehicle.{key}: must be a number, got {value!r}")
+        values[key] = check_finite(f"vehicle.{key}", value)
+    return base.replace(**values)
