@@ -13,6 +13,7 @@ from .fslqr import (
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, LQRDesign, lqr_design, lqr_weights
 from .passive import Passive
 from .pid import PAPER_PID_GAINS, PID
+from .registry import CONTROLLER_NAMES, make_controller
 
 __all__ = [
     "Controller",
@@ -32,4 +33,6 @@ __all__ = [
     "PAPER_PID_GAINS",
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
+    "CONTROLLER_NAMES",
+    "make_controller",
 ]

@@ -1,0 +1,63 @@
+"""The command line: parse, call one core function, print or write."""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from .. import __version__
+from .._checks import SuspensionError
+
+__all__ = ["cli", "main"]
+
+#: Modules that add commands to the group, imported when the CLI starts.
+_COMMAND_MODULES = ("design", "run", "reproduce")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="suspensim")
+def cli():
+    """suspensim: design and evaluate active-suspension controllers.
+
+    \b
+    Examples:
+      suspensim design fslqr --json
+      suspensim analyze --controller fslqr --road-class C --speed-kmh 35
+      suspensim simulate --controller lqr --road bump --plot bump.png
+      suspensim reproduce --out results
+    """
+
+
+def _register():
+    for name in _COMMAND_MODULES:
+        try:
+            importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:  # an optional part whose extra is missing
+            if not exc.name or not exc.name.startswith("suspensim"):
+                continue
+            raise
+
+
+def main(argv=None) -> None:
+    """Entry point of the ``suspensim`` script: errors are one line and exit status 2."""
+    _register()
+    try:
+        result = cli.main(args=argv, prog_name="suspensim", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("suspensim: aborted", err=True)
+        sys.exit(130)
+    except click.UsageError as exc:
+        click.echo(f"suspensim: error: {exc.format_message()}", err=True)
+        sys.exit(2)
+    except click.ClickException as exc:
+        click.echo(f"suspensim: error: {exc.format_message()}", err=True)
+        sys.exit(exc.exit_code)
+    except SuspensionError as exc:
+        click.echo(f"suspensim: error: {exc}", err=True)
+        sys.exit(2)
+    except OSError as exc:
+        click.echo(f"suspensim: error: {exc}", err=True)
+        sys.exit(2)
+    sys.exit(result if isinstance(result, int) else 0)

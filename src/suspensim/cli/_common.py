@@ -1,0 +1,117 @@
+"""Shared command-line options, parameter types and output helpers."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import click
+import numpy as np
+
+from .._checks import SuspensionError
+from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
+
+__all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
+           "emit", "to_jsonable"]
+
+
+class FloatList(click.ParamType):
+    """``n`` comma-separated finite numbers, e.g. ``2,1,5,0``."""
+
+    name = "numbers"
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def get_metavar(self, param, ctx=None):
+        return ",".join(["X"] * self.n)
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        parts = [p.strip() for p in str(value).split(",")]
+        try:
+            numbers = tuple(float(p) for p in parts)
+        except ValueError:
+            self.fail(f"expected {self.n} comma-separated numbers; got {value!r}", param, ctx)
+        if len(numbers) != self.n:
+            self.fail(f"expected {self.n} comma-separated numbers; got {len(numbers)} "
+                      f"({value!r})", param, ctx)
+        if not all(math.isfinite(x) for x in numbers):
+            self.fail(f"numbers must be finite; got {value!r}", param, ctx)
+        return numbers
+
+
+_VEHICLE_FIELDS = (
+    ("ms", "sprung mass, kg"),
+    ("mu", "unsprung mass, kg"),
+    ("ks", "suspension stiffness, N/m"),
+    ("cs", "suspension damping, N s/m"),
+    ("kt", "tyre stiffness, N/m"),
+    ("ct", "tyre damping, N s/m"),
+    ("z_max", "suspension travel limit, m"),
+)
+
+
+def vehicle_options(func):
+    """--vehicle FILE, one option per parameter, and the mass ranges."""
+    for name, help_text in reversed(_VEHICLE_FIELDS):
+        func = click.option(f"--{name.replace('_', '-')}", name, type=float, default=None,
+                            help=f"Nominal {help_text} (default: paper Table 1).")(func)
+    func = click.option("--ms-range", type=FloatList(2), default=None, metavar="LOW,HIGH",
+                        help="Range of the sampled sprung mass, kg (default 950,974).")(func)
+    func = click.option("--mu-range", type=FloatList(2), default=None, metavar="LOW,HIGH",
+                        help="Range of the sampled unsprung mass, kg (default 110,118).")(func)
+    func = click.option("--vehicle", "vehicle_file", type=click.Path(dir_okay=False),
+                        default=None, help="TOML file of vehicle parameters "
+                        "(keys ms, mu, kt, ct, ks, cs, z_max, g; top level or [vehicle]).")(func)
+    return func
+
+
+def vehicle_from_options(opts: dict):
+    car = PAPER_VEHICLE
+    if opts.get("vehicle_file"):
+        car = load_vehicle_toml(opts["vehicle_file"])
+    changes = {name: opts[name] for name, _ in _VEHICLE_FIELDS if opts.get(name) is not None}
+    return car.replace(**changes) if changes else car
+
+
+def ranges_from_options(opts: dict) -> ParameterRanges:
+    return ParameterRanges(
+        ms=opts["ms_range"] if opts.get("ms_range") else PAPER_RANGES.ms,
+        mu=opts["mu_range"] if opts.get("mu_range") else PAPER_RANGES.mu,
+    )
+
+
+def to_jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def emit(payload: dict, as_json: bool, text: str) -> None:
+    """Print ``payload`` as JSON, or ``text`` for a person."""
+    if as_json:
+        click.echo(json.dumps(to_jsonable(payload), indent=2))
+    else:
+        click.echo(text)
+
+
+def fail(message: str):
+    raise SuspensionError(message)
+
+
+def stdout_is_terminal() -> bool:
+    return sys.stdout.isatty() and sys.stderr.isatty()

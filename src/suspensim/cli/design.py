@@ -1,0 +1,89 @@
+"""``suspensim design``: weights -> gain (LQR) and the FSLQR weight optimisation."""
+
+from __future__ import annotations
+
+import click
+
+from ..analysis import closed_loop_poles
+from ..controllers import (
+    DEFAULT_LOWER,
+    DEFAULT_UPPER,
+    FSLQR,
+    PAPER_LQR_WEIGHTS,
+    fslqr_design,
+    lqr_design,
+)
+from . import cli
+from ._common import FloatList, emit, vehicle_from_options, vehicle_options
+
+
+def _poles(poles):
+    return [[float(p.real), float(p.imag)] for p in poles]
+
+
+@cli.group()
+def design():
+    """Design a controller and print its gain."""
+
+
+@design.command("lqr")
+@click.option("--weights", type=FloatList(4), default=",".join(map(str, PAPER_LQR_WEIGHTS)),
+              show_default=True, help="q1,q2,q3,q4: weights of SWSc, DTLc, acceleration, force.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@vehicle_options
+def design_lqr(weights, as_json, **opts):
+    """Full-state LQR with the cross term (eq. 10-14).
+
+    \b
+    Example:
+      suspensim design lqr --weights 2,1,5,0 --json
+    """
+    car = vehicle_from_options(opts)
+    d = lqr_design(car, weights)
+    payload = {"controller": "lqr", "weights": list(d.weights), "gain": d.gain.tolist(),
+               "closed_loop_poles": _poles(d.poles)}
+    text = (f"LQR weights {list(d.weights)}\n"
+            f"gain K = [{', '.join(f'{k:.6g}' for k in d.gain)}]\n"
+            f"closed-loop poles: {', '.join(f'{p:.4g}' for p in d.poles)}")
+    emit(payload, as_json, text)
+
+
+@design.command("fslqr")
+@click.option("--lower", type=FloatList(4), default=",".join(map(str, DEFAULT_LOWER)),
+              show_default=True, help="Lower bounds of q1..q4 (eq. 18).")
+@click.option("--upper", type=FloatList(4), default=",".join(map(str, DEFAULT_UPPER)),
+              show_default=True, help="Upper bounds of q1..q4 (eq. 18).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the random starting points.")
+@click.option("--starts", type=click.IntRange(min=1), default=16, show_default=True,
+              help="Random starting points (the 16 corners of the box are always tried).")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@vehicle_options
+def design_fslqr(lower, upper, seed, starts, as_json, **opts):
+    """Optimise the LQR weights so that the gain needs only the sensors (eq. 15-18).
+
+    \b
+    Example:
+      suspensim design fslqr --lower 1,1,1,0 --upper 1e4,1e4,1e4,1e4 --seed 0 --json
+    """
+    car = vehicle_from_options(opts)
+    d = fslqr_design(car, lower=lower, upper=upper, seed=seed, starts=starts)
+    law_poles = closed_loop_poles(FSLQR(d.gain, car))
+    payload = {
+        "controller": "fslqr", "weights": list(d.weights), "gain": d.gain.tolist(),
+        "closed_loop_poles": _poles(d.poles), "objective": d.objective,
+        "constraint_residual": d.constraint_residual,
+        "law_poles": _poles(law_poles),
+        "lower": list(d.lower), "upper": list(d.upper), "seed": d.seed,
+        "starts": d.starts, "feasible_starts": d.feasible_starts,
+    }
+    text = (f"FSLQR weights {[float(f'{w:.6g}') for w in d.weights]}\n"
+            f"gain K = [{', '.join(f'{k:.6g}' for k in d.gain)}]\n"
+            f"objective |K2|/min(|K1|,|K3|,|K4|) = {d.objective:.6g}\n"
+            f"constraint K3 + K4 = {d.constraint_residual:.3g}\n"
+            f"poles of the full-state design: {', '.join(f'{p:.4g}' for p in d.poles)}\n"
+            f"poles of the eq. 22 law at 1 ms: {', '.join(f'{p:.4g}' for p in law_poles)}")
+    emit(payload, as_json, text)
+
+
+__all__ = ["design"]

@@ -1,0 +1,181 @@
+"""``suspensim analyze`` (exact statistics) and ``suspensim simulate`` (time domain)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..analysis import stationary_stats
+from ..controllers import CONTROLLER_NAMES, make_controller
+from ..metrics import METRICS, improvement, within_limits
+from ..roads import ROAD_CLASSES, Bump, RandomRoad
+from ..sensors import DEFAULT_NOISE
+from ..simulation import simulate
+from . import cli
+from ._common import (
+    FloatList,
+    emit,
+    ranges_from_options,
+    stdout_is_terminal,
+    vehicle_from_options,
+    vehicle_options,
+)
+
+__all__ = ["analyze", "simulate_cmd"]
+
+
+def controller_options(func):
+    func = click.option("--gains", type=FloatList(3), default=None, metavar="KP,KI,KD",
+                        help="PID gains (default Table 2: 0,80000,0).")(func)
+    func = click.option("--weights", type=FloatList(4), default=None, metavar="Q1,Q2,Q3,Q4",
+                        help="LQR / FSLQR weights (default Table 2 for each).")(func)
+    func = click.option("--controller", type=click.Choice(CONTROLLER_NAMES), required=True,
+                        help="Controller to run.")(func)
+    return func
+
+
+def noise_options(func):
+    func = click.option("--acc-noise", type=float, default=DEFAULT_NOISE.acc_std,
+                        show_default=True, help="Accelerometer noise std, m/s^2.")(func)
+    func = click.option("--travel-noise", type=float, default=DEFAULT_NOISE.travel_std,
+                        show_default=True, help="Travel sensor noise std, m.")(func)
+    func = click.option("--no-noise", is_flag=True, help="Ideal sensors.")(func)
+    return func
+
+
+def _noise(opts):
+    from ..sensors import SensorNoise
+
+    return SensorNoise(opts["travel_noise"], opts["acc_noise"], enabled=not opts["no_noise"])
+
+
+@cli.command()
+@controller_options
+@click.option("--road-class", type=click.Choice(tuple(ROAD_CLASSES)), default="C",
+              show_default=True, help="ISO 8608 road class.")
+@click.option("--speed-kmh", type=float, default=35.0, show_default=True, help="Speed, km/h.")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
+@noise_options
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@vehicle_options
+def analyze(controller, weights, gains, road_class, speed_kmh, dt, as_json, **opts):
+    """Exact stationary RMS on a random road (Lyapunov equation, no sampling error).
+
+    \b
+    Example:
+      suspensim analyze --controller fslqr --road-class C --speed-kmh 35 --json
+    """
+    car = vehicle_from_options(opts)
+    ctrl = make_controller(controller, car, weights=weights, gains=gains)
+    road = RandomRoad(road_class, speed_kmh)
+    noise = _noise(opts)
+    stats = stationary_stats(ctrl, road, car=car, noise=noise, dt=dt).mean_rms()
+    passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
+                               dt=dt).mean_rms()
+    rms = {k: stats[k] for k in METRICS}
+    payload = {
+        "controller": controller, "road_class": road_class, "speed_kmh": speed_kmh,
+        "noise": noise.enabled, "rms": rms,
+        "improvement_over_passive": {k: improvement(stats[k], passive[k])
+                                     for k in METRICS if k != "force"},
+        **ctrl.describe(),
+    }
+    lines = [f"{controller} on class {road_class} at {speed_kmh:g} km/h "
+             f"(sensor noise {'on' if noise.enabled else 'off'}): stationary RMS"]
+    for k in METRICS:
+        extra = "" if k == "force" else f"   ({payload['improvement_over_passive'][k]:+.2f} % vs passive)"
+        lines.append(f"  {k:6s} {rms[k]:.6g}{extra}")
+    emit(payload, as_json, "\n".join(lines))
+
+
+@cli.command("simulate")
+@controller_options
+@click.option("--road", type=click.Choice(("bump", "random")), default="random",
+              show_default=True, help="Road excitation.")
+@click.option("--road-class", type=click.Choice(tuple(ROAD_CLASSES)), default="C",
+              show_default=True, help="ISO 8608 class of the random road.")
+@click.option("--speed-kmh", type=float, default=35.0, show_default=True, help="Speed, km/h.")
+@click.option("--bump-height", type=float, default=0.05, show_default=True,
+              help="Bump height A_b, m.")
+@click.option("--bump-length", type=float, default=6.0, show_default=True,
+              help="Bump length L, m (the paper prints 6 mm; read as 6 m).")
+@click.option("--duration", type=float, default=None,
+              help="Simulated time, s (default 3 for the bump, 10 for the random road).")
+@click.option("--warmup", type=float, default=0.0, show_default=True,
+              help="Time simulated before recording, s.")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
+@click.option("--samples", type=int, default=1, show_default=True,
+              help="Number of sampled cars.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Monte Carlo seed.")
+@noise_options
+@click.option("--no-uncertainty", is_flag=True, help="Every car at the nominal masses.")
+@click.option("--allow-unstable", is_flag=True, help="Simulate a non-stabilising design.")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the time series to this CSV file.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Write a figure of the time series to this PNG file.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@vehicle_options
+def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_height,
+                 bump_length, duration, warmup, dt, samples, seed, no_uncertainty,
+                 allow_unstable, csv_path, plot_path, as_json, **opts):
+    """Simulate a batch of sampled cars and print mean RMS and peaks.
+
+    \b
+    Example:
+      suspensim simulate --controller fslqr --road random --road-class C --samples 100 --json
+      suspensim simulate --controller lqr --road bump --csv bump.csv --plot bump.png
+    """
+    car = vehicle_from_options(opts)
+    ranges = None if no_uncertainty else ranges_from_options(opts)
+    ctrl = make_controller(controller, car, weights=weights, gains=gains)
+    if road == "bump":
+        road_obj = Bump(height_m=bump_height, length_m=bump_length, speed_kmh=speed_kmh)
+    else:
+        road_obj = RandomRoad(road_class, speed_kmh)
+    if duration is None:
+        duration = 3.0 if road == "bump" else 10.0
+    record = "series" if (csv_path or plot_path) else "stats"
+    bar = None
+    if samples >= 100 and not as_json and stdout_is_terminal():
+        from tqdm import tqdm
+
+        bar = tqdm(total=samples, unit="car", desc=f"simulate {controller}")
+    try:
+        result = simulate(
+            ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples, seed=seed,
+            noise=_noise(opts), ranges=ranges, warmup=warmup, record=record,
+            allow_unstable=allow_unstable, progress=None if bar is None else bar.update,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if csv_path:
+        result.to_csv(csv_path)
+    if plot_path:
+        from ..plots import save_time_series_figure
+
+        save_time_series_figure(result, Path(plot_path))
+    rms, peak = result.mean_rms(), result.mean_peak()
+    payload = {
+        "controller": controller, "road": road, "samples": samples, "seed": seed,
+        "duration": duration, "dt": dt,
+        "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
+        "within_limits": within_limits(result.peak["swsc"][result.ok],
+                                       result.peak["dtlc"][result.ok]),
+        "diverged": int((~result.ok).sum()),
+        **ctrl.describe(),
+    }
+    if road == "random":
+        payload.update(road_class=road_class, speed_kmh=speed_kmh)
+    lines = [f"{controller} on {'the bump' if road == 'bump' else f'class {road_class}'} at "
+             f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s:"]
+    lines += [f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}" for k in METRICS]
+    lines.append(f"  SWSc and DTLc below 1: {'yes' if payload['within_limits'] else 'NO'}")
+    if payload["diverged"]:
+        lines.append(f"  {payload['diverged']} car(s) diverged")
+    for path in (csv_path, plot_path):
+        if path:
+            lines.append(f"  wrote {path}")
+    emit(payload, as_json, "\n".join(lines))
