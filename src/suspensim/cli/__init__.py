@@ -32,12 +32,7 @@ def cli():
 
 def _register():
     for name in _COMMAND_MODULES:
-        try:
-            importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:  # an optional part whose extra is missing
-            if not exc.name or not exc.name.startswith("suspensim"):
-                continue
-            raise
+        importlib.import_module(f"{__name__}.{name}")
 
 
 def main(argv=None) -> None:
