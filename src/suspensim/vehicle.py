@@ -173,7 +173,7 @@ class VehicleBatch:
             )
         for name, arr in (("ms", ms), ("mu", mu)):
             if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-                bad = arr[~(np.isfinite(arr) & (arr > 0))][0]
+                bad = float(arr[~(np.isfinite(arr) & (arr > 0))][0])
                 raise SuspensionError(f"{name} must be finite and > 0; got {bad!r}")
         object.__setattr__(self, "ms", ms)
         object.__setattr__(self, "mu", mu)
