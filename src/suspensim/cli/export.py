@@ -1,0 +1,110 @@
+"""``suspensim export``: the designed law as C99 code for an ECU, or as JSON for other tools."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .._checks import SuspensionError
+from ..controllers import DEFAULT_LOWER, DEFAULT_UPPER, FSLQR, make_controller
+from . import cli
+from ._common import FloatList, emit, to_jsonable, vehicle_from_options, vehicle_options
+from .run import controller_options
+
+__all__ = ["export"]
+
+
+def design_options(func):
+    """The options of ``suspensim design`` / ``simulate`` that pick and design the law."""
+    func = click.option("--dt", type=float, default=1e-3, show_default=True,
+                        help="Sample time of the law, s.")(func)
+    func = click.option("--starts", type=click.IntRange(min=1), default=16, show_default=True,
+                        help="Random starting points of --optimise.")(func)
+    func = click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+                        help="Seed of the starting points of --optimise.")(func)
+    func = click.option("--upper", type=FloatList(4), default=",".join(map(str, DEFAULT_UPPER)),
+                        show_default=True, help="Upper bounds of q1..q4 for --optimise.")(func)
+    func = click.option("--lower", type=FloatList(4), default=",".join(map(str, DEFAULT_LOWER)),
+                        show_default=True, help="Lower bounds of q1..q4 for --optimise.")(func)
+    func = click.option("--optimise", is_flag=True,
+                        help="FSLQR: optimise the weights (eq. 15-18) instead of --weights.")(func)
+    return controller_options(func)
+
+
+def _controller(car, controller, weights, gains, optimise, lower, upper, seed, starts):
+    if optimise and controller != "fslqr":
+        raise SuspensionError(f"--optimise applies to fslqr, not to {controller!r}")
+    if optimise and weights is not None:
+        raise SuspensionError("give --weights or --optimise, not both")
+    if optimise:
+        return FSLQR.optimised(car, lower=lower, upper=upper, seed=seed, starts=starts)
+    return make_controller(controller, car, weights=weights, gains=gains)
+
+
+@cli.group()
+def export():
+    """Export a designed law: C99 code for a controller, or JSON for other tools."""
+
+
+@export.command("c")
+@design_options
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
+              help="Directory for <prefix>.h and <prefix>.c (created if missing).")
+@click.option("--float32", "float32", is_flag=True,
+              help="Single-precision arithmetic (default double).")
+@click.option("--prefix", default="controller", show_default=True,
+              help="Prefix of the file names and of every C name.")
+@click.option("--date", default=None, help="Date for the header comment (default today).")
+@click.option("--json", "as_json", is_flag=True, help="Print what was written as JSON.")
+@vehicle_options
+def export_c(controller, weights, gains, optimise, lower, upper, seed, starts, dt, out_dir,
+             float32, prefix, date, as_json, **opts):
+    """Write the law as C99 controller.h / controller.c: a state struct, init, output and
+    step(travel, acceleration) -> force, with no dynamic memory and no includes.
+
+    \b
+    Examples:
+      suspensim export c --controller fslqr --out ecu
+      suspensim export c --controller fslqr --optimise --float32 --out ecu32
+      suspensim export c --controller pid --gains 0,80000,0 --out ecu_pid
+    """
+    from ..export import exportable_law, write_c
+
+    car = vehicle_from_options(opts)
+    ctrl = _controller(car, controller, weights, gains, optimise, lower, upper, seed, starts)
+    precision = "float32" if float32 else "double"
+    paths = write_c(ctrl, Path(out_dir), car=car, dt=dt, precision=precision, prefix=prefix,
+                    date=date)
+    _, rho = exportable_law(ctrl, car=car, dt=dt, precision=precision)
+    payload = {"files": [str(p) for p in paths], "precision": precision, "dt": dt,
+               "spectral_radius": rho, **ctrl.describe()}
+    emit(payload, as_json, "\n".join(f"wrote {p}" for p in paths)
+         + f"\n{controller} law at {dt:g} s in {precision}, closed-loop spectral radius "
+         f"{rho:.9g} on the nominal car")
+
+
+@export.command("json")
+@design_options
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the JSON to this file (default: print it).")
+@click.option("--date", default=None, help="Date recorded in the JSON (default today).")
+@vehicle_options
+def export_json(controller, weights, gains, optimise, lower, upper, seed, starts, dt,
+                out_path, date, **opts):
+    """The design as JSON (law matrices, weights, gains, vehicle, timing) for other tools.
+
+    \b
+    Examples:
+      suspensim export json --controller fslqr
+      suspensim export json --controller lqr --out lqr.json
+    """
+    from ..export import design_record, write_json
+
+    car = vehicle_from_options(opts)
+    ctrl = _controller(car, controller, weights, gains, optimise, lower, upper, seed, starts)
+    if out_path:
+        path = write_json(ctrl, Path(out_path), car=car, dt=dt, date=date)
+        click.echo(f"wrote {path}")
+    else:
+        emit(to_jsonable(design_record(ctrl, car=car, dt=dt, date=date)), True, "")

@@ -1,0 +1,486 @@
+"""Export a designed law for a controller: C99 source (header and body) and a JSON record."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import re
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from ._checks import SuspensionError, UnstableDesignError, check_choice, check_positive
+from .closedloop import closed_loop, vehicle_spectral_radius
+from .controllers.base import Controller, DiscreteLaw
+from .controllers.fslqr import FSLQR, FSLQRDesign
+from .realtime import MEASUREMENT_NAMES
+from .roads import RandomRoad
+from .sensors import NO_NOISE
+from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
+
+__all__ = [
+    "PRECISIONS",
+    "JSON_FORMAT",
+    "exportable_law",
+    "c_sources",
+    "write_c",
+    "design_record",
+    "write_json",
+]
+
+Precision = Literal["double", "float32"]
+#: The floating-point types the C code can be written in.
+PRECISIONS = ("double", "float32")
+#: Name and version of the JSON record's layout.
+JSON_FORMAT = ("suspensim-controller", 1)
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,30}")
+_TIMING = (
+    "Timing, at sample k (every DT seconds): travel[k] = zs - zu (m, positive when the\n"
+    "suspension extends) and acceleration[k] = zs'' (m/s^2, body, positive up) are sampled\n"
+    "while the force u[k] acts (eq. 7 and 20; the simulator's travel_measured and\n"
+    "acc_measured); step() returns u[k] (N, positive pushes the body up and the wheel down)\n"
+    "and advances the law to k + 1."
+)
+
+
+def _law_and_name(controller: Controller, dt: float) -> tuple[DiscreteLaw, str]:
+    if not isinstance(controller, Controller):
+        raise SuspensionError(f"controller must be a Controller; got {controller!r}")
+    return controller.law(dt), controller.name
+
+
+def _spectral_radius(law: DiscreteLaw, car: QuarterCar, dt: float) -> float:
+    loop = closed_loop(VehicleBatch.repeat(car, 1), law, RandomRoad(), NO_NOISE, dt)
+    return float(vehicle_spectral_radius(loop)[0])
+
+
+def _rounded(law: DiscreteLaw, dtype) -> DiscreteLaw:
+    """The law with its coefficients rounded to ``dtype``, as the exported code holds them."""
+    r = [np.asarray(a, dtype=dtype).astype(float) for a in (law.Ac, law.Bc, law.Cc, law.Dc)]
+    return DiscreteLaw(*r, law.measures, law.dt)
+
+
+def _require_stable(law: DiscreteLaw, name: str, car: QuarterCar, dt: float,
+                    precision: str) -> float:
+    rho = _spectral_radius(law, car, dt)
+    if rho >= 1.0:
+        raise UnstableDesignError(
+            f"controller {name!r} does not stabilise the nominal car (ms = {car.ms:g} kg, "
+            f"mu = {car.mu:g} kg) at dt = {dt!r} s: closed-loop spectral radius {rho:.6g} "
+            ">= 1; refusing to export a law that would destabilise the car")
+    if precision == "float32":
+        rho32 = _spectral_radius(_rounded(law, np.float32), car, dt)
+        if rho32 >= 1.0:
+            raise UnstableDesignError(
+                f"controller {name!r} rounded to float32 does not stabilise the nominal car: "
+                f"closed-loop spectral radius {rho32:.6g} >= 1; export it in double")
+    return rho
+
+
+def exportable_law(controller: Controller, *, car: QuarterCar = PAPER_VEHICLE,
+                   dt: float = 1e-3, precision: Precision = "double",
+                   measures: tuple[str, ...] = ("sensors",)) -> tuple[DiscreteLaw, float]:
+    """The law of ``controller`` at ``dt``, checked for export, and its spectral radius.
+
+    Parameters
+    ----------
+    controller : Controller
+        Designed on ``car``.
+    car : QuarterCar
+        The nominal car the law must stabilise.
+    dt : float
+        Sample time, s.
+    precision : {"double", "float32"}
+        The float32 law is checked again with its coefficients rounded.
+    measures : tuple of str
+        The kinds of law accepted: the C code reads the two sensors only.
+
+    Raises
+    ------
+    SuspensionError
+        A law that reads what the export cannot give it (the full plant state).
+    UnstableDesignError
+        A law whose closed loop with the nominal car has spectral radius >= 1.
+    """
+    dt = check_positive("dt", dt)
+    check_choice("precision", precision, PRECISIONS)
+    law, name = _law_and_name(controller, dt)
+    if law.measures not in measures:
+        raise SuspensionError(
+            f"controller {name!r} cannot be exported as step(travel, acceleration): it reads "
+            "the full plant state [zs - zu, zu - zr, zs', zu'] (eq. 14), which a car's "
+            "travel sensor and accelerometer do not measure; export 'fslqr', the "
+            "sensor-only law of eq. 22, or the state law as JSON (suspensim export json)")
+    return law, _require_stable(law, name, car, dt, precision)
+
+
+def _check_prefix(prefix: str) -> str:
+    if not isinstance(prefix, str) or not _IDENTIFIER.fullmatch(prefix):
+        raise SuspensionError(
+            "prefix must be a C identifier of 1-31 letters, digits and underscores, not "
+            f"starting with a digit; got {prefix!r}")
+    return prefix
+
+
+def _design_lines(controller: Controller, car: QuarterCar) -> list[str]:
+    desc = controller.describe()
+    lines = [f"Controller: {desc['controller']}"]
+    if "weights" in desc:
+        lines.append("LQR weights q1..q4 (SWSc, DTLc, acceleration, force) = "
+                     + ", ".join(repr(float(v)) for v in desc["weights"]))
+    design = getattr(controller, "design", None)
+    if isinstance(design, FSLQRDesign):
+        lines.append(f"Weights optimised (eq. 15-18): f(X) = {design.objective:.6g}, "
+                     f"K3 + K4 = {design.constraint_residual:.3g} N s/m, seed {design.seed}")
+    if "gain" in desc:
+        lines.append("LQR gain K1..K4 = " + ", ".join(repr(float(k)) for k in desc["gain"]))
+    if "gains" in desc:
+        lines.append("PID gains Kp, Ki, Kd = " + ", ".join(repr(float(k)) for k in desc["gains"])
+                     + f"; integrator leak {desc['leak_hz']:g} Hz")
+    lines.append("Vehicle (nominal, SI): " + ", ".join(
+        f"{k} = {float(v)!r}" for k, v in car.to_dict().items()))
+    return lines
+
+
+class _Writer:
+    """Literals and names of one exported law, in the chosen precision."""
+
+    def __init__(self, prefix: str, precision: str):
+        self.p = prefix
+        self.P = prefix.upper()
+        self.single = precision == "float32"
+        self.real = f"{prefix}_real"
+        self.ctype = "float" if self.single else "double"
+
+    def lit(self, value: float) -> str:
+        """The shortest literal that rounds to exactly ``value`` in the chosen type."""
+        if self.single:
+            text = np.format_float_scientific(np.float32(value), unique=True, trim="0")
+        else:
+            text = repr(float(value))
+        if not any(c in text for c in ".eE"):
+            text += ".0"
+        return text + ("f" if self.single else "")
+
+    def macro(self, value: float) -> str:
+        """A literal safe to use as a macro body (negative values parenthesised)."""
+        text = self.lit(value)
+        return f"({text})" if text.startswith("-") else text
+
+    def array(self, values) -> str:
+        return "{" + ", ".join(self.lit(v) for v in values) + "}"
+
+
+def _comment(lines: list[str]) -> str:
+    body = "\n".join(f" * {line}".rstrip() for text in lines for line in text.split("\n"))
+    return f"/*\n{body}\n */\n"
+
+
+def c_sources(
+    controller: Controller,
+    *,
+    car: QuarterCar = PAPER_VEHICLE,
+    dt: float = 1e-3,
+    precision: Precision = "double",
+    prefix: str = "controller",
+    date: str | None = None,
+) -> dict[str, str]:
+    """C99 header and source of the law of ``controller``: ``{name: text}``.
+
+    The code has no dynamic memory, no globals that change and no includes: a state
+    struct, ``<prefix>_init``, ``<prefix>_output`` (``u[k]`` before the samples, for laws
+    without feed-through) and ``<prefix>_step(state, travel, acceleration)``. FSLQR is
+    written as eq. 22; every other sensor law as the discrete state-space form
+    ``u = Cc c + Dc m``, ``c <- Ac c + Bc m``. Coefficients are printed so that they round
+    to exactly the Python values (shortest round-trip literals).
+
+    Parameters
+    ----------
+    controller : Controller
+        A sensor law (FSLQR, PID, passive) designed on ``car``.
+    car : QuarterCar
+        The nominal car; the law must stabilise it.
+    dt : float
+        Sample time, s.
+    precision : {"double", "float32"}
+    prefix : str
+        Prefix of every name and of the file names (``controller.h``, ``controller.c``).
+    date : str, optional
+        ISO date written in the header comment; default today.
+
+    Raises
+    ------
+    SuspensionError
+        A full-state law, a bad prefix or precision; UnstableDesignError for a law that
+        does not stabilise the nominal car.
+
+    Examples
+    --------
+    >>> from suspensim import FSLQR, PAPER_VEHICLE
+    >>> src = c_sources(FSLQR.from_weights(PAPER_VEHICLE), date="2024-01-01")
+    >>> sorted(src)
+    ['controller.c', 'controller.h']
+    >>> "controller_step" in src["controller.h"]
+    True
+    """
+    from . import __version__
+
+    prefix = _check_prefix(prefix)
+    law, rho = exportable_law(controller, car=car, dt=dt, precision=precision)
+    dt = law.dt
+    date = datetime.date.today().isoformat() if date is None else str(date)
+    w = _Writer(prefix, precision)
+    P, p, real = w.P, w.p, w.real
+    is_fslqr = isinstance(controller, FSLQR)
+    feedthrough = bool(np.any(law.Dc != 0.0))
+    nc = law.n_states
+
+    about = [
+        f"{prefix}.h: active-suspension controller exported by suspensim {__version__} on {date}.",
+        "",
+        *_design_lines(controller, car),
+        f"Sample time {dt!r} s ({1.0 / dt:.6g} Hz); arithmetic in {w.ctype}.",
+        f"Closed-loop spectral radius with the nominal car: {rho:.12g} (< 1: stable).",
+        "",
+        _TIMING.replace("DT", f"{P}_DT"),
+        "",
+    ]
+    if feedthrough:
+        about.append("This law has feed-through (Dc != 0): u[k] needs the samples of step k.")
+    else:
+        about.append(f"No feed-through: u[k] is fixed before the samples of step k; apply\n"
+                     f"{p}_output(&state) at the tick, then sample, then call {p}_step.")
+    about += ["", "C99, no dynamic memory, no library calls. Regenerate rather than edit."]
+
+    if is_fslqr:
+        k1, _, k3, _ = (float(k) for k in controller.gain)
+        a_travel, a_acc, a_force = controller.coefficients
+        c = controller.car
+        constants = [
+            f"#define {P}_K1 {w.macro(k1)} /* LQR gain on the suspension travel, N/m */",
+            f"#define {P}_K3 {w.macro(k3)} /* LQR gain on the body velocity, N s/m (K4 = -K3) */",
+            f"#define {P}_MS {w.macro(c.ms)} /* nominal sprung mass, kg */",
+            f"#define {P}_KS {w.macro(c.ks)} /* nominal suspension stiffness, N/m */",
+            f"#define {P}_CS {w.macro(c.cs)} /* nominal suspension damping, N s/m */",
+            "/* eq. 22: u[k+1] = A_TRAVEL travel[k] + A_ACC acceleration[k] + A_FORCE u[k] */",
+            f"#define {P}_A_TRAVEL {w.macro(a_travel)} /* -(K1 - K3 ks/cs), N/m */",
+            f"#define {P}_A_ACC {w.macro(a_acc)} /* K3 ms/cs, N s^2/m */",
+            f"#define {P}_A_FORCE {w.macro(a_force)} /* -K3/cs */",
+        ]
+        struct = f"    {real} force; /* u[k], the force of the current step, N */"
+    else:
+        constants = [f"#define {P}_STATES {nc} /* order of the law's own state c */"]
+        if nc:
+            struct = f"    {real} c[{P}_STATES]; /* the law's state c[k] */"
+        else:
+            struct = f"    {real} force; /* the last force returned, N (a static law) */"
+
+    header = _comment(about) + f"""#ifndef {P}_H
+#define {P}_H
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+/* The floating-point type of every value. */
+typedef {w.ctype} {real};
+
+#define {P}_DT {w.macro(dt)} /* sample time, s */
+#define {P}_SAMPLE_RATE_HZ {w.macro(1.0 / dt)}
+#define {P}_FEEDTHROUGH {int(feedthrough)} /* 1 if u[k] depends on the samples of step k */
+{chr(10).join(constants)}
+
+typedef struct {{
+{struct}
+}} {p}_state;
+
+/* Start (or restart) the law: the state the simulator starts from. */
+void {p}_init({p}_state *state);
+
+/* u[k] before the samples of step k (the whole force when {P}_FEEDTHROUGH is 0), N. */
+{real} {p}_output(const {p}_state *state);
+
+/* Read travel[k] (m) and acceleration[k] (m/s^2), return u[k] (N), advance to k + 1. */
+{real} {p}_step({p}_state *state, {real} travel, {real} acceleration);
+
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {P}_H */
+"""
+
+    if is_fslqr:
+        body = f"""void {p}_init({p}_state *state)
+{{
+    state->force = {w.lit(0.0)};
+}}
+
+{real} {p}_output(const {p}_state *state)
+{{
+    return state->force;
+}}
+
+{real} {p}_step({p}_state *state, {real} travel, {real} acceleration)
+{{
+    const {real} force = state->force;
+    /* eq. 22, with the nominal ms, ks, cs folded into the three coefficients */
+    state->force = ({P}_A_TRAVEL * travel + {P}_A_ACC * acceleration) + {P}_A_FORCE * force;
+    return force;
+}}
+"""
+    elif nc:
+        rows = ",\n    ".join(w.array(r) for r in law.Ac)
+        brows = ",\n    ".join(w.array(r) for r in law.Bc)
+        body = f"""/* c[k+1] = Ac c[k] + Bc m[k];  u[k] = Cc c[k] + Dc m[k];  m = [travel, acceleration] */
+static const {real} {p}_Ac[{P}_STATES][{P}_STATES] = {{
+    {rows}
+}};
+static const {real} {p}_Bc[{P}_STATES][2] = {{
+    {brows}
+}};
+static const {real} {p}_Cc[{P}_STATES] = {w.array(law.Cc[0])};
+static const {real} {p}_Dc[2] = {w.array(law.Dc[0])};
+
+void {p}_init({p}_state *state)
+{{
+    int i;
+    for (i = 0; i < {P}_STATES; ++i) {{
+        state->c[i] = {w.lit(0.0)};
+    }}
+}}
+
+{real} {p}_output(const {p}_state *state)
+{{
+    {real} force = {w.lit(0.0)};
+    int i;
+    for (i = 0; i < {P}_STATES; ++i) {{
+        force += {p}_Cc[i] * state->c[i];
+    }}
+    return force;
+}}
+
+{real} {p}_step({p}_state *state, {real} travel, {real} acceleration)
+{{
+    const {real} force = {p}_output(state)
+        + ({p}_Dc[0] * travel + {p}_Dc[1] * acceleration);
+    {real} next[{P}_STATES];
+    int i, j;
+    for (i = 0; i < {P}_STATES; ++i) {{
+        {real} sum = {w.lit(0.0)};
+        for (j = 0; j < {P}_STATES; ++j) {{
+            sum += {p}_Ac[i][j] * state->c[j];
+        }}
+        next[i] = sum + ({p}_Bc[i][0] * travel + {p}_Bc[i][1] * acceleration);
+    }}
+    for (i = 0; i < {P}_STATES; ++i) {{
+        state->c[i] = next[i];
+    }}
+    return force;
+}}
+"""
+    else:
+        body = f"""/* u[k] = Dc m[k];  m = [travel, acceleration] (a static law, no state) */
+static const {real} {p}_Dc[2] = {w.array(law.Dc[0])};
+
+void {p}_init({p}_state *state)
+{{
+    state->force = {w.lit(0.0)};
+}}
+
+{real} {p}_output(const {p}_state *state)
+{{
+    (void)state;
+    return {w.lit(0.0)};
+}}
+
+{real} {p}_step({p}_state *state, {real} travel, {real} acceleration)
+{{
+    state->force = {p}_Dc[0] * travel + {p}_Dc[1] * acceleration;
+    return state->force;
+}}
+"""
+    source = (_comment([f"{prefix}.c: the law described in {prefix}.h (suspensim "
+                        f"{__version__}, {date})."])
+              + f'#include "{prefix}.h"\n\n' + body)
+    return {f"{prefix}.h": header, f"{prefix}.c": source}
+
+
+def write_c(controller: Controller, out_dir, **options) -> list[Path]:
+    """Write :func:`c_sources` into ``out_dir`` (created if missing); the paths written."""
+    files = c_sources(controller, **options)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, text in files.items():
+        path = out / name
+        path.write_text(text, encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def design_record(
+    controller: Controller,
+    *,
+    car: QuarterCar = PAPER_VEHICLE,
+    dt: float = 1e-3,
+    date: str | None = None,
+) -> dict:
+    """The design as a JSON-ready dict, for tools other than the C compiler.
+
+    Holds the discrete law (``Ac, Bc, Cc, Dc``, what it measures, ``dt``), the design
+    (weights, gains), the nominal car, the spectral radius, the timing contract, and for
+    FSLQR the three coefficients of eq. 22. Full-state laws are accepted here (their
+    measurements are the four plant states); unstable ones are not.
+
+    Examples
+    --------
+    >>> from suspensim import FSLQR, PAPER_VEHICLE
+    >>> rec = design_record(FSLQR.from_weights(PAPER_VEHICLE), date="2024-01-01")
+    >>> rec["law"]["measurements"]
+    ['suspension_travel', 'sprung_acceleration']
+    """
+    from . import __version__
+
+    law, rho = exportable_law(controller, car=car, dt=dt, measures=("sensors", "state"))
+    record = {
+        "format": JSON_FORMAT[0],
+        "format_version": JSON_FORMAT[1],
+        "suspensim_version": __version__,
+        "date": datetime.date.today().isoformat() if date is None else str(date),
+        "design": controller.describe(),
+        "vehicle": car.to_dict(),
+        "dt": law.dt,
+        "sample_rate_hz": 1.0 / law.dt,
+        "spectral_radius": rho,
+        "timing": " ".join(_TIMING.replace("DT", "dt").split()),
+        "law": {
+            "measures": law.measures,
+            "measurements": list(MEASUREMENT_NAMES[law.measures]),
+            "states": law.n_states,
+            "feedthrough": bool(np.any(law.Dc != 0.0)),
+            "Ac": law.Ac.tolist(),
+            "Bc": law.Bc.tolist(),
+            "Cc": law.Cc.tolist(),
+            "Dc": law.Dc.tolist(),
+        },
+    }
+    design = getattr(controller, "design", None)
+    if isinstance(design, FSLQRDesign):
+        record["design"].update(objective=design.objective,
+                                constraint_residual=design.constraint_residual,
+                                seed=design.seed)
+    if isinstance(controller, FSLQR):
+        a_travel, a_acc, a_force = controller.coefficients
+        record["eq22"] = {"a_travel": a_travel, "a_acc": a_acc, "a_force": a_force}
+    return record
+
+
+def write_json(controller: Controller, path, **options) -> Path:
+    """Write :func:`design_record` to ``path`` as JSON; the path."""
+    path = Path(path)
+    path.write_text(json.dumps(design_record(controller, **options), indent=2) + "\n",
+                    encoding="utf-8")
+    return path
