@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from ._checks import SuspensionError, check_positive, check_shape
+from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
+from .closedloop import OUTPUTS, discretise_plant
 from .controllers.base import Controller, DiscreteLaw
+from .roads import RandomRoad
+from .sensors import DEFAULT_NOISE, SensorNoise
+from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
-__all__ = ["RealTimeController", "MEASUREMENT_NAMES"]
+__all__ = ["RealTimeController", "MEASUREMENT_NAMES", "drive"]
 
 #: What ``step`` reads, in order, for each kind of law.
 MEASUREMENT_NAMES = {
@@ -146,3 +152,107 @@ class RealTimeController:
     def __repr__(self) -> str:
         return (f"RealTimeController({self.name!r}, dt={self.dt!r}, "
                 f"measures={self.measures!r}, states={self.law.n_states})")
+
+
+def drive(
+    step: Callable[[np.ndarray], float],
+    road,
+    *,
+    output: Callable[[], float] | None = None,
+    measures: str = "sensors",
+    car: QuarterCar = PAPER_VEHICLE,
+    duration: float = 1.0,
+    dt: float = 1e-3,
+    seed: int = 0,
+    vehicle: int = 0,
+    noise: SensorNoise = DEFAULT_NOISE,
+    ranges: ParameterRanges | None = PAPER_RANGES,
+) -> dict[str, np.ndarray]:
+    """Software in the loop: an outside law drives one simulated car, sample by sample.
+
+    The car, its road and its sensor noise are those that :func:`~suspensim.simulate`
+    gives car ``vehicle`` of ``seed``, so the signals equal the simulator's when the law
+    is the same. At each sample the plant is stepped in the order of a real ECU: the
+    force ``u[k] = output()`` is applied, the sensors are sampled with it acting, then
+    ``step(m[k])`` runs (and must return that same ``u[k]``). A full-state law
+    (``measures="state"``) is given the plant state and returns ``u[k]`` directly.
+
+    Parameters
+    ----------
+    step : callable
+        ``step(m) -> force``; ``m`` is ``[travel, acceleration]`` or the four states,
+        e.g. :meth:`RealTimeController.step` or exported C code called through ctypes.
+    road : Bump, RandomRoad or MeasuredProfile
+    output : callable, optional
+        ``output() -> force`` before the samples; required for a sensor law. A law with
+        feed-through (whose force needs the current samples) cannot be driven this way.
+    measures : {"sensors", "state"}
+    car, duration, dt, seed, vehicle, noise, ranges
+        As in :func:`~suspensim.simulate` (no warm-up; ``vehicle`` is the car's index).
+
+    Returns
+    -------
+    dict of str to ndarray, shape (T,)
+        Every output of :data:`~suspensim.closedloop.OUTPUTS`.
+
+    Raises
+    ------
+    SuspensionError
+        Bad settings, a sensor law without ``output``, or a ``step`` whose force differs
+        from ``output()``'s (feed-through).
+    """
+    from .simulation import _NOISE, _ROAD, sample_batch, vehicle_streams
+
+    check_choice("measures", measures, ("sensors", "state"))
+    if measures == "sensors" and output is None:
+        raise SuspensionError("a sensor law needs output=: the force of step k before its "
+                              "samples arrive (laws without feed-through)")
+    dt = check_positive("dt", dt)
+    steps = int(round(check_positive("duration", duration) / dt))
+    if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(duration, 1.0):
+        raise SuspensionError(
+            f"duration must be a whole number of time steps dt = {dt!r}; got {duration!r}")
+    seed, vehicle = check_int("seed", seed), check_int("vehicle", vehicle)
+    batch = sample_batch(car, ranges, seed, [vehicle])
+    m = batch.matrices()
+    Phi, Gu, Gw = (a[0] for a in discretise_plant(batch, dt))
+    Cs, Ds, acc_row, acc_u = m.Cs[0], m.Ds[0, :, 0], m.Cr[0, 2], m.Dr[0, 2, 0]
+    dtlc = car.kt / ((batch.ms[0] + batch.mu[0]) * car.g)
+    _, road_rng, noise_rng = vehicle_streams(seed, vehicle)
+    if isinstance(road, RandomRoad):
+        # zr[k+1] = phi zr[k] + sigma e[k+1], started stationary: the simulator's streams
+        phi, sigma = road.ar1(dt)
+        e = road_rng.standard_normal(steps + 1)
+        zr = np.empty(steps + 1)
+        zr[0] = road.height_std * e[0]
+        for k in range(steps):
+            zr[k + 1] = phi * zr[k] + sigma * e[k + 1]
+        w = (zr[1:] - zr[:-1]) / dt
+    else:
+        w = road.velocity_input(dt, steps)
+        zr = road.height(np.array([0.0]))[0] + dt * np.concatenate([[0.0], np.cumsum(w)])
+    std = np.array(noise.std)
+    v = noise_rng.standard_normal((steps, 2)) * std if any(noise.std) else np.zeros((steps, 2))
+
+    out = {name: np.empty(steps) for name in OUTPUTS}
+    x = np.zeros(4)
+    for k in range(steps):
+        if measures == "state":
+            u = float(step(x.copy()))
+            ys = Cs @ x + Ds * u + v[k]
+        else:
+            u = float(output())
+            ys = Cs @ x + Ds * u + v[k]  # eq. 7: the samples see the force u[k]
+            u_step = float(step(ys))
+            if not abs(u_step - u) <= 1e-12 * max(abs(u), 1.0):
+                raise SuspensionError(
+                    f"step returned {u_step!r} N at sample {k} where output() gave {u!r} N: "
+                    "a law with feed-through cannot be driven by drive()")
+        out["swsc"][k] = x[0] / car.z_max
+        out["dtlc"][k] = dtlc * x[1]
+        out["acc"][k] = acc_row @ x + acc_u * u
+        out["force"][k] = u
+        out["travel_measured"][k], out["acc_measured"][k] = ys
+        out["road_height"][k] = zr[k]
+        x = Phi @ x + Gu[:, 0] * u + Gw[:, 0] * w[k]
+    return out
