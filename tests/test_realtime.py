@@ -1,0 +1,157 @@
+"""The real-time law (reset/step/output) and software in the loop agree with the simulator."""
+
+import numpy as np
+import pytest
+
+from suspensim import (
+    FSLQR,
+    NO_NOISE,
+    OUTPUTS,
+    PAPER_VEHICLE,
+    PID,
+    Bump,
+    FullStateLQR,
+    Passive,
+    RandomRoad,
+    SuspensionError,
+    simulate,
+)
+from suspensim.realtime import RealTimeController, drive
+
+CAR = PAPER_VEHICLE
+SENSOR_LAWS = {
+    "fslqr": FSLQR.from_weights(CAR),
+    "pid": PID(),
+    "pid_feedthrough": PID(kp=150.0, ki=60_000.0, kd=40.0),
+    "passive": Passive(),
+}
+ROADS = {"random": RandomRoad("C", 35.0), "bump": Bump()}
+
+
+def _rel(a, b):
+    scale = np.max(np.abs(b))
+    return float(np.max(np.abs(a - b)) / scale) if scale > 0 else float(np.max(np.abs(a)))
+
+
+@pytest.fixture(scope="module", params=sorted(SENSOR_LAWS))
+def recorded(request):
+    ctrl = SENSOR_LAWS[request.param]
+    res = simulate(ctrl, ROADS["random"], duration=1.0, samples=2, seed=7)
+    return ctrl, res
+
+
+def test_replaying_the_recorded_sensor_trace_gives_the_simulated_force(recorded):
+    ctrl, res = recorded
+    rt = RealTimeController(ctrl, dt=1e-3)
+    for car in range(2):
+        rt.reset()
+        trace = np.column_stack([res.signals["travel_measured"][car],
+                                 res.signals["acc_measured"][car]])
+        force = rt.run(trace)
+        assert _rel(force, res.signals["force"][car]) <= 1e-12
+
+
+def test_fslqr_step_is_eq22_written_from_the_gain():
+    ctrl = SENSOR_LAWS["fslqr"]
+    k1, _, k3, _ = ctrl.gain
+    rng = np.random.default_rng(1)
+    rt = RealTimeController(ctrl)
+    u = 0.0
+    for travel, acc in rng.normal(size=(200, 2)) * (0.01, 1.0):
+        assert rt.step([travel, acc]) == pytest.approx(u, rel=1e-13, abs=1e-9)
+        # eq. 22, by hand: u[k+1] = -((K1 - K3 ks/cs) x1 + K3 (u/cs - ms acc/cs))
+        u = -((k1 - k3 * CAR.ks / CAR.cs) * travel + k3 * (u / CAR.cs - CAR.ms * acc / CAR.cs))
+
+
+@pytest.mark.parametrize("road", sorted(ROADS))
+@pytest.mark.parametrize("name", ["fslqr", "pid", "passive", "lqr"])
+def test_real_time_law_driving_the_car_reproduces_the_simulator(name, road):
+    ctrl = FullStateLQR.from_weights(CAR) if name == "lqr" else SENSOR_LAWS[name]
+    res = simulate(ctrl, ROADS[road], duration=1.0, samples=2, seed=11)
+    rt = RealTimeController(ctrl)
+    out = drive(rt.step, ROADS[road], output=rt.output if rt.measures == "sensors" else None,
+                measures=rt.measures, duration=1.0, seed=11, vehicle=1)
+    for key in OUTPUTS:
+        assert _rel(out[key], res.signals[key][1]) <= 1e-12, key
+    rms = np.sqrt(np.mean(out["acc"] ** 2))
+    assert rms == pytest.approx(res.rms["acc"][1], rel=1e-12)
+
+
+def test_feedthrough_law_solves_the_algebraic_loop_like_the_simulator():
+    # u = Cc c + Dc [travel, acc0 + u/ms] solved by hand for u; step() must return it
+    ctrl = SENSOR_LAWS["pid_feedthrough"]
+    res = simulate(ctrl, ROADS["bump"], duration=0.5, samples=1, noise=NO_NOISE, ranges=None)
+    rt = RealTimeController(ctrl)
+    assert rt.feedthrough
+    law = rt.law
+    d_acc = law.Dc[0, 1]
+    acc_without_u = res.signals["acc_measured"][0] - res.signals["force"][0] / CAR.ms
+    for k in range(500):
+        c = rt.state
+        u = float((law.Cc @ c)[0] + law.Dc[0, 0] * res.signals["travel_measured"][0][k]
+                  + d_acc * acc_without_u[k]) / (1.0 - d_acc / CAR.ms)
+        got = rt.step([res.signals["travel_measured"][0][k], acc_without_u[k] + u / CAR.ms])
+        assert got == pytest.approx(u, rel=1e-12, abs=1e-9)
+        assert got == pytest.approx(res.signals["force"][0][k], rel=1e-9, abs=1e-6)
+
+
+def test_reset_restarts_and_output_is_the_force_before_the_samples():
+    rt = RealTimeController(SENSOR_LAWS["fslqr"])
+    first = [rt.step([0.01 * i, -0.3 * i]) for i in range(5)]
+    before = rt.output()
+    assert rt.step([0.2, 1.0]) == before
+    rt.reset()
+    assert rt.output() == 0.0
+    assert np.all(rt.state == 0.0)
+    assert [rt.step([0.01 * i, -0.3 * i]) for i in range(5)] == first
+
+
+def test_output_refuses_a_law_with_feedthrough():
+    rt = RealTimeController(SENSOR_LAWS["pid_feedthrough"])
+    with pytest.raises(SuspensionError, match="feed-through"):
+        rt.output()
+
+
+def test_full_state_lqr_reads_the_four_states():
+    ctrl = FullStateLQR.from_weights(CAR)
+    rt = RealTimeController(ctrl)
+    x = np.array([0.01, -0.002, 0.3, -0.5])
+    assert rt.measurement_names[1] == "tyre_deflection"
+    assert rt.step(x) == pytest.approx(-ctrl.gain @ x, rel=1e-14)
+
+
+@pytest.mark.parametrize("bad, match", [
+    ([0.1], r"Incompatible dimensions of measurements; expected \(2,\), found \(1,\)"),
+    ([0.1, float("nan")], "measurements must be finite"),
+    (["a", "b"], "measurements must be 2 numbers"),
+])
+def test_bad_measurements_are_refused(bad, match):
+    rt = RealTimeController(SENSOR_LAWS["fslqr"])
+    with pytest.raises(SuspensionError, match=match):
+        rt.step(bad)
+
+
+def test_bad_construction_is_refused():
+    with pytest.raises(SuspensionError, match="controller must be a Controller or a DiscreteLaw"):
+        RealTimeController("fslqr")
+    with pytest.raises(SuspensionError, match="dt must be > 0; got -1"):
+        RealTimeController(Passive(), dt=-1)
+    law = Passive().law(1e-3)
+    with pytest.raises(SuspensionError, match="dt must equal the law's sample time 0.001"):
+        RealTimeController(law, dt=2e-3)
+    with pytest.raises(SuspensionError, match=r"Incompatible dimensions of trace; expected \(T, 2\)"):
+        RealTimeController(law).run(np.zeros((3, 4)))
+
+
+def test_drive_refuses_what_it_cannot_run():
+    rt = RealTimeController(SENSOR_LAWS["pid_feedthrough"])
+    with pytest.raises(SuspensionError, match="a sensor law needs output="):
+        drive(rt.step, Bump(), duration=0.1)
+    fs = RealTimeController(SENSOR_LAWS["fslqr"])
+    with pytest.raises(SuspensionError, match="a law with feed-through cannot be driven"):
+        # output() of one law, step() of another: their forces disagree
+        drive(lambda m: fs.step(m) + 1.0, Bump(), output=fs.output, duration=0.1)
+    with pytest.raises(SuspensionError, match="duration must be a whole number of time steps"):
+        drive(fs.step, Bump(), output=fs.output, duration=0.0105)
+    with pytest.raises(SuspensionError, match="measures must be one of sensors, state; got 'x'"):
+        drive(fs.step, Bump(), output=fs.output, measures="x")
