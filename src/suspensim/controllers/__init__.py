@@ -10,10 +10,14 @@ from .fslqr import (
     fslqr_design,
     fslqr_objective,
 )
+from .h2 import H2Design, H2FSLQR, StaticOutputFeedback, h2_cost, h2_design
+from .lqg import LQG, kalman_filter
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, LQRDesign, lqr_design, lqr_weights
 from .passive import Passive
 from .pid import PAPER_PID_GAINS, PID
 from .registry import CONTROLLER_NAMES, make_controller
+from .robust import RobustFSLQR, robust_design, worst_case_margin
+from .skyhook import Skyhook, skyhook_design
 
 __all__ = [
     "Controller",
@@ -35,4 +39,16 @@ __all__ = [
     "DEFAULT_UPPER",
     "CONTROLLER_NAMES",
     "make_controller",
+    "H2Design",
+    "H2FSLQR",
+    "StaticOutputFeedback",
+    "h2_cost",
+    "h2_design",
+    "RobustFSLQR",
+    "robust_design",
+    "worst_case_margin",
+    "Skyhook",
+    "skyhook_design",
+    "LQG",
+    "kalman_filter",
 ]

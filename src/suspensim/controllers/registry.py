@@ -6,14 +6,20 @@ from .._checks import SuspensionError, check_choice, check_vector
 from ..vehicle import QuarterCar
 from .base import Controller
 from .fslqr import FSLQR, PAPER_FSLQR_WEIGHTS
+from .h2 import cached_h2
+from .lqg import LQG
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR
 from .passive import Passive
 from .pid import PAPER_PID_GAINS, PID
+from .robust import RobustFSLQR
+from .skyhook import Skyhook
 
 __all__ = ["CONTROLLER_NAMES", "make_controller"]
 
 #: The controller families reachable by name (CLI, studies, web app).
-CONTROLLER_NAMES = ("passive", "lqr", "fslqr", "pid")
+CONTROLLER_NAMES = ("passive", "lqr", "fslqr", "pid", "h2", "robust", "skyhook", "lqg")
+#: Those whose ``weights`` are LQR weights: of the gain (lqr, fslqr, lqg) or of the cost.
+_WEIGHTED = ("lqr", "fslqr", "h2", "robust", "skyhook", "lqg")
 
 
 def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> Controller:
@@ -21,15 +27,18 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
 
     Parameters
     ----------
-    name : {"passive", "lqr", "fslqr", "pid"}
+    name : {"passive", "lqr", "fslqr", "pid", "h2", "robust", "skyhook", "lqg"}
     weights : sequence of 4 floats, optional
-        LQR weights (q1..q4) for "lqr" and "fslqr"; default Table 2's for each.
+        LQR weights (q1..q4): of the gain for "lqr", "fslqr", "lqg"; of the H2 cost that
+        "h2", "robust" (worst case over the corners of Table 1) and "skyhook" are tuned
+        to, on the class-C road at 35 km/h. Default Table 2's LQR weights (FSLQR's for
+        "fslqr").
     gains : sequence of 3 floats, optional
         (Kp, Ki, Kd) for "pid"; default Table 2's.
     """
     check_choice("controller", name, CONTROLLER_NAMES)
-    if weights is not None and name not in ("lqr", "fslqr"):
-        raise SuspensionError(f"weights apply to lqr and fslqr, not to {name!r}")
+    if weights is not None and name not in _WEIGHTED:
+        raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}")
     if gains is not None and name != "pid":
         raise SuspensionError(f"gains apply to pid, not to {name!r}")
     if name == "passive":
@@ -38,5 +47,14 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
         return FullStateLQR.from_weights(car, PAPER_LQR_WEIGHTS if weights is None else weights)
     if name == "fslqr":
         return FSLQR.from_weights(car, PAPER_FSLQR_WEIGHTS if weights is None else weights)
+    if name in ("h2", "robust", "skyhook", "lqg"):
+        q = tuple(check_vector("weights", PAPER_LQR_WEIGHTS if weights is None else weights, 4))
+        if name == "h2":
+            return cached_h2(car, q)
+        if name == "robust":
+            return RobustFSLQR.designed(car, weights=q)
+        if name == "skyhook":
+            return Skyhook.tuned(car, weights=q)
+        return LQG.from_weights(car, q)
     kp, ki, kd = check_vector("gains", PAPER_PID_GAINS if gains is None else gains, 3)
     return PID(kp=kp, ki=ki, kd=kd)

@@ -1,0 +1,183 @@
+"""Robust H2 design over the mass uncertainty, and the worst-case stability margin."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .._checks import check_choice, check_int, check_positive
+from ..roads import RandomRoad
+from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
+from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
+from .base import Controller
+from .fslqr import FSLQR
+from .h2 import DEFAULT_ROAD, H2Design, fslqr_family, optimise_family, output_family
+from .lqr import PAPER_LQR_WEIGHTS
+
+__all__ = ["vehicle_set", "robust_design", "RobustFSLQR", "StabilityMargin",
+           "worst_case_margin"]
+
+
+def vehicle_set(
+    car: QuarterCar = PAPER_VEHICLE,
+    ranges: ParameterRanges = PAPER_RANGES,
+    *,
+    kind: Literal["corners", "sampled"] = "corners",
+    samples: int = 16,
+    seed: int = 0,
+) -> VehicleBatch:
+    """The design set: the nominal car and the corners of ``ranges``, or seeded samples.
+
+    Sampled sets use the simulator's own streams (:func:`~suspensim.simulation.sample_batch`),
+    so the design cars are the first cars of a Monte Carlo with the same seed.
+    """
+    check_choice("kind", kind, ("corners", "sampled"))
+    if kind == "corners":
+        cars = [car] + ranges.corners(car)
+        return VehicleBatch(car, np.array([c.ms for c in cars]), np.array([c.mu for c in cars]))
+    from ..simulation import sample_batch
+
+    samples = check_int("samples", samples, minimum=1)
+    return sample_batch(car, ranges, check_int("seed", seed), range(samples))
+
+
+def robust_design(
+    car: QuarterCar = PAPER_VEHICLE,
+    ranges: ParameterRanges = PAPER_RANGES,
+    *,
+    vehicles: Literal["corners", "sampled"] = "corners",
+    samples: int = 16,
+    seed: int = 0,
+    aggregate: Literal["mean", "max"] = "max",
+    structure: Literal["fslqr", "output"] = "fslqr",
+    outputs: Sequence[str] = ("suspension_travel", "travel_rate"),
+    weights=PAPER_LQR_WEIGHTS,
+    road: RandomRoad = DEFAULT_ROAD,
+    noise: SensorNoise = DEFAULT_NOISE,
+    dt: float = 1e-3,
+    min_damping: float | None = None,
+    initial=None,
+    max_iter: int = 200,
+) -> H2Design:
+    """Gains that minimise the average or worst-case H2 cost over a set of cars.
+
+    Every car of the set is stabilised by every iterate (and, with ``min_damping``,
+    has all poles of car and controller damped at least that much); the result's
+    ``spectral_radius`` and ``damping`` are the worst over the set. The worst case is
+    minimised through a log-sum-exp smoothing of the maximum (within 0.1 % x log n of
+    it); ``cost`` is the exact maximum.
+
+    Examples
+    --------
+    >>> d = robust_design(vehicles="corners")
+    >>> len(d.costs), d.spectral_radius < 1
+    (5, True)
+    """
+    check_choice("structure", structure, ("fslqr", "output"))
+    batch = vehicle_set(car, ranges, kind=vehicles, samples=samples, seed=seed)
+    family = fslqr_family(car) if structure == "fslqr" else output_family(outputs)
+    return optimise_family(family, batch, weights=weights, road=road, noise=noise, dt=dt,
+                           aggregate=aggregate, min_damping=min_damping, initial=initial,
+                           max_iter=max_iter)
+
+
+@dataclass(frozen=True, eq=False)
+class RobustFSLQR(FSLQR):
+    """The eq. 22 sensor-only law with K1, K3 from :func:`robust_design`."""
+
+    name = "robust"
+
+    @classmethod
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, **options) -> RobustFSLQR:
+        d = robust_design(car, structure="fslqr", **options)
+        return cls(d.gain, car, d)
+
+    def describe(self) -> dict:
+        out = {"controller": self.name, "gain": self.gain.tolist()}
+        if self.design is not None:
+            out["weights"] = list(self.design.weights)
+            out["cost"] = self.design.cost
+        return out
+
+
+@dataclass(frozen=True)
+class StabilityMargin:
+    """The worst stability margin of one controller over a grid of the mass ranges.
+
+    Attributes
+    ----------
+    controller : str
+    spectral_radius : float
+        Largest over the grid, discrete loop of car and controller (< 1 is stable).
+    decay_rate : float
+        Smallest -Re(s) of the equivalent continuous poles ln(z)/dt, 1/s.
+    damping : float
+        Smallest damping ratio -Re(s)/|s| over the grid.
+    worst_ms, worst_mu : float
+        The car of the largest spectral radius.
+    cars : int
+        How many cars were checked.
+    """
+
+    controller: str
+    spectral_radius: float
+    decay_rate: float
+    damping: float
+    worst_ms: float
+    worst_mu: float
+    cars: int
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0
+
+    def to_dict(self) -> dict:
+        return {"controller": self.controller, "spectral_radius": self.spectral_radius,
+                "decay_rate": self.decay_rate, "damping": self.damping,
+                "worst_ms": self.worst_ms, "worst_mu": self.worst_mu, "cars": self.cars,
+                "stable": self.stable}
+
+
+def worst_case_margin(
+    controller: Controller,
+    car: QuarterCar = PAPER_VEHICLE,
+    ranges: ParameterRanges = PAPER_RANGES,
+    *,
+    grid: int = 5,
+    dt: float = 1e-3,
+) -> StabilityMargin:
+    """Check the closed loop on a ``grid`` x ``grid`` lattice of the ranges (corners included).
+
+    Raises
+    ------
+    SuspensionError
+        If grid < 2.
+    """
+    # here, not at the top: closedloop imports controllers.base, so a top-level
+    # import would be circular
+    from ..closedloop import closed_loop
+
+    grid = check_int("grid", grid, minimum=2)
+    dt = check_positive("dt", dt)
+    ms_r = ranges.ms or (car.ms, car.ms)
+    mu_r = ranges.mu or (car.mu, car.mu)
+    ms, mu = np.meshgrid(np.linspace(*ms_r, grid), np.linspace(*mu_r, grid))
+    batch = VehicleBatch(car, ms.ravel(), mu.ravel())
+    loop = closed_loop(batch, controller.law(dt), RandomRoad(), NO_NOISE, dt)
+    keep = [i for i in range(loop.n_states) if i != 4]
+    z = np.linalg.eigvals(loop.F[:, keep][:, :, keep])
+    rho = np.max(np.abs(z), axis=1)
+    # a pole at z = 0 (a deadbeat state) is infinitely fast and fully damped: leave it out
+    fast = np.abs(z) < 1e-300
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(fast, -np.inf, np.log(np.where(fast, 1.0, z).astype(complex)) / dt)
+        zeta = np.where(fast | (np.abs(s) == 0), 1.0, -s.real / np.abs(s))
+    worst = int(np.argmax(rho))
+    return StabilityMargin(controller.name, float(rho[worst]), float(np.min(-s.real)),
+                           float(np.min(zeta)), float(batch.ms[worst]),
+                           float(batch.mu[worst]), len(batch))
+
+
