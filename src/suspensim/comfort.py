@@ -1,0 +1,186 @@
+"""Ride comfort after ISO 2631-1: Wk-weighted acceleration, VDV and the comfort category."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from ._checks import SuspensionError, check_int, check_positive
+from .closedloop import OUTPUTS, closed_loop, require_stable
+from .controllers.base import Controller
+from .roads import RandomRoad
+from .sensors import DEFAULT_NOISE, SensorNoise
+from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
+
+__all__ = ["WK_PARAMETERS", "COMFORT_CATEGORIES", "wk_weighting", "wk_filter",
+           "comfort_category", "Comfort", "comfort", "comfort_of_signal", "exact_weighted_rms"]
+
+#: ISO 2631-1 / ISO 8041 parameters of Wk (vertical, seated): band limits f1, f2 (Q = 1/sqrt 2),
+#: a-v transition f3, f4, Q4, upward step f5, Q5, f6, Q6; Hz.
+WK_PARAMETERS = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63,
+                 "f5": 2.37, "Q5": 0.91, "f6": 3.35, "Q6": 0.91}
+
+#: ISO 2631-1 Annex C, public transport: (low, high, label), m/s^2; the ranges overlap.
+COMFORT_CATEGORIES = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
+
+
+def _wk_polynomials():
+    """Numerator and denominator of Wk(s) as the product of its four sections."""
+    p = WK_PARAMETERS
+    w1, w2, w3, w4, w5, w6 = (2 * math.pi * p[k] for k in ("f1", "f2", "f3", "f4", "f5", "f6"))
+    q = 1 / math.sqrt(2)
+    sections = [
+        ([1.0, 0.0, 0.0], [1.0, w1 / q, w1**2]),  # high-pass band limit
+        ([w2**2], [1.0, w2 / q, w2**2]),  # low-pass band limit
+        ([w4**2 / w3, w4**2], [1.0, w4 / p["Q4"], w4**2]),  # a-v transition
+        # upward step, scaled to unity at high frequency: (w5/w6)^2 (1 + s/(Q5 w5) + s^2/w5^2)
+        # / (1 + s/(Q6 w6) + s^2/w6^2)
+        ([1.0, w5 / p["Q5"], w5**2], [1.0, w6 / p["Q6"], w6**2]),
+    ]
+    num, den = np.array([1.0]), np.array([1.0])
+    for b, a in sections:
+        num, den = np.polymul(num, b), np.polymul(den, a)
+    return num, den
+
+
+def wk_weighting(frequency_hz) -> np.ndarray:
+    """The complex Wk weighting at ``frequency_hz`` (its modulus is ISO 2631-1 Table 3)."""
+    f = np.asarray(frequency_hz, dtype=float)
+    num, den = _wk_polynomials()
+    s = 2j * np.pi * f
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def wk_filter(acc, dt: float) -> np.ndarray:
+    """Wk-weighted acceleration along the last axis (bilinear transform, prewarped at 5 Hz).
+
+    Raises
+    ------
+    SuspensionError
+        If dt does not resolve the 100 Hz band limit (dt > 2.5 ms).
+    """
+    dt = check_positive("dt", dt)
+    if dt > 2.5e-3:
+        raise SuspensionError(f"dt must be <= 2.5 ms to resolve the Wk band (100 Hz); got {dt!r}")
+    num, den = _wk_polynomials()
+    z, p, k = scipy.signal.tf2zpk(num, den)
+    # prewarp at 5 Hz, the middle of the band Wk weights most
+    fs = 1.0 / dt
+    warp = 2 * math.pi * 5.0 / (2 * fs * math.tan(math.pi * 5.0 / fs))
+    zd, pd, kd = scipy.signal.bilinear_zpk(z * warp, p * warp, k * warp ** (len(p) - len(z)), fs)
+    sos = scipy.signal.zpk2sos(zd, pd, kd)
+    return scipy.signal.sosfilt(sos, np.asarray(acc, dtype=float), axis=-1)
+
+
+def comfort_category(aw) -> tuple[str, ...]:
+    """Every category of ISO 2631-1 Annex C whose range holds ``aw`` (m/s^2)."""
+    aw = float(aw)
+    if not aw >= 0:
+        raise SuspensionError(f"aw must be >= 0; got {aw!r}")
+    return tuple(label for lo, hi, label in COMFORT_CATEGORIES if lo <= aw < hi
+                 or (lo < aw <= hi and hi != math.inf))
+
+
+@dataclass(frozen=True, eq=False)
+class Comfort:
+    """ISO 2631-1 measures of the body acceleration, per car.
+
+    Attributes
+    ----------
+    aw : ndarray
+        Wk-weighted RMS acceleration, m/s^2.
+    vdv : ndarray
+        Vibration dose value (integral of aw^4)^(1/4), m/s^1.75.
+    crest_factor : ndarray
+        Peak |aw| / aw; above 9 ISO 2631-1 asks for the VDV as well.
+    categories : tuple of tuple of str
+        Annex C categories of each car's aw.
+    """
+
+    aw: np.ndarray
+    vdv: np.ndarray
+    crest_factor: np.ndarray
+    categories: tuple[tuple[str, ...], ...]
+
+    def to_dict(self) -> dict:
+        return {"aw": self.aw.tolist(), "vdv": self.vdv.tolist(),
+                "crest_factor": self.crest_factor.tolist(),
+                "categories": [list(c) for c in self.categories]}
+
+
+def comfort_of_signal(acc, dt: float) -> Comfort:
+    """ISO 2631-1 measures of acceleration series ``acc`` (shape (T,) or (n, T))."""
+    a = np.atleast_2d(np.asarray(acc, dtype=float))
+    if a.shape[-1] < 2 or not np.all(np.isfinite(a)):
+        raise SuspensionError("acc must be a finite series of at least 2 samples")
+    w = wk_filter(a, dt)
+    aw = np.sqrt(np.mean(w * w, axis=-1))
+    vdv = (np.sum(w**4, axis=-1) * dt) ** 0.25
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crest = np.where(aw > 0, np.max(np.abs(w), axis=-1) / aw, 0.0)
+    return Comfort(aw, vdv, crest, tuple(comfort_category(x) for x in aw))
+
+
+def comfort(result) -> Comfort:
+    """ISO 2631-1 measures of each car of a :class:`~suspensim.simulation.SimulationResult`.
+
+    Raises
+    ------
+    SuspensionError
+        If the result kept statistics only (simulate with ``record="series"``).
+    """
+    if result.signals is None:
+        raise SuspensionError("comfort needs the acceleration series; simulate with "
+                              "record='series'")
+    return comfort_of_signal(result.signals["acc"], result.settings["dt"])
+
+
+def exact_weighted_rms(
+    controller: Controller,
+    road: RandomRoad,
+    *,
+    car: QuarterCar = PAPER_VEHICLE,
+    noise: SensorNoise = DEFAULT_NOISE,
+    dt: float = 1e-3,
+    weighted: bool = True,
+    points: int = 20000,
+) -> float:
+    """Stationary Wk-weighted RMS body acceleration, from the frequency response, m/s^2.
+
+    ``aw^2 = 2 int_0^{fs/2} |Wk(f)|^2 sum_i |T_i(e^{j 2 pi f dt})|^2 dt df`` over the unit
+    white inputs of road and sensor noise of the discrete closed loop (their two-sided
+    PSD is dt). ``weighted=False`` gives the plain RMS (the check against the Lyapunov
+    equation).
+    """
+    if not isinstance(road, RandomRoad):
+        raise SuspensionError(f"the exact weighted RMS needs a RandomRoad; got "
+                              f"{type(road).__name__}")
+    dt = check_positive("dt", dt)
+    points = check_int("points", points, minimum=100)
+    loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt), road, noise, dt)
+    require_stable(loop, controller.name)
+    F, G = loop.F[0], loop.G[0]
+    row = OUTPUTS.index("acc")
+    H, J = loop.H[0][row:row + 1], loop.J[0][row:row + 1]
+    nyq = 0.5 / dt
+    # log-spaced for the resonances, linear for the flat noise floor up to Nyquist
+    f = np.unique(np.concatenate([np.logspace(-4, math.log10(nyq), points),
+                                  np.linspace(0.0, nyq, points)[1:]]))
+    z = np.exp(2j * np.pi * f * dt)
+    T = H @ np.linalg.solve(z[:, None, None] * np.eye(F.shape[0]) - F, G) + J
+    power = np.sum(np.abs(T) ** 2, axis=(1, 2))
+    if weighted:
+        power = power * np.abs(wk_weighting(f)) ** 2
+    # the band below 1e-4 Hz: constant |T|^2 (unweighted), zero weight (weighted)
+    low = 0.0 if weighted else power[0] * f[0]
+    return math.sqrt(2.0 * dt * (np.trapezoid(power, f) + low))
