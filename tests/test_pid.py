@@ -1,0 +1,128 @@
+"""PID on the sprung-mass acceleration: the discrete law and its algebraic loop through Ds."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from suspensim import NO_NOISE, PID, Bump, RandomRoad, SensorNoise, SuspensionError, simulate
+from suspensim.closedloop import closed_loop, vehicle_spectral_radius
+from suspensim.controllers import PAPER_PID_GAINS, make_controller
+from suspensim.vehicle import VehicleBatch
+
+from conftest import reference_simulation
+
+
+def _step(law, measurements):
+    """Run a DiscreteLaw on a given measurement sequence (no feedback), return u."""
+    c = np.zeros(law.n_states)
+    out = []
+    for m in measurements:
+        out.append((law.Cc @ c + law.Dc @ m).item())
+        c = law.Ac @ c + law.Bc @ m
+    return np.array(out)
+
+
+@pytest.mark.parametrize("leak_hz", [0.05, 0.0, 2.0])
+def test_integral_only_is_minus_ki_times_a_leaky_integral(leak_hz):
+    dt = 1e-3
+    ctrl = PID(kp=0.0, ki=80_000.0, kd=0.0, leak_hz=leak_hz)
+    law = ctrl.law(dt)
+    assert law.n_states == 1
+    rng = np.random.default_rng(0)
+    acc = rng.standard_normal(3000)
+    m = np.column_stack([rng.standard_normal(3000), acc])  # the travel must be ignored
+    u = _step(law, m)
+    leak = math.exp(-2 * math.pi * leak_hz * dt)
+    # I[k] = sum_{j<k} leak^(k-1-j) acc[j] dt, one step behind the sample it integrates
+    integral = np.concatenate([[0.0], lfilter([dt], [1.0, -leak], acc)[:-1]])
+    np.testing.assert_allclose(u, -80_000.0 * integral, rtol=1e-10, atol=1e-9)
+
+
+def test_pure_integrator_of_acceleration_is_skyhook_on_velocity():
+    """u = -Ki (zs'[k] - zs'[0]) when acc[j] = (zs'[j+1] - zs'[j]) / dt (Table 2)."""
+    dt = 1e-3
+    law = PID(*PAPER_PID_GAINS, leak_hz=0.0).law(dt)
+    v = np.sin(np.linspace(0, 6, 2001)) * 0.3
+    acc = np.diff(v) / dt
+    u = _step(law, np.column_stack([np.zeros_like(acc), acc]))
+    np.testing.assert_allclose(u, -80_000.0 * (v[:-1] - v[0]), rtol=1e-9, atol=1e-6)
+
+
+def test_proportional_and_filtered_derivative_by_hand():
+    dt = 1e-3
+    kp, ki, kd, fd = 30.0, 1000.0, 4.0, 40.0
+    law = PID(kp=kp, ki=ki, kd=kd, leak_hz=0.0, derivative_filter_hz=fd).law(dt)
+    assert law.n_states == 3
+    rng = np.random.default_rng(2)
+    acc = rng.standard_normal(500)
+    u = _step(law, np.column_stack([np.zeros(500), acc]))
+    alpha = math.exp(-2 * math.pi * fd * dt)
+    beta = (1 - alpha) / dt
+    e = -acc
+    integral, d, e_prev, expected = 0.0, 0.0, 0.0, []
+    for ek in e:
+        d = alpha * d + beta * (ek - e_prev)  # first-order filtered difference
+        expected.append(kp * ek + ki * integral + kd * d)
+        integral += dt * ek
+        e_prev = ek
+    np.testing.assert_allclose(u, expected, rtol=1e-10, atol=1e-9)
+
+
+@pytest.mark.parametrize("road", [Bump(), RandomRoad("C", 35.0)], ids=["bump", "random"])
+@pytest.mark.parametrize("noise", [NO_NOISE, SensorNoise()], ids=["ideal", "noisy"])
+def test_algebraic_loop_through_ds_is_solved(car, road, noise):
+    """Kp, Kd != 0 feed the accelerometer, which reads u itself (eq. 7): simulate vs a
+    hand-iterated loop that solves u = a + b e(u) at every step."""
+    ctrl = PID(kp=200.0, ki=80_000.0, kd=3.0)
+    dt, steps, seed = 1e-3, 1500, 5
+    res = simulate(ctrl, road, car=car, duration=steps * dt, dt=dt, samples=2, seed=seed,
+                   noise=noise)
+    loop = closed_loop(VehicleBatch(car, res.ms, res.mu), ctrl.law(dt), road, noise, dt)
+    assert np.all(vehicle_spectral_radius(loop) < 1)
+    for i in range(2):
+        ref = reference_simulation(ctrl, road, nominal=car, ms=res.ms[i], mu=res.mu[i],
+                                   noise=noise, dt=dt, steps=steps, seed=seed, index=i)
+        for name, want in ref.items():
+            got = res.signals[name][i]
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.max(np.abs(want)),
+                                       err_msg=name)
+        # the acceleration the law read contains the force it produced: u/ms is not small
+        assert np.max(np.abs(res.signals["force"][i])) / res.ms[i] > 0.01 * np.max(
+            np.abs(res.signals["acc"][i]))
+
+
+def test_singular_algebraic_loop_is_refused(car):
+    # Dc on the accelerometer is -kp: 1 - Dc Ds = 1 + kp / ms = 0
+    ctrl = PID(kp=-car.ms, ki=0.0, kd=0.0)
+    with pytest.raises(SuspensionError, match=r"algebraic loop singular \(1 - Dc Ds = 0\)"):
+        closed_loop(VehicleBatch.repeat(car, 1), ctrl.law(1e-3), Bump(), NO_NOISE, 1e-3)
+
+
+def test_registry_builds_table2_pid(car):
+    ctrl = make_controller("pid", car)
+    assert ctrl.gains == PAPER_PID_GAINS
+    assert ctrl.describe() == {"controller": "pid", "gains": [0.0, 80000.0, 0.0],
+                               "leak_hz": 0.05}
+    assert make_controller("pid", car, gains=(1, 2, 3)).gains == (1.0, 2.0, 3.0)
+
+
+@pytest.mark.parametrize("factory, message", [
+    (lambda: PID(kp=math.nan), "kp must be finite"),
+    (lambda: PID(ki="x"), "ki must be a number; got 'x'"),
+    (lambda: PID(kd=math.inf), "kd must be finite"),
+    (lambda: PID(leak_hz=-0.1), "leak_hz must be >= 0; got -0.1"),
+    (lambda: PID(derivative_filter_hz=0.0), "derivative_filter_hz must be > 0; got 0"),
+    (lambda: make_controller("pid", None, gains=(1.0, 2.0)), "gains must be 3 numbers; got 2"),
+    (lambda: make_controller("pid", None, gains=(1.0, math.nan, 2.0)),
+     r"gains\[1\] must be finite"),
+    (lambda: make_controller("pid", None, weights=(1, 1, 1, 1)),
+     "weights apply to lqr, fslqr.*, not to 'pid'"),
+    (lambda: make_controller("lqr", None, gains=(1, 1, 1)), "gains apply to pid, not to 'lqr'"),
+    (lambda: make_controller("nonexistent", None),
+     "controller must be one of passive, lqr, fslqr, pid.*; got 'nonexistent'"),
+])
+def test_bad_pid_input(factory, message):
+    with pytest.raises(SuspensionError, match=message):
+        factory()
