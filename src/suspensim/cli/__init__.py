@@ -13,7 +13,7 @@ from .._checks import SuspensionError
 __all__ = ["cli", "main"]
 
 #: Modules that add commands to the group, imported when the CLI starts.
-_COMMAND_MODULES = ("design", "run", "reproduce", "export", "study")
+_COMMAND_MODULES = ("design", "run", "reproduce", "export", "app", "study", "beyond")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})

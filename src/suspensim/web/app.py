@@ -1,0 +1,280 @@
+"""The FastAPI application: the HTTP API of the simulation system and its browser page."""
+
+from __future__ import annotations
+
+import re
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from importlib import resources
+
+from fastapi import FastAPI, Request
+from fastapi.responses import HTMLResponse, JSONResponse, Response
+
+from .. import __version__
+from .._checks import SuspensionError, check_int
+from ..closedloop import OUTPUTS
+from ..controllers import (
+    CONTROLLER_NAMES,
+    DEFAULT_LOWER,
+    DEFAULT_UPPER,
+    PAPER_FSLQR_WEIGHTS,
+    PAPER_LQR_WEIGHTS,
+    PAPER_PID_GAINS,
+)
+from ..roads import ROAD_CLASSES
+from . import engine
+from .jobs import JobManager, TooManyJobs
+from .models import (
+    AnalyzeRequest,
+    AnalyzeResponse,
+    CompareRequest,
+    CompareResponse,
+    ConfigResponse,
+    ControllerSpec,
+    ErrorResponse,
+    FSLQRDesignRequest,
+    FSLQRDesignResponse,
+    JobStatus,
+    LQRDesignRequest,
+    LQRDesignResponse,
+    NotFoundResponse,
+    SimulateRequest,
+    SimulationPayload,
+)
+
+__all__ = ["WebConfig", "create_app", "STATIC_FILES"]
+
+#: The page's files and their media types: the only files the app ever serves.
+STATIC_FILES = {
+    "index.html": "text/html; charset=utf-8",
+    "app.js": "text/javascript; charset=utf-8",
+    "plot.js": "text/javascript; charset=utf-8",
+    "style.css": "text/css; charset=utf-8",
+}
+
+_REFUSED = {422: {"model": ErrorResponse, "description": "Invalid or too large a request."}}
+_NOT_FOUND = {404: {"model": NotFoundResponse, "description": "No such job."}}
+
+
+@dataclass(frozen=True)
+class WebConfig:
+    """Limits of what one request may ask for.
+
+    Parameters
+    ----------
+    max_work : int
+        Car-steps one simulation request may cost: controllers x cars x (duration +
+        warmup) / dt. About 0.8 million car-steps run per second on one core.
+    max_steps : int
+        Time steps of one car (bounds the memory of a time series).
+    max_series_points : int
+        Points of each returned time series; longer series are decimated.
+    max_jobs : int
+        Background jobs kept (finished ones are dropped oldest first).
+    max_fslqr_starts : int
+        Random starting points one FSLQR optimisation may ask for.
+    """
+
+    max_work: int = 20_000_000
+    max_steps: int = 1_000_000
+    max_series_points: int = 20_000
+    max_jobs: int = 32
+    max_fslqr_starts: int = 64
+
+    def __post_init__(self):
+        for name in ("max_work", "max_steps", "max_series_points", "max_jobs",
+                     "max_fslqr_starts"):
+            check_int(name, getattr(self, name), minimum=1)
+
+
+def _field_limits(*models) -> dict[str, dict]:
+    """Bounds of every numeric field, read from the models' JSON schemas for the page."""
+    keys = ("type", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum")
+    limits: dict[str, dict] = {}
+    for model in models:
+        for name, prop in model.model_json_schema()["properties"].items():
+            for variant in [prop, *prop.get("anyOf", [])]:
+                variant = variant.get("items", variant)
+                if variant.get("type") in ("number", "integer"):
+                    limits[name] = {k: variant[k] for k in keys if k in variant}
+    return limits
+
+
+def _error(message: str, loc: tuple = ()) -> JSONResponse:
+    return JSONResponse(status_code=422,
+                        content={"detail": [{"loc": ["body", *loc], "msg": message,
+                                             "type": "suspension_error"}]})
+
+
+_FIELDS = set(CompareRequest.model_fields) | set(ControllerSpec.model_fields) | set(
+    FSLQRDesignRequest.model_fields) | {"controllers"}
+
+
+def _field_named_in(message: str) -> str | None:
+    """The request field a core message starts with ("speed_kmh must be > 0; ...")."""
+    match = re.match(r"[A-Za-z_]+", message)
+    return match.group(0) if match and match.group(0) in _FIELDS else None
+
+
+def create_app(config: WebConfig | None = None) -> FastAPI:
+    """The application: API under ``/api``, the page at ``/``, spec at ``/openapi.json``.
+
+    Parameters
+    ----------
+    config : WebConfig, optional
+        Limits of the requests (default :class:`WebConfig()`).
+
+    Examples
+    --------
+    >>> from fastapi.testclient import TestClient
+    >>> client = TestClient(create_app())
+    >>> client.post("/api/design/lqr", json={"weights": [2, 1, 5, 0]}).json()["controller"]
+    'lqr'
+    """
+    config = WebConfig() if config is None else config
+    if not isinstance(config, WebConfig):
+        raise SuspensionError(f"config must be a WebConfig; got {config!r}")
+    jobs = JobManager(max_jobs=config.max_jobs, max_series_points=config.max_series_points)
+    package = resources.files(__package__) / "static"
+    static = {name: (package / name).read_bytes() for name in STATIC_FILES}
+
+    @asynccontextmanager
+    async def lifespan(app):
+        yield
+        jobs.shutdown()
+
+    app = FastAPI(
+        title="suspensim",
+        version=__version__,
+        description="Design and evaluate active-suspension controllers (quarter car, LQR, "
+                    "FSLQR, PID, passive) on bump and ISO 8608 roads. Parameter names and "
+                    "JSON keys are those of the `suspensim` command line.",
+        lifespan=lifespan,
+    )
+    app.state.config = config
+    app.state.jobs = jobs
+
+    @app.exception_handler(ValueError)
+    async def refuse(request: Request, exc: ValueError):
+        # SuspensionError names the argument; other ValueErrors (e.g. LinAlgError) are
+        # numerical failures of a request that the model bounds let through
+        if isinstance(exc, engine.RequestError):
+            return _error(str(exc), exc.loc)
+        message = str(exc) if isinstance(exc, SuspensionError) else (
+            f"the request could not be computed: {exc}")
+        field = _field_named_in(message)
+        return _error(message, (field,) if field else ())
+
+    def check_work(req: CompareRequest | SimulateRequest) -> None:
+        steps = engine.steps_of(req)
+        if steps > config.max_steps:
+            raise engine.RequestError(
+                f"duration: {steps:,} time steps ((duration + warmup) / dt) is more than "
+                f"the limit of {config.max_steps:,}; shorten it or raise dt", ("duration",))
+        work = engine.work_of(req)
+        if work > config.max_work:
+            raise engine.RequestError(
+                f"samples: the request costs {work:,} car-steps (controllers x cars x "
+                f"steps), more than the limit of {config.max_work:,}; lower samples or "
+                "duration, or raise dt", ("samples",))
+
+    @app.get("/", include_in_schema=False)
+    def page() -> HTMLResponse:
+        return HTMLResponse(static["index.html"])
+
+    @app.get("/static/{name}", include_in_schema=False)
+    def static_file(name: str) -> Response:
+        if name not in static:
+            return JSONResponse(status_code=404, content={"detail": f"no file {name!r}"})
+        return Response(static[name], media_type=STATIC_FILES[name],
+                        headers={"Cache-Control": "no-cache"})
+
+    @app.get("/api/config", response_model=ConfigResponse, tags=["config"])
+    def get_config() -> dict:
+        """Controllers, road classes, the paper's defaults and the request limits."""
+        return {
+            "controllers": list(CONTROLLER_NAMES),
+            "road_classes": dict(ROAD_CLASSES),
+            "outputs": list(OUTPUTS),
+            "defaults": {
+                **CompareRequest.model_construct().model_dump(exclude={"controllers"}),
+                "weights": {"lqr": list(PAPER_LQR_WEIGHTS), "fslqr": list(PAPER_FSLQR_WEIGHTS)},
+                "gains": {"pid": list(PAPER_PID_GAINS)},
+                "lower": list(DEFAULT_LOWER), "upper": list(DEFAULT_UPPER),
+                "duration": {"bump": 3.0, "random": 10.0},
+            },
+            "limits": {"max_work": config.max_work, "max_steps": config.max_steps,
+                       "max_series_points": config.max_series_points,
+                       "max_fslqr_starts": config.max_fslqr_starts},
+            "fields": _field_limits(CompareRequest, ControllerSpec, FSLQRDesignRequest),
+        }
+
+    @app.post("/api/design/lqr", response_model=LQRDesignResponse, responses=_REFUSED,
+              tags=["design"])
+    def design_lqr(req: LQRDesignRequest) -> dict:
+        """Full-state LQR gain from the weights (eq. 10-14), as `suspensim design lqr`."""
+        return engine.design_lqr(req)
+
+    @app.post("/api/design/fslqr", response_model=FSLQRDesignResponse, responses=_REFUSED,
+              tags=["design"])
+    def design_fslqr(req: FSLQRDesignRequest) -> dict:
+        """Optimise the FSLQR weights (eq. 15-18), as `suspensim design fslqr`."""
+        if req.starts > config.max_fslqr_starts:
+            raise engine.RequestError(f"starts must be <= {config.max_fslqr_starts}; "
+                                      f"got {req.starts}", ("starts",))
+        return engine.design_fslqr(req)
+
+    @app.post("/api/analyze", response_model=AnalyzeResponse, responses=_REFUSED,
+              tags=["analysis"])
+    def analyze(req: AnalyzeRequest) -> dict:
+        """Exact stationary RMS on a random road, as `suspensim analyze`."""
+        return engine.analyze(req)
+
+    @app.post("/api/simulate", response_model=SimulationPayload, responses=_REFUSED,
+              tags=["simulation"])
+    def simulate(req: SimulateRequest) -> dict:
+        """One controller on a batch of cars, as `suspensim simulate`, with the first
+        car's time series."""
+        check_work(req)
+        return engine.simulate_one(req, max_series_points=config.max_series_points)
+
+    @app.post("/api/compare", response_model=CompareResponse, responses=_REFUSED,
+              tags=["simulation"])
+    def compare(req: CompareRequest) -> dict:
+        """Several controllers on the same cars, roads and noise, with Table 4's
+        improvement over passive."""
+        check_work(req)
+        return engine.compare_controllers(req, max_series_points=config.max_series_points)
+
+    @app.post("/api/jobs", response_model=JobStatus, status_code=202, tags=["jobs"],
+              responses={**_REFUSED, 429: {"model": ErrorResponse,
+                                           "description": "Too many unfinished jobs."}})
+    def submit_job(req: CompareRequest):
+        """Start a comparison in the background; poll it with GET /api/jobs/{id}."""
+        check_work(req)
+        try:
+            job = jobs.submit(req)
+        except TooManyJobs as exc:
+            return JSONResponse(status_code=429, content={"detail": [
+                {"loc": ["body"], "msg": str(exc), "type": "too_many_jobs"}]})
+        return job.snapshot()
+
+    @app.get("/api/jobs/{job_id}", response_model=JobStatus, responses=_NOT_FOUND,
+             tags=["jobs"])
+    def job_status(job_id: str):
+        """Progress in cars finished, and the result once done."""
+        job = jobs.get(job_id)
+        if job is None:
+            return JSONResponse(status_code=404, content={"detail": f"no job {job_id!r}"})
+        return job.snapshot()
+
+    @app.delete("/api/jobs/{job_id}", response_model=JobStatus, responses=_NOT_FOUND,
+                tags=["jobs"])
+    def cancel_job(job_id: str):
+        """Cancel a job; a running one stops after its current chunk of cars."""
+        job = jobs.cancel(job_id)
+        if job is None:
+            return JSONResponse(status_code=404, content={"detail": f"no job {job_id!r}"})
+        return job.snapshot()
+
+    return app

@@ -1,0 +1,249 @@
+"""Request and response models of the HTTP API, named as the command line's options."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..controllers import (
+    CONTROLLER_NAMES,
+    DEFAULT_LOWER,
+    DEFAULT_UPPER,
+    PAPER_LQR_WEIGHTS,
+)
+from ..roads import ROAD_CLASSES
+from ..sensors import DEFAULT_NOISE
+from ..vehicle import PAPER_RANGES, PAPER_VEHICLE
+
+__all__ = [
+    "ControllerName",
+    "RoadClass",
+    "VehicleFields",
+    "NoiseFields",
+    "ControllerSpec",
+    "Scenario",
+    "LQRDesignRequest",
+    "FSLQRDesignRequest",
+    "AnalyzeRequest",
+    "SimulateRequest",
+    "CompareRequest",
+    "LQRDesignResponse",
+    "FSLQRDesignResponse",
+    "AnalyzeResponse",
+    "SimulationPayload",
+    "CompareResponse",
+    "JobStatus",
+    "ErrorDetail",
+    "ErrorResponse",
+    "NotFoundResponse",
+    "ConfigResponse",
+]
+
+# Read when the web layer is imported, so controllers registered by other modules appear.
+ControllerName = Literal[tuple(CONTROLLER_NAMES)]  # type: ignore[valid-type]
+RoadClass = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
+
+# Bounds that keep a request inside what the model means physically; the core checks
+# the rest (e.g. low <= high of a range) and its message comes back as a 422.
+Weight = Annotated[float, Field(ge=0.0, le=1e12)]
+Gain = Annotated[float, Field(ge=-1e9, le=1e9)]
+RangeMass = Annotated[float, Field(gt=0.0, le=1e5)]
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class VehicleFields(_Request):
+    """The quarter car (paper Table 1 by default) and the ranges of its uncertain masses."""
+
+    ms: float = Field(PAPER_VEHICLE.ms, gt=0.0, le=1e5, description="Sprung mass, kg.")
+    mu: float = Field(PAPER_VEHICLE.mu, gt=0.0, le=1e4, description="Unsprung mass, kg.")
+    ks: float = Field(PAPER_VEHICLE.ks, gt=0.0, le=1e8,
+                      description="Suspension stiffness, N/m.")
+    cs: float = Field(PAPER_VEHICLE.cs, gt=0.0, le=1e6,
+                      description="Suspension damping, N s/m.")
+    kt: float = Field(PAPER_VEHICLE.kt, gt=0.0, le=1e8, description="Tyre stiffness, N/m.")
+    ct: float = Field(PAPER_VEHICLE.ct, ge=0.0, le=1e6, description="Tyre damping, N s/m.")
+    z_max: float = Field(PAPER_VEHICLE.z_max, gt=0.0, le=10.0,
+                         description="Suspension travel limit, m.")
+    ms_range: list[RangeMass] = Field(list(PAPER_RANGES.ms), min_length=2, max_length=2,
+                                  description="Range of the sampled sprung mass [low, high], kg.")
+    mu_range: list[RangeMass] = Field(list(PAPER_RANGES.mu), min_length=2, max_length=2,
+                                  description="Range of the sampled unsprung mass [low, high], kg.")
+
+
+class NoiseFields(_Request):
+    """Sensor noise, as ``--travel-noise``, ``--acc-noise`` and ``--no-noise``."""
+
+    travel_noise: float = Field(DEFAULT_NOISE.travel_std, ge=0.0, le=1.0,
+                                description="Travel sensor noise std, m.")
+    acc_noise: float = Field(DEFAULT_NOISE.acc_std, ge=0.0, le=100.0,
+                             description="Accelerometer noise std, m/s^2.")
+    no_noise: bool = Field(False, description="Ideal sensors.")
+
+
+class ControllerSpec(_Request):
+    """One controller, as ``--controller``, ``--weights`` and ``--gains``."""
+
+    controller: ControllerName = Field(description="Controller to run.")
+    weights: list[Weight] | None = Field(
+        None, min_length=4, max_length=4,
+        description="q1..q4 of LQR / FSLQR (default Table 2 for each).")
+    gains: list[Gain] | None = Field(
+        None, min_length=3, max_length=3,
+        description="Kp, Ki, Kd of PID, N s/m (default Table 2: 0, 80000, 0).")
+
+
+class Scenario(VehicleFields, NoiseFields):
+    """Road, time and Monte Carlo settings shared by ``simulate`` and the comparisons."""
+
+    road: Literal["bump", "random"] = Field("random", description="Road excitation.")
+    road_class: RoadClass = Field("C", description="ISO 8608 class of the random road.")
+    speed_kmh: float = Field(35.0, gt=0.0, le=300.0, description="Speed, km/h.")
+    bump_height: float = Field(0.05, ge=-1.0, le=1.0, description="Bump height A_b, m.")
+    bump_length: float = Field(6.0, gt=0.0, le=1000.0, description="Bump length L, m.")
+    duration: float | None = Field(
+        None, gt=0.0, le=3600.0,
+        description="Simulated time, s (default 3 for the bump, 10 for the random road).")
+    warmup: float = Field(0.0, ge=0.0, le=3600.0, description="Time simulated before recording, s.")
+    dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
+    samples: int = Field(1, ge=1, le=100_000, description="Number of sampled cars.")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="Monte Carlo seed.")
+    no_uncertainty: bool = Field(False, description="Every car at the nominal masses.")
+    allow_unstable: bool = Field(False, description="Simulate a non-stabilising design.")
+    series: bool = Field(True, description="Return the time series of the first car.")
+
+
+class LQRDesignRequest(VehicleFields):
+    """``suspensim design lqr``."""
+
+    weights: list[Weight] = Field(list(PAPER_LQR_WEIGHTS), min_length=4, max_length=4,
+                                 description="q1..q4: weights of SWSc, DTLc, acceleration, force.")
+
+
+class FSLQRDesignRequest(VehicleFields):
+    """``suspensim design fslqr``."""
+
+    lower: list[Weight] = Field(list(DEFAULT_LOWER), min_length=4, max_length=4,
+                               description="Lower bounds of q1..q4 (eq. 18).")
+    upper: list[Weight] = Field(list(DEFAULT_UPPER), min_length=4, max_length=4,
+                               description="Upper bounds of q1..q4 (eq. 18).")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="Seed of the random starting points.")
+    starts: int = Field(16, ge=1, le=256, description="Random starting points.")
+
+
+class AnalyzeRequest(ControllerSpec, VehicleFields, NoiseFields):
+    """``suspensim analyze``: exact stationary statistics on a random road."""
+
+    road_class: RoadClass = Field("C", description="ISO 8608 road class.")
+    speed_kmh: float = Field(35.0, gt=0.0, le=300.0, description="Speed, km/h.")
+    dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
+
+
+class SimulateRequest(ControllerSpec, Scenario):
+    """``suspensim simulate``: one controller on a batch of sampled cars."""
+
+
+class CompareRequest(Scenario):
+    """Several controllers on the same cars, roads and noise (same seed)."""
+
+    controllers: list[ControllerSpec] = Field(min_length=1, max_length=16,
+                                              description="The controllers to compare.")
+
+
+# ---- responses -------------------------------------------------------------------------
+
+Number = float | None  # None where the result is not finite (a diverged car)
+Poles = list[list[float | None]]  # [[real, imag], ...] in 1/s
+
+
+class _Response(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+
+class LQRDesignResponse(_Response):
+    controller: str
+    weights: list[float]
+    gain: list[float]
+    closed_loop_poles: Poles
+
+
+class FSLQRDesignResponse(LQRDesignResponse):
+    objective: float
+    constraint_residual: float
+    law_poles: Poles
+    lower: list[float]
+    upper: list[float]
+    seed: int
+    starts: int
+    feasible_starts: int
+
+
+class AnalyzeResponse(_Response):
+    controller: str
+    road_class: str
+    speed_kmh: float
+    noise: bool
+    rms: dict[str, Number]
+    improvement_over_passive: dict[str, Number]
+    closed_loop_poles: Poles
+
+
+class SimulationPayload(_Response):
+    controller: str
+    road: str
+    samples: int
+    seed: int
+    duration: float
+    dt: float
+    rms: dict[str, Number]
+    peak: dict[str, Number]
+    within_limits: bool
+    diverged: int
+    closed_loop_poles: Poles
+    time: list[float] | None = None
+    series: dict[str, list[Number]] | None = None
+    series_stride: int = 1
+
+
+class CompareResponse(_Response):
+    results: dict[str, SimulationPayload]
+    improvement_over_passive: dict[str, dict[str, Number]]
+    passive_baseline_added: bool
+
+
+class JobStatus(_Response):
+    id: str
+    status: Literal["queued", "running", "done", "cancelled", "failed"]
+    done: int
+    total: int
+    progress: float
+    error: str | None = None
+    result: CompareResponse | None = None
+
+
+class ErrorDetail(BaseModel):
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
+class ErrorResponse(BaseModel):
+    """A refused request: the same shape as FastAPI's own validation errors."""
+
+    detail: list[ErrorDetail]
+
+
+class NotFoundResponse(BaseModel):
+    detail: str
+
+
+class ConfigResponse(_Response):
+    controllers: list[str]
+    road_classes: dict[str, float]
+    outputs: list[str]
+    defaults: dict
+    limits: dict
+    fields: dict[str, dict]
