@@ -1,0 +1,143 @@
+"""The assembled discrete closed loop against a hand-stepped simulation and continuous theory."""
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from suspensim import (
+    NO_NOISE,
+    Bump,
+    FullStateLQR,
+    MeasuredProfile,
+    Passive,
+    RandomRoad,
+    SensorNoise,
+    SuspensionError,
+    UnstableDesignError,
+    VehicleBatch,
+    simulate,
+    stationary_stats,
+)
+from suspensim.closedloop import (
+    OUTPUTS,
+    closed_loop,
+    discretise_plant,
+    require_stable,
+    vehicle_spectral_radius,
+)
+
+from conftest import CONTROLLERS, eq1_model, reference_simulation
+
+ROADS = {
+    "bump": Bump(start_s=0.1),
+    "random": RandomRoad("C", 35.0),
+    "profile": MeasuredProfile((0.0, 2.0, 2.5, 6.0), (0.0, 0.0, 0.03, -0.01), speed_kmh=50.0),
+}
+
+
+@pytest.mark.parametrize("road_name", ["bump", "random", "profile"])
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_closed_loop_matches_hand_stepped_simulation(car, controllers, name, road_name):
+    """simulate() vs a plain loop (cont2discrete ZOH, AR(1) road, the law's equations,
+    noisy sensors) on two sampled cars, same random numbers: equal to 1e-9 relative."""
+    ctrl, road = controllers[name], ROADS[road_name]
+    noise = SensorNoise(travel_std=2e-4, acc_std=0.05)
+    dt, steps, seed = 1e-3, 1200, 21
+    res = simulate(ctrl, road, car=car, duration=steps * dt, dt=dt, samples=2, seed=seed,
+                   noise=noise)
+    assert not np.allclose(res.ms, car.ms)  # the cars differ from the design car
+    for i in range(2):
+        ref = reference_simulation(ctrl, road, nominal=car, ms=res.ms[i], mu=res.mu[i],
+                                   noise=noise, dt=dt, steps=steps, seed=seed, index=i)
+        assert set(ref) == set(OUTPUTS)
+        for key, want in ref.items():
+            scale = np.max(np.abs(want))
+            if key == "force" and name == "passive":
+                assert np.all(res.signals[key][i] == 0.0)
+                continue
+            assert scale > 0, key
+            np.testing.assert_allclose(res.signals[key][i], want, rtol=0, atol=1e-9 * scale,
+                                       err_msg=f"{name} {road_name} car {i} {key}")
+
+
+def _continuous_passive_covariance(car, road):
+    """Covariance of [SWSc, DTLc, acc, zr] of the continuous plant + road filter (eq. 24)."""
+    A, B, E, Cr, Dr, Cs, Ds = eq1_model(car)
+    a, b = road.pole, road.gain
+    # state [x, zr]: x' = A x + E zr', zr' = -a zr + b w, E[w(t) w(s)] = 0.5 delta(t - s)
+    Aa = np.zeros((5, 5))
+    Aa[:4, :4] = A
+    Aa[:4, 4] = -a * E[:, 0]
+    Aa[4, 4] = -a
+    Ba = np.concatenate([b * E[:, 0], [b]])[:, None]
+    S = scipy.linalg.solve_continuous_lyapunov(Aa, -0.5 * Ba @ Ba.T)
+    H = np.zeros((4, 5))
+    H[0, :4], H[1, :4], H[2, :4] = Cr[0], Cr[1], Cr[2]
+    H[3, 4] = 1.0
+    return H @ S @ H.T
+
+
+@pytest.mark.parametrize("road", [RandomRoad("C", 35.0), RandomRoad("B", 90.0)],
+                         ids=["C35", "B90"])
+def test_passive_stationary_covariance_is_the_continuous_lyapunov_solution(car, road):
+    """The discrete loop reads the road as linear between samples; that is the only
+    difference from the continuous system, and it shrinks as dt^2."""
+    want = _continuous_passive_covariance(car, road)
+    scale = np.sqrt(np.outer(np.diag(want), np.diag(want)))
+    pick = [OUTPUTS.index(k) for k in ("swsc", "dtlc", "acc", "road_height")]
+    errors = {}
+    for dt in (1e-3, 1e-4):
+        got = stationary_stats(Passive(), road, car=car, noise=NO_NOISE, dt=dt).covariance[0]
+        errors[dt] = np.max(np.abs(got[np.ix_(pick, pick)] - want) / scale)
+    assert errors[1e-4] < 1e-6
+    assert errors[1e-3] < 1e-4
+    assert 50 < errors[1e-3] / errors[1e-4] < 200  # second order in dt
+
+
+def test_plant_discretisation_is_the_matrix_exponential(car):
+    batch = VehicleBatch(car, np.array([950.0, 974.0]), np.array([118.0, 110.0]))
+    dt = 2e-3
+    Phi, Gu, Gw = discretise_plant(batch, dt)
+    for i in range(2):
+        A, B, E, *_ = eq1_model(batch.car(i))
+        np.testing.assert_allclose(Phi[i], scipy.linalg.expm(A * dt), rtol=1e-12, atol=1e-14)
+        # Gamma = int_0^dt e^{A s} ds B, by the series A^-1 (e^{A dt} - I) B
+        integral = np.linalg.solve(A, scipy.linalg.expm(A * dt) - np.eye(4))
+        np.testing.assert_allclose(Gu[i], integral @ B, rtol=1e-8, atol=1e-14)
+        np.testing.assert_allclose(Gw[i], integral @ E, rtol=1e-8, atol=1e-14)
+
+
+def test_structure_of_the_loop(car, controllers):
+    batch = VehicleBatch.repeat(car, 3)
+    dt = 1e-3
+    for name, ctrl in controllers.items():
+        law = ctrl.law(dt)
+        loop = closed_loop(batch, law, RandomRoad(), SensorNoise(), dt)
+        ns = 5 + law.n_states
+        assert loop.F.shape == (3, ns, ns) and loop.G.shape == (3, ns, 3)
+        assert loop.H.shape == (3, len(OUTPUTS), ns) and loop.J.shape == (3, len(OUTPUTS), 3)
+        # the road state is driven only by its own normal and never by the car
+        phi, sigma = RandomRoad().ar1(dt)
+        np.testing.assert_array_equal(loop.F[:, 4, :4], 0.0)
+        assert loop.F[0, 4, 4] == phi and loop.G[0, 4, 0] == sigma
+        assert np.all(vehicle_spectral_radius(loop) < 1), name
+    deterministic = closed_loop(batch, Passive().law(dt), Bump(), NO_NOISE, dt)
+    assert deterministic.F[0, 4, 4] == 1.0 and deterministic.G[0, 4, 0] == dt
+    # the road's integrator is not counted as an instability
+    assert np.all(vehicle_spectral_radius(deterministic) < 1)
+
+
+def test_unstable_loop_is_refused(car):
+    # u = +1e6 x1: a negative spring far stiffer than ks
+    bad = FullStateLQR([-1e6, 0.0, 0.0, 0.0])
+    loop = closed_loop(VehicleBatch.repeat(car, 2), bad.law(1e-3), Bump(), NO_NOISE, 1e-3)
+    with pytest.raises(UnstableDesignError, match=r"controller 'lqr' does not stabilise car 0: "
+                                                  r"closed-loop spectral radius .* >= 1"):
+        require_stable(loop, "lqr")
+
+
+def test_law_and_loop_time_steps_must_agree(car):
+    with pytest.raises(SuspensionError, match="the law runs at dt = 0.001, the simulation at 0.002"):
+        closed_loop(VehicleBatch.repeat(car, 1), Passive().law(1e-3), Bump(), NO_NOISE, 2e-3)
+    with pytest.raises(SuspensionError, match="dt must be > 0; got -0.001"):
+        closed_loop(VehicleBatch.repeat(car, 1), Passive().law(1e-3), Bump(), NO_NOISE, -1e-3)
