@@ -23,8 +23,8 @@ __all__ = [
 
 #: Axis label, with units, of every output of a result.
 SIGNAL_LABELS: dict[str, str] = {
-    "swsc": "SWSc, (zs - zu) / z_max (-)",
-    "dtlc": "DTLc, kt (zu - zr) / ((ms + mu) g) (-)",
+    "swsc": "SWSc (-)",
+    "dtlc": "DTLc (-)",
     "acc": "sprung-mass acceleration (m/s²)",
     "force": "actuator force u (N)",
     "travel_measured": "measured suspension travel (m)",
@@ -44,7 +44,7 @@ CONTROLLER_STYLES: dict[str, dict] = {
 _SERIES_PANELS = ("swsc", "dtlc", "acc", "force")
 
 
-def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 7.0,
+def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 8.0,
                row_height: float = 2.6) -> tuple[Figure, np.ndarray]:
     """A figure that draws with the Agg canvas (no display, no pyplot state), and its axes.
 

@@ -30,6 +30,7 @@ from .paper import (
 from .roads import ROAD_CLASSES
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .simulation import SimulationResult, simulate
+from .vehicle import VehicleBatch
 
 __all__ = [
     "ReproductionSettings",
@@ -38,12 +39,13 @@ __all__ = [
     "table3_rows",
     "table4_rows",
     "findings",
+    "pooled_rms",
     "reproduce",
     "TABLE3_FIELDS",
     "TABLE4_FIELDS",
 ]
 
-#: What each cell of Table 3 holds: Monte Carlo mean, the paper's, the exact stationary RMS
+#: What each cell of Table 3 holds: Monte Carlo (pooled) RMS, the paper's, the exact stationary RMS
 #: of the nominal car, and the spread over the sampled cars.
 TABLE3_KINDS = ("ours", "paper", "exact", "std", "p05", "p95")
 #: Each cell of Table 4: improvement of our mean, the paper's, of the exact RMS, and the
@@ -92,7 +94,7 @@ class ReproductionSettings:
 
     samples: int = 200
     seed: int = 0
-    random_duration_s: float = 20.0
+    random_duration_s: float = 30.0
     warmup_s: float = 5.0
     bump_duration_s: float = 3.0
     plot_duration_s: float = 5.0
@@ -145,6 +147,9 @@ class Study:
     random_series, bump_series, bump_series_noise_free : dict
         Car 0's time series for the figures (same car, road and noise as car 0 of the
         Monte Carlo; the last one with ideal sensors).
+    mass_corners : dict
+        Exact RMS of the corner cars of the mass ranges,
+        ``mass_corners[road_class][method][metric]`` = list over the corners.
     optimised : dict
         FSLQR with the weights of :func:`~suspensim.controllers.fslqr_design`: its design
         and its Monte Carlo and exact RMS on each road.
@@ -163,6 +168,7 @@ class Study:
     bump_series: dict = field(default_factory=dict)
     bump_series_noise_free: dict = field(default_factory=dict)
     optimised: dict = field(default_factory=dict)
+    mass_corners: dict = field(default_factory=dict)
     controllers: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
@@ -197,9 +203,13 @@ def run_study(settings: ReproductionSettings,
             info.update(_gain_summary(ctrl.gain))
         study.controllers[method] = info
 
+    corners = case.ranges.corners(case.car)
+    corner_batch = VehicleBatch(case.car, np.array([c.ms for c in corners]),
+                                np.array([c.mu for c in corners]))
     clock = time.perf_counter()
     for road_class in case.road_classes:
         road = case.random_road(road_class)
+        study.mass_corners[road_class] = {}
         study.random[road_class] = {}
         study.exact[road_class] = {}
         study.exact_noise_free[road_class] = {}
@@ -212,6 +222,10 @@ def run_study(settings: ReproductionSettings,
                 ctrl, road, car=case.car, noise=settings.noise, dt=case.dt).mean_rms()
             study.exact_noise_free[road_class][method] = stationary_stats(
                 ctrl, road, car=case.car, noise=settings.noise.off(), dt=case.dt).mean_rms()
+            at_corners = stationary_stats(ctrl, road, car=case.car, batch=corner_batch,
+                                          noise=settings.noise, dt=case.dt).rms
+            study.mass_corners[road_class][method] = {
+                metric: at_corners[metric].tolist() for metric in TABLE_METRICS}
             study.random_series[road_class][method] = simulate(
                 ctrl, road, **{**settings.simulate_options(), "samples": 1,
                                "duration": settings.plot_duration_s,
@@ -251,10 +265,20 @@ def _ok(result: SimulationResult, metric: str) -> np.ndarray:
     return result.rms[metric][result.ok]
 
 
+def pooled_rms(values) -> float:
+    """RMS over every sample of every car: sqrt of the mean of the cars' mean squares.
+
+    Unlike the mean of the cars' RMS it has no bias from the square root, so it estimates
+    the stationary RMS; the cars' own RMS scatter widely over a finite record.
+    """
+    values = np.asarray(values, dtype=float)
+    return float(np.sqrt(np.mean(values * values))) if values.size else math.nan
+
+
 def _spread(values: np.ndarray) -> dict[str, float]:
     if values.size == 0:
         return {"ours": math.nan, "std": math.nan, "p05": math.nan, "p95": math.nan}
-    return {"ours": float(np.mean(values)), "std": float(np.std(values, ddof=1))
+    return {"ours": pooled_rms(values), "std": float(np.std(values, ddof=1))
             if values.size > 1 else 0.0,
             "p05": float(np.percentile(values, 5)), "p95": float(np.percentile(values, 95))}
 
@@ -289,7 +313,8 @@ def table4_rows(study: Study) -> list[dict]:
                 # each car against passive on the same road with the same noise
                 per_car = improvement(ours.rms[metric][both], base.rms[metric][both])
                 cell = {
-                    "ours": improvement(np.mean(_ok(ours, metric)), np.mean(_ok(base, metric))),
+                    "ours": improvement(pooled_rms(_ok(ours, metric)),
+                                        pooled_rms(_ok(base, metric))),
                     "paper": TABLE4[method][col],
                     "exact": improvement(study.exact[road_class][method][metric],
                                          study.exact[road_class]["Passive control"][metric]),
@@ -332,6 +357,24 @@ def _bump_phases(study: Study) -> dict[str, dict[str, float]]:
         out[method]["acc_noise_rms"] = float(np.sqrt(np.mean(
             (result.signals["acc"][0] - clean) ** 2)))
     return out
+
+
+def _body_damping_ratio(car) -> float:
+    """Damping ratio of the passive body mode, cs / (2 sqrt(ks ms))."""
+    return car.cs / (2.0 * math.sqrt(car.ks * car.ms))
+
+
+def _mass_effect(study: Study) -> float:
+    """Largest relative change of an exact RMS between the nominal and a corner car."""
+    return max(abs(v / study.exact[c][m][metric] - 1.0)
+               for c, by_method in study.mass_corners.items()
+               for m, by_metric in by_method.items()
+               for metric, values in by_metric.items() for v in values)
+
+
+def _mc_exact_gap(t3: list[dict]) -> float:
+    return max(abs(r[f"{table_column(m, c)}_ours"] / r[f"{table_column(m, c)}_exact"] - 1.0)
+               for r in t3 for m in TABLE_METRICS for c in TABLE_CLASSES)
 
 
 def _fmt(x: float, digits: int = 4) -> str:
@@ -383,21 +426,25 @@ def findings(study: Study) -> list[dict]:
     # 2a: active control raises SWSc (Table 4: about -26 %)
     swsc = {m: [t4[m][f"swsc_{c}_ours"] for c in classes] for m in _ACTIVE}
     raised = {m: all(v < 0 for v in vals) for m, vals in swsc.items()}
+    off_size = [m for m, vals in swsc.items()
+                if any(abs(v - t4[m][f"swsc_{c}_paper"]) > 5 for c, v in zip(classes, vals))]
     out.append({
         "id": "swsc_raised",
         "claim": "Active control makes SWSc larger than passive (Table 4: LQR -28.8 %, FSLQR "
                  "-26.0 to -26.7 %, PID -25.4 to -25.8 %).",
         "ours": "; ".join(f"{m} " + ", ".join(f"{c} {_pct(v)}" for c, v in zip(classes, vals))
                           for m, vals in swsc.items()) + ".",
-        "verdict": _verdict(all(raised.values()), any(raised.values())),
-        "why": "The direction holds wherever the verdict says so; the size differs: the "
-               "paper's passive car is not ours exactly (finding 'absolute level'), and the "
-               "SWSc penalty of each design depends on its gain, which the paper reports "
-               "only through its weights (we recompute the gains from Table 2)."
-        if not all(raised.values()) or any(abs(v - t4[m][f"swsc_{c}_paper"]) > 5
-                                           for m, vals in swsc.items()
-                                           for c, v in zip(classes, vals))
-        else "",
+        "verdict": _verdict(all(raised.values()) and not off_size,
+                            any(raised.values())),
+        "why": ("Larger than passive for: " + (", ".join(m for m in _ACTIVE if raised[m])
+                                               or "none") + ". "
+                + ("" if not off_size else
+                   "The size differs by more than 5 points for " + ", ".join(off_size)
+                   + ". The paper gives the designs only as weights; we recompute the "
+                     "gains from Table 2 on the nominal car, and the paper's own LQR and "
+                     "FSLQR RMS (Table 3) are 1.2-1.7 times ours while its passive RMS is "
+                     "only about 1.15 times ours, so its active designs are not exactly "
+                     "the ones Table 2 gives us.")),
     })
 
     # 2b: acceleration cut by around 80 %
@@ -495,7 +542,11 @@ def findings(study: Study) -> list[dict]:
     rough = {m: phases[m]["acc_noise_rms"] for m in _ACTIVE}
     smoothest = sorted(_ACTIVE, key=lambda m: rough[m])
     fs_roughest = smoothest[-1] == "FSLQR"
-    holds = [all(smaller.values()), all(early.values()), all(acc_small.values()),
+    # "similar": every active law's mean peak within a factor 1.5 of the others'
+    similar = {metric: max(bump[m][f"{metric}_peak"] for m in _ACTIVE)
+               / min(bump[m][f"{metric}_peak"] for m in _ACTIVE) for metric in TABLE_METRICS}
+    alike = all(v <= 1.5 for v in similar.values())
+    holds = [all(smaller.values()), all(early.values()), all(acc_small.values()), alike,
              fs_roughest]
     out.append({
         "id": "bump",
@@ -511,40 +562,52 @@ def findings(study: Study) -> list[dict]:
             for m in METHODS)
         + "; mean peak acceleration over the cars: " + ", ".join(
             f"{m} {bump[m]['acc_peak']:.3f} m/s²" for m in METHODS)
+        + "; largest / smallest mean peak among LQR, FSLQR, PID: " + ", ".join(
+            f"{_METRIC_NAMES[k]} {v:.2f}" for k, v in similar.items())
         + "; acceleration RMS caused by the sensor noise: " + ", ".join(
             f"{m} {rough[m]:.4f} m/s²" for m in _ACTIVE) + ".",
         "verdict": _verdict(all(holds), any(holds)),
-        "why": "Smoothness is measured as the RMS difference between car 0's acceleration "
-               "with and without sensor noise (full-state LQR reads the ideal state, so its "
-               "curve has none). "
+        "why": "'Much smaller' acceleration is read as less than half of passive's peak, "
+               "'similar' as mean peaks within a factor 1.5 of each other. Smoothness is "
+               "the RMS difference between car 0's acceleration with and without sensor "
+               "noise (full-state LQR reads the ideal state, so its curve has none). "
                + ("" if all(smaller.values()) else
-                  "Not every active law ends with smaller SWSc and DTLc than passive after "
-                  "the bump. ")
+                  "Smaller SWSc and DTLc than passive after the bump only for: "
+                  + (", ".join(m for m in _ACTIVE if smaller[m]) or "none") + ". ")
                + ("" if all(early.values()) else
-                  "Not every active law has the larger SWSc on the bump. ")
+                  "Larger SWSc than passive on the bump only for: "
+                  + (", ".join(m for m in _ACTIVE if early[m]) or "none")
+                  + "; the on-bump peaks of all four are within "
+                  + f"{100 * (max(phases[m]['swsc_on'] for m in METHODS) / min(phases[m]['swsc_on'] for m in METHODS) - 1):.0f} %"
+                  + " of each other, because during the 0.6 s bump the wheel is pushed up "
+                    "faster than any of the forces can move the body. ")
                + ("" if all(acc_small.values()) else
                   "Not every active law halves the peak acceleration. ")
+               + ("" if alike else "The active laws' peaks are not alike. ")
                + ("" if fs_roughest else "FSLQR is not the roughest curve. ")
                + "The paper's L = 6 mm is read as 6 m (a 0.6 ms bump is shorter than one "
                  "time step).",
     })
 
     # 6: absolute level of the passive car
-    passive_ratio = {metric: np.mean([TABLE3["Passive control"][f"{metric}_{c}"]
-                                      / t3["Passive control"][f"{metric}_{c}_ours"]
-                                      for c in classes]) for metric in TABLE_METRICS}
+    passive_ratio = {c: {metric: TABLE3["Passive control"][f"{metric}_{c}"]
+                         / t3["Passive control"][f"{metric}_{c}_exact"]
+                         for metric in TABLE_METRICS} for c in classes}
     err = max(abs(t3[m][f"{metric}_{c}_ours"] / t3[m][f"{metric}_{c}_paper"] - 1)
               for m in METHODS for metric in TABLE_METRICS for c in classes)
     out.append({
         "id": "absolute_level",
         "claim": "Table 3's RMS values.",
-        "ours": "paper / ours for the passive car: " + ", ".join(
-            f"{_METRIC_NAMES[k]} {v:.3f}" for k, v in passive_ratio.items())
+        "ours": "paper / ours (exact) for the passive car: " + "; ".join(
+            f"class {c}: " + ", ".join(f"{_METRIC_NAMES[k]} {v:.3f}" for k, v in r.items())
+            for c, r in passive_ratio.items())
         + f"; over all cells our RMS differs from the paper's by up to {100 * err:.0f} %.",
         "verdict": _verdict(err <= 0.05, err <= 0.5),
         "why": "The passive car has no controller, so its RMS depends only on Table 1 and "
                "the road: a paper/ours ratio that is the same for SWSc, DTLc and "
-               "acceleration points to a road of a different amplitude, not to the car. "
+               "acceleration points to a road of a different amplitude, not to the car, and "
+               "a ratio that differs between B and C to roads whose Gq ratio is not ISO "
+               "8608's 1:4 (finding 'b_vs_c'). "
                "Eq. 24 as printed (sqrt(Gq) V) would make our roads sqrt(V) = "
                f"{math.sqrt(study.settings.case.speed_kmh / 3.6):.2f} times rougher, far "
                "more than this; the paper does not say what power its Simulink white-noise "
@@ -573,9 +636,9 @@ def findings(study: Study) -> list[dict]:
     # 8: the paper's FSLQR weights against eq. 17
     paper_k = study.controllers["FSLQR"]
     opt = study.optimised
-    gain_mc = {c: {metric: improvement(np.mean(_ok(opt["random"][c], metric)),
-                                       np.mean(_ok(study.random[c]["Passive control"],
-                                                   metric)))
+    gain_mc = {c: {metric: improvement(pooled_rms(_ok(opt["random"][c], metric)),
+                                       pooled_rms(_ok(study.random[c]["Passive control"],
+                                                      metric)))
                    for metric in TABLE_METRICS} for c in classes}
     out.append({
         "id": "fslqr_weights",
@@ -675,7 +738,8 @@ def _figures(study: Study, out_dir: Path) -> list[Path]:
                                    f"{bump.length_m:g} m bump at {bump.speed_kmh:g} km/h; "
                                    f"{who})")
         ax.axvspan(bump.start_s, bump.start_s + bump.duration_s, color="0.9", zorder=0,
-                   label="_on the bump")
+                   label="wheel on the bump")
+        ax.legend(loc="upper right", fontsize="small", ncols=3)
         path = out_dir / f"fig{number}_bump_{metric}.png"
         fig.savefig(path, dpi=120)
         paths.append(path)
@@ -701,8 +765,8 @@ def _figures(study: Study, out_dir: Path) -> list[Path]:
             plot_comparison(study.random_series[road_class], metric, ax,
                             title=f"({letters[road_class]}) under the national standard "
                                   f"{road_class}-grade road surface")
-        fig.suptitle(f"Figure {number}. The {_CAPTIONS[metric]} under random excitation "
-                     f"({who})", fontsize="medium")
+        fig.suptitle(f"Figure {number}. The {_CAPTIONS[metric]} under random excitation\n"
+                     f"({who}, after {settings.warmup_s:g} s warm-up)", fontsize="medium")
         path = out_dir / f"fig{number}_random_{metric}.png"
         fig.savefig(path, dpi=120)
         paths.append(path)
@@ -775,12 +839,19 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         "Exact values are the stationary RMS of the nominal car from the discrete "
         "Lyapunov equation (analysis.stationary_stats, with the same sensor noise), with "
-        "no sampling error; Monte Carlo values are the mean over the cars of each car's "
-        "RMS.",
+        "no sampling error. Monte Carlo values pool every sample of every car (the square "
+        "root of the mean of the cars' mean squares); ± is the standard deviation of the "
+        "cars' own RMS, which mixes the mass uncertainty with the scatter of a finite "
+        f"{s.random_duration_s:g} s record (the passive body mode has only "
+        f"{100 * _body_damping_ratio(case.car):.1f} % damping, so its RMS varies a lot from "
+        "one road realisation to the next). The mass ranges alone move the exact RMS by at "
+        f"most {100 * _mass_effect(study):.1f} % (exact RMS of the four corner cars of "
+        "Table 1's ranges). Largest difference between the Monte Carlo and the exact RMS "
+        f"over Table 3: {100 * _mc_exact_gap(t3):.1f} %.",
         "",
         "## Table 3: RMS of the random-road responses",
         "",
-        "Ours (Monte Carlo mean ± std over the cars) / exact / paper.",
+        "Ours (Monte Carlo RMS ± std of the cars' RMS) / exact / paper.",
         "",
         _md_table(head, [[r["method"]] + [
             f"{_fmt(r[f'{m}_{c}_ours'])} ± {_fmt(r[f'{m}_{c}_std'], 2)} / "
@@ -789,7 +860,8 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         "## Table 4: improvement over passive under random excitation, %",
         "",
-        "Ours (from the Monte Carlo means; 5-95 % range of the per-car improvement) / exact "
+        "Ours (from the Monte Carlo RMS; 5-95 % range of the per-car improvement, each car "
+        "against passive on its own road) / exact "
         "/ paper.",
         "",
         _md_table(head, [[r["method"]] + [
@@ -812,7 +884,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "## FSLQR with our optimised weights (for comparison)",
         "",
         _md_table(["Road", "SWSc", "DTLc", "acceleration (m/s²)"], [
-            [c] + [f"{np.mean(_ok(study.optimised['random'][c], m)):.4f} (exact "
+            [c] + [f"{pooled_rms(_ok(study.optimised['random'][c], m)):.4f} (exact "
                    f"{study.optimised['exact'][c][m]:.4f})" for m in TABLE_METRICS]
             for c in case.road_classes]),
         "",
@@ -898,11 +970,12 @@ def reproduce(out_dir: Path, *, samples: int = 200, seed: int = 0,
         "bump": bump_rows,
         "bump_car0": _bump_phases(study),
         "exact_noise_free": study.exact_noise_free,
+        "exact_mass_corners": study.mass_corners,
         "fslqr_optimised": {
             "weights": study.optimised["weights"], "gain": study.optimised["gain"],
             "k3_plus_k4": study.optimised["k3_plus_k4"],
             "objective": study.optimised["objective"],
-            "rms": {c: {m: float(np.mean(_ok(r, m))) for m in TABLE_METRICS}
+            "rms": {c: {m: pooled_rms(_ok(r, m)) for m in TABLE_METRICS}
                     for c, r in study.optimised["random"].items()},
             "exact": {c: {m: v[m] for m in TABLE_METRICS}
                       for c, v in study.optimised["exact"].items()},
