@@ -1,0 +1,63 @@
+"""LQG on the two noisy sensors: separation, the filter's covariance, bad noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from suspensim import QuarterCar, VehicleBatch
+from suspensim.closedloop import closed_loop, discretise_plant
+from suspensim.controllers import FSLQR, FullStateLQR, h2_cost
+from suspensim.controllers.h2 import DEFAULT_ROAD
+from suspensim.controllers.lqg import LQG, kalman_filter
+from suspensim.sensors import DEFAULT_NOISE, SensorNoise
+from suspensim._checks import SuspensionError
+
+CAR = QuarterCar()
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def lqg():
+    return LQG.from_weights(CAR)
+
+
+def _loop(ctrl):
+    return closed_loop(VehicleBatch.repeat(CAR, 1), ctrl.law(DT), DEFAULT_ROAD, DEFAULT_NOISE, DT)
+
+
+def test_closed_loop_poles_separate_into_controller_and_filter(lqg):
+    kf = lqg.filter(DT)
+    Phi, Gu, _ = (x[0] for x in discretise_plant(VehicleBatch.repeat(CAR, 1), DT))
+    ctrl = np.linalg.eigvals(Phi - Gu @ lqg.gain[None, :])
+    filt = np.linalg.eigvals(kf.Fa @ (np.eye(5) - kf.gain @ kf.Ca))
+    road = [DEFAULT_ROAD.ar1(DT)[0]]
+    expected = np.sort_complex(np.concatenate([ctrl, filt, road]))
+    got = np.sort_complex(np.linalg.eigvals(_loop(lqg).F[0]))
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+
+
+def test_estimation_error_covariance_is_the_riccati_solution(lqg):
+    loop = _loop(lqg)
+    F, G = loop.F[0], loop.G[0]
+    S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    T = np.hstack([np.eye(5), -np.eye(5)])  # [x, zr] - prior estimate
+    P = lqg.filter(DT).prior_covariance
+    np.testing.assert_allclose(T @ S @ T.T, P, rtol=1e-5, atol=1e-9 * np.max(np.abs(P)))
+
+
+def test_lqg_is_near_the_lqr_floor_and_below_fslqr(lqg):
+    c = h2_cost(lqg)[0]
+    floor = h2_cost(FullStateLQR.from_weights(CAR))[0]
+    assert floor < c < 1.05 * floor
+    assert c < h2_cost(FSLQR.from_weights(CAR))[0]
+
+
+def test_singular_noise_covariance_is_refused():
+    with pytest.raises(SuspensionError, match="positive-definite sensor noise covariance"):
+        kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_std=0.0), DT)
+    with pytest.raises(SuspensionError, match="positive-definite"):
+        LQG.from_weights(CAR, noise=DEFAULT_NOISE.off()).law(DT)
+    with pytest.raises(SuspensionError, match="needs a RandomRoad"):
+        kalman_filter(CAR, "bump", DEFAULT_NOISE, DT)
