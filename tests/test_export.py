@@ -305,3 +305,19 @@ def test_installed_script_exports(tmp_path):
                           str(out)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert json.loads(out.read_text())["design"]["gains"] == [0.0, 80000.0, 0.0]
+
+
+@needs_cc
+def test_every_registered_sensor_law_exports_and_full_state_laws_are_refused(tmp_path):
+    from suspensim.controllers import CONTROLLER_NAMES, make_controller
+
+    for name in CONTROLLER_NAMES:
+        ctrl = make_controller(name, CAR)
+        if ctrl.law(1e-3).measures == "state":
+            with pytest.raises(SuspensionError, match="reads the full plant state"):
+                c_sources(ctrl)
+            continue
+        res = simulate(ctrl, ROAD, duration=0.3, samples=1, seed=2)
+        write_c(ctrl, tmp_path / name)
+        force = CLaw(tmp_path / name).run(_trace(res))
+        assert _rel(force, res.signals["force"][0]) <= 1e-12, name
