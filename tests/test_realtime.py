@@ -139,7 +139,8 @@ def test_bad_construction_is_refused():
     law = Passive().law(1e-3)
     with pytest.raises(SuspensionError, match="dt must equal the law's sample time 0.001"):
         RealTimeController(law, dt=2e-3)
-    with pytest.raises(SuspensionError, match=r"Incompatible dimensions of trace; expected \(T, 2\)"):
+    with pytest.raises(SuspensionError,
+                       match=r"Incompatible dimensions of trace; expected \(T, 2\)"):
         RealTimeController(law).run(np.zeros((3, 4)))
 
 

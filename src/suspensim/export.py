@@ -334,7 +334,7 @@ void {p}_init({p}_state *state);
     elif nc:
         rows = ",\n    ".join(w.array(r) for r in law.Ac)
         brows = ",\n    ".join(w.array(r) for r in law.Bc)
-        body = f"""/* c[k+1] = Ac c[k] + Bc m[k];  u[k] = Cc c[k] + Dc m[k];  m = [travel, acceleration] */
+        body = f"""/* c[k+1] = Ac c[k] + Bc m[k], u[k] = Cc c[k] + Dc m[k], m = [travel, acc] */
 static const {real} {p}_Ac[{P}_STATES][{P}_STATES] = {{
     {rows}
 }};

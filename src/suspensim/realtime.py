@@ -1,4 +1,4 @@
-"""The designed law as it runs in the car: ``reset()`` then one ``step(measurements)`` per sample."""
+"""The designed law as it runs in the car: reset(), then one step(measurements) per sample."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from .closedloop import OUTPUTS, discretise_plant
 from .controllers.base import Controller, DiscreteLaw
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
+from .simulation import sample_batch, vehicle_streams
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
 __all__ = ["RealTimeController", "MEASUREMENT_NAMES", "drive"]
@@ -201,8 +202,6 @@ def drive(
         Bad settings, a sensor law without ``output``, or a ``step`` whose force differs
         from ``output()``'s (feed-through).
     """
-    from .simulation import _NOISE, _ROAD, sample_batch, vehicle_streams
-
     check_choice("measures", measures, ("sensors", "state"))
     if measures == "sensors" and output is None:
         raise SuspensionError("a sensor law needs output=: the force of step k before its "
