@@ -282,6 +282,26 @@ def _controller(name: str, settings: tuple, car: tuple):
     return registry.make_controller(name, QuarterCar(**dict(car)), **opts)
 
 
+@functools.lru_cache(maxsize=1)
+def _blas_threads():
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    return ThreadpoolController()
+
+
+def _one_blas_thread():
+    """Run a chunk on one BLAS thread.
+
+    Its linear algebra is on matrices of 4 to 10 rows, where a multi-threaded OpenBLAS
+    spends its time synchronising: on a busy 2-core machine a chunk ran 10 times faster on
+    one thread. Parallelism comes from the chunks (Dask workers) instead.
+    """
+    ctl = _blas_threads()
+    return contextlib.nullcontext() if ctl is None else ctl.limit(limits=1, user_api="blas")
+
+
 def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """Simulate one chunk and return its columns of the results table.
 
@@ -291,14 +311,15 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """
     sc = chunk.scenario
     car = QuarterCar(**dict(chunk.car))
-    controller = _controller(sc.controller_name, sc.controller_settings, chunk.car)
-    result = simulate(
-        controller, sc.build_road(), car=car, duration=sc.duration_s, dt=chunk.dt_s,
-        samples=chunk.vehicles, seed=sc.seed, noise=sc.build_noise(),
-        ranges=sc.build_ranges(), warmup=sc.warmup_s, record="stats",
-        allow_unstable=True, first_vehicle=chunk.first_vehicle,
-        chunk_size=chunk.vehicles,
-    )
+    with _one_blas_thread():
+        controller = _controller(sc.controller_name, sc.controller_settings, chunk.car)
+        result = simulate(
+            controller, sc.build_road(), car=car, duration=sc.duration_s, dt=chunk.dt_s,
+            samples=chunk.vehicles, seed=sc.seed, noise=sc.build_noise(),
+            ranges=sc.build_ranges(), warmup=sc.warmup_s, record="stats",
+            allow_unstable=True, first_vehicle=chunk.first_vehicle,
+            chunk_size=chunk.vehicles,
+        )
     status = np.where(result.spectral_radius >= 1.0, "unstable", result.status)
     n = chunk.vehicles
     cols = {
