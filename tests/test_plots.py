@@ -68,7 +68,7 @@ def test_save_time_series_figure_writes_a_png_of_four_panels(runs, tmp_path):
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
-    assert (width, height) == (840, 984)  # 7 x (4 x 1.9 + 0.6) inches at 120 dpi
+    assert (width, height) == (960, 984)  # 8 x (4 x 1.9 + 0.6) inches at 120 dpi
 
 
 def test_bad_signal_is_refused(runs):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import time
@@ -17,7 +18,6 @@ from .analysis import stationary_stats
 from .controllers import FSLQR, fslqr_design, fslqr_objective
 from .metrics import improvement
 from .paper import (
-    METHOD_CONTROLLERS,
     METHODS,
     PAPER_CASE,
     TABLE3,
@@ -150,6 +150,9 @@ class Study:
     mass_corners : dict
         Exact RMS of the corner cars of the mass ranges,
         ``mass_corners[road_class][method][metric]`` = list over the corners.
+    pid_leak : dict
+        Exact RMS of the nominal car under PID with Table 2's gains and a ten times
+        slower integrator leak, ``pid_leak[road_class][metric]``.
     optimised : dict
         FSLQR with the weights of :func:`~suspensim.controllers.fslqr_design`: its design
         and its Monte Carlo and exact RMS on each road.
@@ -169,6 +172,7 @@ class Study:
     bump_series_noise_free: dict = field(default_factory=dict)
     optimised: dict = field(default_factory=dict)
     mass_corners: dict = field(default_factory=dict)
+    pid_leak: dict = field(default_factory=dict)
     controllers: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
@@ -230,6 +234,12 @@ def run_study(settings: ReproductionSettings,
                 ctrl, road, **{**settings.simulate_options(), "samples": 1,
                                "duration": settings.plot_duration_s,
                                "warmup": settings.warmup_s, "record": "series"})
+        pid = controllers["PID"]
+        slow = dataclasses.replace(pid, leak_hz=pid.leak_hz / 10)
+        study.pid_leak[road_class] = {
+            "leak_hz": slow.leak_hz, **stationary_stats(slow, road, car=case.car,
+                                                        noise=settings.noise,
+                                                        dt=case.dt).mean_rms()}
     study.timings["random_roads_s"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
@@ -342,15 +352,15 @@ def _bump_rows(study: Study) -> list[dict]:
 
 
 def _bump_phases(study: Study) -> dict[str, dict[str, float]]:
-    """Car 0's largest |SWSc| and |DTLc| on the bump (t <= L/V) and after it."""
-    on_bump = study.settings.case.bump().duration_s
+    """Car 0's largest |SWSc| and |DTLc| while the bump rises (t <= L/2V) and after it."""
+    bump = study.settings.case.bump()
     out = {}
     for method, result in study.bump_series.items():
-        t = result.time
-        on = t <= on_bump
+        t = result.time - bump.start_s
+        phases = (("rise", t <= 0.5 * bump.duration_s), ("after", t > bump.duration_s))
         out[method] = {
             f"{metric}_{phase}": float(np.max(np.abs(result.signals[metric][0][mask])))
-            for metric in ("swsc", "dtlc") for phase, mask in (("on", on), ("after", ~on))
+            for metric in ("swsc", "dtlc") for phase, mask in phases
         }
         clean = study.bump_series_noise_free[method].signals["acc"][0]
         # the part of the body acceleration that the sensor noise makes: how rough the curve is
@@ -426,6 +436,11 @@ def findings(study: Study) -> list[dict]:
     # 2a: active control raises SWSc (Table 4: about -26 %)
     swsc = {m: [t4[m][f"swsc_{c}_ours"] for c in classes] for m in _ACTIVE}
     raised = {m: all(v < 0 for v in vals) for m, vals in swsc.items()}
+    design_ratio = [TABLE3[m][table_column(k, c)] / t3[m][f"{table_column(k, c)}_exact"]
+                    for m in ("LQR", "FSLQR") for k in TABLE_METRICS for c in classes]
+    passive_ratio = [TABLE3["Passive control"][table_column(k, c)]
+                     / t3["Passive control"][f"{table_column(k, c)}_exact"]
+                     for k in TABLE_METRICS for c in classes]
     off_size = [m for m, vals in swsc.items()
                 if any(abs(v - t4[m][f"swsc_{c}_paper"]) > 5 for c, v in zip(classes, vals))]
     out.append({
@@ -441,15 +456,19 @@ def findings(study: Study) -> list[dict]:
                 + ("" if not off_size else
                    "The size differs by more than 5 points for " + ", ".join(off_size)
                    + ". The paper gives the designs only as weights; we recompute the "
-                     "gains from Table 2 on the nominal car, and the paper's own LQR and "
-                     "FSLQR RMS (Table 3) are 1.2-1.7 times ours while its passive RMS is "
-                     "only about 1.15 times ours, so its active designs are not exactly "
-                     "the ones Table 2 gives us.")),
+                     "gains from Table 2 on the nominal car. The paper's LQR and FSLQR "
+                     f"RMS (Table 3) are {min(design_ratio):.2f}-{max(design_ratio):.2f} "
+                     "times our exact ones while its passive RMS is "
+                     f"{min(passive_ratio):.2f}-{max(passive_ratio):.2f} times ours, so "
+                     "its active loops are not the ones Table 2 gives us.")),
     })
 
     # 2b: acceleration cut by around 80 %
     acc = {m: [t4[m][f"acc_{c}_ours"] for c in classes] for m in _ACTIVE}
     near = {m: all(abs(v - 80.0) <= _ABOUT_TOLERANCE for v in vals) for m, vals in acc.items()}
+    passive_ideal = study.exact_noise_free[classes[0]]["Passive control"]
+    ideal = {m: {k: improvement(study.exact_noise_free[classes[0]][m][k], passive_ideal[k])
+                 for k in TABLE_METRICS} for m in METHODS}
     order_ours = sorted(_ACTIVE, key=lambda m: -np.mean(acc[m]))
     order_paper = sorted(_ACTIVE, key=lambda m: -np.mean([t4[m][f"acc_{c}_paper"]
                                                           for c in classes]))
@@ -465,9 +484,11 @@ def findings(study: Study) -> list[dict]:
                             any(near.values())),
         "why": f"'Around 80 %' is read as within {_ABOUT_TOLERANCE:g} points of 80 %. "
         + ("" if order_ours == order_paper else
-           "The ranking differs: our FSLQR runs from noisy sensors with a one-step delay "
-           "while PID integrates the accelerometer, and the gap between them is a few "
-           "points, smaller than what the unstated noise levels can move."),
+           "The ranking differs, and not because of our sensor noise: with ideal sensors "
+           "(exact, class C) the improvements are " + ", ".join(
+               f"{m} {_pct(ideal[m]['acc'])}" for m in _ACTIVE)
+           + ". The gap between FSLQR and PID is small in the paper too "
+             f"({abs(TABLE4['FSLQR']['acc_C'] - TABLE4['PID']['acc_C']):.1f} points)."),
     })
 
     # 3: FSLQR improves DTLc; LQR and PID worsen it, LQR most
@@ -491,10 +512,15 @@ def findings(study: Study) -> list[dict]:
                 + ". Fails: " + ", ".join(name for name, ok in zip(
                     ("FSLQR improves DTLc", "LQR worsens DTLc", "PID worsens DTLc",
                      "LQR worsens it most"), holds) if not ok)
-                + ". The paper's PID changes DTLc by only -1.5 %; a sky-hook force on the "
-                  "body's velocity (Table 2's PID) moves the wheel little either way, so the "
-                  "sign of so small an effect turns on details the paper does not state "
-                  "(integrator leak, noise, how the Simulink PID block is discretised)."),
+                + ". The paper's PID changes DTLc by only -1.5 %, ours by "
+                f"{_pct(dtlc['PID'][0])}: a small effect either way. It is not our sensor "
+                f"noise (ideal sensors, exact: {_pct(ideal['PID']['dtlc'])}) nor our "
+                f"integrator leak (leak {study.pid_leak[classes[0]]['leak_hz']:g} Hz, "
+                "exact: " + _pct(improvement(
+                    study.pid_leak[classes[0]]["dtlc"],
+                    study.exact[classes[0]]["Passive control"]["dtlc"]))
+                + "); the paper does not say how its Simulink PID was discretised or "
+                  "what it read."),
     })
 
     # 4: B versus C
@@ -536,7 +562,8 @@ def findings(study: Study) -> list[dict]:
     smaller = {m: phases[m]["swsc_after"] < phases["Passive control"]["swsc_after"]
                and phases[m]["dtlc_after"] < phases["Passive control"]["dtlc_after"]
                for m in _ACTIVE}
-    early = {m: phases[m]["swsc_on"] > phases["Passive control"]["swsc_on"] for m in _ACTIVE}
+    early = {m: phases[m]["swsc_rise"] > phases["Passive control"]["swsc_rise"]
+             for m in _ACTIVE}
     acc_small = {m: bump[m]["acc_peak"] < 0.5 * bump["Passive control"]["acc_peak"]
                  for m in _ACTIVE}
     rough = {m: phases[m]["acc_noise_rms"] for m in _ACTIVE}
@@ -554,11 +581,11 @@ def findings(study: Study) -> list[dict]:
                  "passive except that SWSc is larger at the beginning, a much smaller "
                  "acceleration, similar responses to each other, and LQR and PID curves "
                  "slightly smoother than FSLQR's.",
-        "ours": "car 0, largest |SWSc| on the bump / after it: " + ", ".join(
-            f"{m} {phases[m]['swsc_on']:.3f} / {phases[m]['swsc_after']:.3f}"
+        "ours": "car 0, largest |SWSc| while the bump rises / after the bump: " + ", ".join(
+            f"{m} {phases[m]['swsc_rise']:.3f} / {phases[m]['swsc_after']:.3f}"
             for m in METHODS)
-        + "; largest |DTLc| on / after: " + ", ".join(
-            f"{m} {phases[m]['dtlc_on']:.3f} / {phases[m]['dtlc_after']:.3f}"
+        + "; largest |DTLc| while it rises / after it: " + ", ".join(
+            f"{m} {phases[m]['dtlc_rise']:.3f} / {phases[m]['dtlc_after']:.3f}"
             for m in METHODS)
         + "; mean peak acceleration over the cars: " + ", ".join(
             f"{m} {bump[m]['acc_peak']:.3f} m/s²" for m in METHODS)
@@ -567,7 +594,9 @@ def findings(study: Study) -> list[dict]:
         + "; acceleration RMS caused by the sensor noise: " + ", ".join(
             f"{m} {rough[m]:.4f} m/s²" for m in _ACTIVE) + ".",
         "verdict": _verdict(all(holds), any(holds)),
-        "why": "'Much smaller' acceleration is read as less than half of passive's peak, "
+        "why": "'At the beginning' is read as while the bump rises (the first L/2V = "
+               f"{0.5 * study.settings.case.bump().duration_s:.2f} s), 'much smaller' "
+               "acceleration as less than half of passive's peak, "
                "'similar' as mean peaks within a factor 1.5 of each other. Smoothness is "
                "the RMS difference between car 0's acceleration with and without sensor "
                "noise (full-state LQR reads the ideal state, so its curve has none). "
@@ -575,12 +604,8 @@ def findings(study: Study) -> list[dict]:
                   "Smaller SWSc and DTLc than passive after the bump only for: "
                   + (", ".join(m for m in _ACTIVE if smaller[m]) or "none") + ". ")
                + ("" if all(early.values()) else
-                  "Larger SWSc than passive on the bump only for: "
-                  + (", ".join(m for m in _ACTIVE if early[m]) or "none")
-                  + "; the on-bump peaks of all four are within "
-                  + f"{100 * (max(phases[m]['swsc_on'] for m in METHODS) / min(phases[m]['swsc_on'] for m in METHODS) - 1):.0f} %"
-                  + " of each other, because during the 0.6 s bump the wheel is pushed up "
-                    "faster than any of the forces can move the body. ")
+                  "Larger SWSc than passive while the bump rises only for: "
+                  + (", ".join(m for m in _ACTIVE if early[m]) or "none") + ". ")
                + ("" if all(acc_small.values()) else
                   "Not every active law halves the peak acceleration. ")
                + ("" if alike else "The active laws' peaks are not alike. ")
@@ -628,9 +653,9 @@ def findings(study: Study) -> list[dict]:
                      f"{m} {col}: from Table 3 {a:+.2f} %, Table 4 {b:+.2f} %"
                      for m, col, a, b in off)) + ".",
         "verdict": _verdict(not off, len(off) < 6),
-        "why": "" if not off else
-        "Table 4's PID class C entries match its class B ones, as a linear loop predicts, "
-        "so Table 3's PID class C entries are the likely misprint.",
+        "why": "Table 4's PID class C entries match its class B ones, as a linear loop "
+               "predicts, so Table 3's PID class C entries are the likely misprint."
+        if off and all(m == "PID" and col.endswith("_C") for m, col, _, _ in off) else "",
     })
 
     # 8: the paper's FSLQR weights against eq. 17
@@ -653,8 +678,13 @@ def findings(study: Study) -> list[dict]:
                     f"{c}: " + ", ".join(f"{_METRIC_NAMES[k]} {_pct(v)}"
                                          for k, v in gain_mc[c].items()) for c in classes)
                 + ".",
-        "verdict": _verdict(abs(paper_k["k3_plus_k4"]) < 1e-6 * abs(paper_k["gain"][2])),
-        "why": "The eq. 22 law assumes K4 = -K3 and drops K2, so with Table 2's weights it "
+        "verdict": _verdict(abs(paper_k["k3_plus_k4"]) < 1e-6 * abs(paper_k["gain"][2]),
+                            abs(paper_k["k3_plus_k4"]) < 0.05 * abs(paper_k["gain"][2])
+                            and paper_k["objective"] < 1.2 * opt["objective"]),
+        "why": f"K3 + K4 is {100 * abs(paper_k['k3_plus_k4'] / paper_k['gain'][2]):.1f} % of "
+               f"|K3|, and |K2| is {paper_k['objective']:.1f} times the smallest of |K1|, "
+               "|K3|, |K4| (eq. 16), not close to 0 (neither is it at our optimum). "
+               "The eq. 22 law assumes K4 = -K3 and drops K2, so with Table 2's weights it "
                "is not exactly the LQR it comes from; both versions run from the noisy "
                "sensors with the one-step delay of eq. 19, and Tables 3-4 use Table 2's.",
     })
@@ -940,11 +970,11 @@ def reproduce(out_dir: Path, *, samples: int = 200, seed: int = 0,
     SuspensionError
         Bad settings, or ``out_dir`` is a file.
     """
-    unknown = set(options) - set(ReproductionSettings.__dataclass_fields__) - {"samples", "seed"}
+    allowed = set(ReproductionSettings.__dataclass_fields__) - {"samples", "seed"}
+    unknown = set(options) - allowed
     if unknown:
-        raise SuspensionError(
-            f"unknown reproduction option(s) {sorted(unknown)}; allowed: "
-            f"{', '.join(sorted(set(ReproductionSettings.__dataclass_fields__) - {'samples', 'seed'}))}")
+        raise SuspensionError(f"unknown reproduction option(s) {sorted(unknown)}; allowed: "
+                              f"{', '.join(sorted(allowed))}")
     settings = ReproductionSettings(samples=samples, seed=seed, **options)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
@@ -971,6 +1001,7 @@ def reproduce(out_dir: Path, *, samples: int = 200, seed: int = 0,
         "bump_car0": _bump_phases(study),
         "exact_noise_free": study.exact_noise_free,
         "exact_mass_corners": study.mass_corners,
+        "exact_pid_slow_leak": study.pid_leak,
         "fslqr_optimised": {
             "weights": study.optimised["weights"], "gain": study.optimised["gain"],
             "k3_plus_k4": study.optimised["k3_plus_k4"],
