@@ -8,7 +8,10 @@ from dataclasses import dataclass
 from importlib import resources
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from .. import __version__
 from .._checks import SuspensionError, check_int
@@ -37,7 +40,7 @@ from .models import (
     JobStatus,
     LQRDesignRequest,
     LQRDesignResponse,
-    NotFoundResponse,
+    MessageResponse,
     SimulateRequest,
     SimulationPayload,
 )
@@ -52,8 +55,11 @@ STATIC_FILES = {
     "style.css": "text/css; charset=utf-8",
 }
 
-_REFUSED = {422: {"model": ErrorResponse, "description": "Invalid or too large a request."}}
-_NOT_FOUND = {404: {"model": NotFoundResponse, "description": "No such job."}}
+_REFUSED = {
+    400: {"model": MessageResponse, "description": "A body that is not JSON text."},
+    422: {"model": ErrorResponse, "description": "Invalid or too large a request."},
+}
+_NOT_FOUND = {404: {"model": MessageResponse, "description": "No such job."}}
 
 
 @dataclass(frozen=True)
@@ -153,6 +159,27 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     )
     app.state.config = config
     app.state.jobs = jobs
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, exc: StarletteHTTPException):
+        headers = dict(exc.headers or {})
+        if exc.status_code == 405:
+            # Starlette names the methods of the first route of the path only; GET and
+            # DELETE of /api/jobs/{id} are two routes
+            methods = set()
+            for route in app.router.routes:
+                if route.matches(request.scope)[0] != Match.NONE:
+                    methods |= set(getattr(route, "methods", None) or ())
+            headers["Allow"] = ", ".join(sorted(methods))
+        return JSONResponse(status_code=exc.status_code, content={"detail": exc.detail},
+                            headers=headers)
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError):
+        # FastAPI's own shape without the offending input, which may not be JSON (NaN)
+        detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]}
+                  for e in exc.errors()]
+        return JSONResponse(status_code=422, content={"detail": detail})
 
     @app.exception_handler(ValueError)
     async def refuse(request: Request, exc: ValueError):

@@ -61,7 +61,7 @@ class JobManager:
         self.max_series_points = max_series_points
         self._jobs: OrderedDict[str, Job] = OrderedDict()
         self._lock = threading.Lock()
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="suspensim-job")
+        self._pool: ThreadPoolExecutor | None = None
 
     def submit(self, request: CompareRequest) -> Job:
         job = Job(uuid.uuid4().hex, request, total=cars_of(request))
@@ -75,7 +75,11 @@ class JobManager:
                     raise TooManyJobs(f"too many unfinished jobs (limit {self.max_jobs}); "
                                       "cancel one or wait")
             self._jobs[job.id] = job
-        self._pool.submit(self._work, job)
+            # made on demand, so that an app shut down and started again still runs jobs
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=1,
+                                                thread_name_prefix="suspensim-job")
+            self._pool.submit(self._work, job)
         return job
 
     def get(self, job_id: str) -> Job | None:
@@ -93,9 +97,12 @@ class JobManager:
     def shutdown(self) -> None:
         with self._lock:
             jobs = list(self._jobs.values())
+            pool, self._pool = self._pool, None
         for job in jobs:
-            job.cancel.set()
-        self._pool.shutdown(wait=True, cancel_futures=True)
+            if not job.finished:
+                self.cancel(job.id)
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def _work(self, job: Job) -> None:
         if job.cancel.is_set():

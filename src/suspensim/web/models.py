@@ -36,7 +36,7 @@ __all__ = [
     "JobStatus",
     "ErrorDetail",
     "ErrorResponse",
-    "NotFoundResponse",
+    "MessageResponse",
     "ConfigResponse",
 ]
 
@@ -48,25 +48,26 @@ RoadClass = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
 # the rest (e.g. low <= high of a range) and its message comes back as a 422.
 Weight = Annotated[float, Field(ge=0.0, le=1e12)]
 Gain = Annotated[float, Field(ge=-1e9, le=1e9)]
-RangeMass = Annotated[float, Field(gt=0.0, le=1e5)]
+RangeMass = Annotated[float, Field(ge=0.1, le=1e5)]
 
 
 class _Request(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    # strict: JSON false is not the number 0, "1" is not 1 (the spec says so)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class VehicleFields(_Request):
     """The quarter car (paper Table 1 by default) and the ranges of its uncertain masses."""
 
-    ms: float = Field(PAPER_VEHICLE.ms, gt=0.0, le=1e5, description="Sprung mass, kg.")
-    mu: float = Field(PAPER_VEHICLE.mu, gt=0.0, le=1e4, description="Unsprung mass, kg.")
-    ks: float = Field(PAPER_VEHICLE.ks, gt=0.0, le=1e8,
+    ms: float = Field(PAPER_VEHICLE.ms, ge=1.0, le=1e5, description="Sprung mass, kg.")
+    mu: float = Field(PAPER_VEHICLE.mu, ge=0.1, le=1e4, description="Unsprung mass, kg.")
+    ks: float = Field(PAPER_VEHICLE.ks, ge=1.0, le=1e8,
                       description="Suspension stiffness, N/m.")
-    cs: float = Field(PAPER_VEHICLE.cs, gt=0.0, le=1e6,
+    cs: float = Field(PAPER_VEHICLE.cs, ge=1e-3, le=1e6,
                       description="Suspension damping, N s/m.")
-    kt: float = Field(PAPER_VEHICLE.kt, gt=0.0, le=1e8, description="Tyre stiffness, N/m.")
+    kt: float = Field(PAPER_VEHICLE.kt, ge=1.0, le=1e8, description="Tyre stiffness, N/m.")
     ct: float = Field(PAPER_VEHICLE.ct, ge=0.0, le=1e6, description="Tyre damping, N s/m.")
-    z_max: float = Field(PAPER_VEHICLE.z_max, gt=0.0, le=10.0,
+    z_max: float = Field(PAPER_VEHICLE.z_max, ge=1e-4, le=10.0,
                          description="Suspension travel limit, m.")
     ms_range: list[RangeMass] = Field(list(PAPER_RANGES.ms), min_length=2, max_length=2,
                                   description="Range of the sampled sprung mass [low, high], kg.")
@@ -236,7 +237,9 @@ class ErrorResponse(BaseModel):
     detail: list[ErrorDetail]
 
 
-class NotFoundResponse(BaseModel):
+class MessageResponse(BaseModel):
+    """A refusal that is not about a field: unknown job, unreadable body."""
+
     detail: str
 
 
