@@ -3,93 +3,429 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
-__all__ = ["run_series", "run_stats"]
+# NumPy's ziggurat tables for the standard normal (Numba ships a copy of them for its own
+# Generator support); the tests check every draw against NumPy itself.
+from numba.np.random._constants import fi_double, ki_double, wi_double
+
+__all__ = [
+    "BLOCK",
+    "LANES",
+    "seed_words",
+    "stream_states",
+    "uniforms",
+    "normals",
+    "run_series",
+    "run_stats",
+]
+
+#: Time steps whose random numbers are drawn together before they are used.
+BLOCK = 256
+#: Cars stepped side by side in SIMD lanes (one AVX-512 register of float64).
+LANES = 8
+
+# SeedSequence (numpy/random/bit_generator.pyx), in 64-bit integers masked to 32 bits:
+# Numba widens uint32 arithmetic, so every product is masked explicitly.
+_M32 = np.uint64(0xFFFFFFFF)
+_INIT_A = np.uint64(0x43B0D7E5)
+_MULT_A = np.uint64(0x931E8875)
+_INIT_B = np.uint64(0x8B51F9DD)
+_MULT_B = np.uint64(0x58F38DED)
+_MIX_MULT_L = np.uint64(0xCA01F9DD)
+_MIX_MULT_R = np.uint64(0x4973F715)
+_XSHIFT = np.uint64(16)
+_POOL = 4
+
+# PCG64 (numpy/random/src/pcg64): 128-bit LCG with the XSL-RR output, as (high, low) words.
+_MUL_HI = np.uint64(2549297995355413924)
+_MUL_LO = np.uint64(4865540595714422341)
+_ONE = np.uint64(1)
+_ZERO = np.uint64(0)
+
+_ZIG_R = 3.6541528853610087963519472518
+_ZIG_INV_R = 0.27366123732975827203338247596
+_KI = ki_double.astype(np.uint64)
+_WI = wi_double.copy()
+_FI = fi_double.copy()
 
 
-@njit(cache=True, fastmath=False, nogil=True)
-def _step_outputs(Hb, Jb, xi, d, y):
-    ny, ns = Hb.shape
-    for i in range(ny):
-        acc = 0.0
-        for j in range(ns):
-            acc += Hb[i, j] * xi[j]
-        for j in range(d.shape[0]):
-            acc += Jb[i, j] * d[j]
-        y[i] = acc
-
-
-@njit(cache=True, fastmath=False, nogil=True)
-def _step_state(Fb, Gb, xi, d, nxt):
-    ns = Fb.shape[0]
-    for i in range(ns):
-        acc = 0.0
-        for j in range(ns):
-            acc += Fb[i, j] * xi[j]
-        for j in range(d.shape[0]):
-            acc += Gb[i, j] * d[j]
-        nxt[i] = acc
-
-
-@njit(cache=True, nogil=True)
-def _load_inputs(road, road_offset, noise, b, k, d):
-    d[0] = road[0 if road.shape[0] == 1 else b, k + road_offset]
-    if noise.shape[0] > 0:
-        d[1] = noise[b, k, 0]
-        d[2] = noise[b, k, 1]
-    else:
-        d[1] = 0.0
-        d[2] = 0.0
-
-
-@njit(cache=True, nogil=True)
-def run_series(F, G, H, J, xi0, road, road_offset, noise, warm, out):
-    """Simulate every car; store the outputs of steps ``warm ..`` in ``out`` (nb, ny, T)."""
-    nb, ns, _ = F.shape
-    T = out.shape[2]
-    xi = np.empty(ns)
-    nxt = np.empty(ns)
-    d = np.empty(3)
-    y = np.empty(H.shape[1])
-    for b in range(nb):
-        xi[:] = xi0[b]
-        for k in range(warm + T):
-            _load_inputs(road, road_offset, noise, b, k, d)
-            if k >= warm:
-                _step_outputs(H[b], J[b], xi, d, y)
-                out[b, :, k - warm] = y
-            _step_state(F[b], G[b], xi, d, nxt)
-            xi[:] = nxt
+def seed_words(value: int) -> np.ndarray:
+    """The 32-bit words of a non-negative integer, least significant first (SeedSequence's)."""
+    words = []
+    while value:
+        words.append(value & 0xFFFFFFFF)
+        value >>= 32
+    return np.array(words or [0], dtype=np.uint64)
 
 
 @njit(cache=True, nogil=True)
-def run_stats(F, G, H, J, xi0, road, road_offset, noise, warm, T, sumsq, peak, finite):
-    """Simulate every car and keep only the RMS and peak of each output (streamed)."""
+def _hashmix(value, hash_const):
+    value = (value ^ hash_const[0]) & _M32
+    hash_const[0] = (hash_const[0] * _MULT_A) & _M32
+    value = (value * hash_const[0]) & _M32
+    return value ^ (value >> _XSHIFT)
+
+
+@njit(cache=True, nogil=True)
+def _mix(x, y):
+    result = ((_MIX_MULT_L * x) - (_MIX_MULT_R * y)) & _M32
+    return result ^ (result >> _XSHIFT)
+
+
+@njit(cache=True, nogil=True)
+def _words_of(value, out, at):
+    """Write the 32-bit words of ``value`` (a uint64) at ``out[at:]``; return the new end."""
+    out[at] = value & _M32
+    at += 1
+    value >>= np.uint64(32)
+    while value:
+        out[at] = value & _M32
+        at += 1
+        value >>= np.uint64(32)
+    return at
+
+
+@intrinsic
+def _mulhi(typingctx, a, b):
+    """High 64 bits of the 128-bit product of two uint64 (one ``mul`` instruction)."""
+    if a != types.uint64 or b != types.uint64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        wide = ir.IntType(128)
+        product = builder.mul(builder.zext(args[0], wide), builder.zext(args[1], wide))
+        return builder.trunc(builder.lshr(product, ir.Constant(wide, 64)), ir.IntType(64))
+
+    return types.uint64(types.uint64, types.uint64), codegen
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pcg_step(st):
+    """state = state * multiplier + inc (mod 2^128); st = [state_hi, state_lo, inc_hi, inc_lo]."""
+    hi, lo = st[0], st[1]
+    p_lo = lo * _MUL_LO
+    p_hi = _mulhi(lo, _MUL_LO) + hi * _MUL_LO + lo * _MUL_HI
+    new_lo = p_lo + st[3]
+    carry = _ONE if new_lo < p_lo else _ZERO
+    st[0] = p_hi + st[2] + carry
+    st[1] = new_lo
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _next_uint64(st):
+    _pcg_step(st)
+    x = st[0] ^ st[1]
+    rot = st[0] >> np.uint64(58)
+    return (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _next_double(st):
+    return np.float64(_next_uint64(st) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _standard_normal(st):
+    """NumPy's ziggurat (random_standard_normal in distributions.c), draw for draw."""
+    while True:
+        r = _next_uint64(st)
+        idx = np.intp(r & np.uint64(0xFF))
+        r >>= np.uint64(8)
+        sign = r & _ONE
+        rabs = (r >> _ONE) & np.uint64(0x000FFFFFFFFFFFFF)
+        x = np.float64(rabs) * _WI[idx]
+        if sign:
+            x = -x
+        if rabs < _KI[idx]:
+            return x
+        if idx == 0:
+            while True:
+                xx = -_ZIG_INV_R * np.log1p(-_next_double(st))
+                yy = -np.log1p(-_next_double(st))
+                if yy + yy > xx * xx:
+                    if (rabs >> np.uint64(8)) & _ONE:
+                        return -(_ZIG_R + xx)
+                    return _ZIG_R + xx
+        elif (_FI[idx - 1] - _FI[idx]) * _next_double(st) + _FI[idx] < np.exp(-0.5 * x * x):
+            return x
+
+
+@njit(cache=True, nogil=True)
+def _seed_state(seed, index, stream, st):
+    """PCG64(SeedSequence(seed, spawn_key=(index, stream))) into ``st``."""
+    entropy = np.zeros(_POOL + seed.shape[0] + 6, dtype=np.uint64)
+    n = 0
+    for i in range(seed.shape[0]):
+        entropy[n] = seed[i]
+        n += 1
+    # a spawn key pads the run entropy to the pool size before it is appended
+    n = max(n, _POOL)
+    n = _words_of(np.uint64(index), entropy, n)
+    n = _words_of(np.uint64(stream), entropy, n)
+    hash_const = np.array([_INIT_A])
+    pool = np.empty(_POOL, dtype=np.uint64)
+    for i in range(_POOL):
+        pool[i] = _hashmix(entropy[i] if i < n else _ZERO, hash_const)
+    for i_src in range(_POOL):
+        for i_dst in range(_POOL):
+            if i_src != i_dst:
+                pool[i_dst] = _mix(pool[i_dst], _hashmix(pool[i_src], hash_const))
+    for i_src in range(_POOL, n):
+        for i_dst in range(_POOL):
+            pool[i_dst] = _mix(pool[i_dst], _hashmix(entropy[i_src], hash_const))
+    # generate_state(4, uint64): eight 32-bit words, paired little-endian
+    h = _INIT_B
+    words = np.empty(8, dtype=np.uint64)
+    for i in range(8):
+        v = (pool[i % _POOL] ^ h) & _M32
+        h = (h * _MULT_B) & _M32
+        v = (v * h) & _M32
+        words[i] = v ^ (v >> _XSHIFT)
+    init_hi = words[0] | (words[1] << np.uint64(32))
+    init_lo = words[2] | (words[3] << np.uint64(32))
+    seq_hi = words[4] | (words[5] << np.uint64(32))
+    seq_lo = words[6] | (words[7] << np.uint64(32))
+    # pcg_setseq_128_srandom_r
+    st[0] = _ZERO
+    st[1] = _ZERO
+    st[2] = (seq_hi << _ONE) | (seq_lo >> np.uint64(63))
+    st[3] = (seq_lo << _ONE) | _ONE
+    _pcg_step(st)
+    lo = st[1] + init_lo
+    carry = _ONE if lo < init_lo else _ZERO
+    st[0] = st[0] + init_hi + carry
+    st[1] = lo
+    _pcg_step(st)
+
+
+@njit(cache=True, nogil=True)
+def stream_states(seed, indices, stream):
+    """PCG64 states ``[state_hi, state_lo, inc_hi, inc_lo]`` of cars ``indices``, (n, 4)."""
+    out = np.empty((indices.shape[0], 4), dtype=np.uint64)
+    for b in range(indices.shape[0]):
+        _seed_state(seed, indices[b], stream, out[b])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def uniforms(seed, indices, stream, per_car):
+    """``Generator.random(per_car)`` of each car's stream, shape (n, per_car)."""
+    out = np.empty((indices.shape[0], per_car))
+    st = np.empty(4, dtype=np.uint64)
+    for b in range(indices.shape[0]):
+        _seed_state(seed, indices[b], stream, st)
+        for i in range(per_car):
+            out[b, i] = _next_double(st)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def normals(seed, indices, stream, per_car):
+    """``Generator.standard_normal(per_car)`` of each car's stream, shape (n, per_car)."""
+    out = np.empty((indices.shape[0], per_car))
+    st = np.empty(4, dtype=np.uint64)
+    for b in range(indices.shape[0]):
+        _seed_state(seed, indices[b], stream, st)
+        for i in range(per_car):
+            out[b, i] = _standard_normal(st)
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _draw_block(road_st, noise_st, random_road, noisy, w, k0, nk, buf, lane):
+    """Inputs d[k] = [road, travel noise, acceleration noise] of steps k0 .. k0+nk of a lane."""
+    for k in range(nk):
+        buf[k, 0, lane] = _standard_normal(road_st) if random_road else w[k0 + k]
+        if noisy:
+            buf[k, 1, lane] = _standard_normal(noise_st)
+            buf[k, 2, lane] = _standard_normal(noise_st)
+        else:
+            buf[k, 1, lane] = 0.0
+            buf[k, 2, lane] = 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _group(F, G, H, J, seed, first, b0, streams, random_road, zr0, road_std):
+    """Cars b0 .. b0+LANES side by side, the car innermost.
+
+    Returns the number of real lanes, ``M = [F G]`` (ns, ns+3, LANES), ``N = [H J]``
+    (ny, ns+3, LANES), ``z = [xi; d]`` (ns+3, LANES) at the initial state, and the PCG64
+    states (LANES, 2, 4) of each lane's road and noise streams. Lanes past the batch
+    keep zero matrices and inputs, so they stay at rest.
+    """
     nb, ns, _ = F.shape
     ny = H.shape[1]
-    xi = np.empty(ns)
-    nxt = np.empty(ns)
-    d = np.empty(3)
-    y = np.empty(ny)
-    for b in range(nb):
-        xi[:] = xi0[b]
+    nl = min(LANES, nb - b0)
+    M = np.zeros((ns, ns + 3, LANES))
+    N = np.zeros((ny, ns + 3, LANES))
+    z = np.zeros((ns + 3, LANES))
+    st = np.zeros((LANES, 2, 4), dtype=np.uint64)
+    for lane in range(nl):
+        b = b0 + lane
+        for i in range(ns):
+            for j in range(ns):
+                M[i, j, lane] = F[b, i, j]
+            for j in range(3):
+                M[i, ns + j, lane] = G[b, i, j]
         for i in range(ny):
-            sumsq[b, i] = 0.0
-            peak[b, i] = 0.0
-        for k in range(warm + T):
-            _load_inputs(road, road_offset, noise, b, k, d)
-            if k >= warm:
-                _step_outputs(H[b], J[b], xi, d, y)
-                for i in range(ny):
-                    sumsq[b, i] += y[i] * y[i]
-                    a = abs(y[i])
-                    if a > peak[b, i]:
-                        peak[b, i] = a
-            _step_state(F[b], G[b], xi, d, nxt)
-            xi[:] = nxt
-        ok = True
-        for i in range(ny):
-            if not np.isfinite(sumsq[b, i]):
-                ok = False
-        finite[b] = ok
+            for j in range(ns):
+                N[i, j, lane] = H[b, i, j]
+            for j in range(3):
+                N[i, ns + j, lane] = J[b, i, j]
+        index = np.uint64(first + b)
+        _seed_state(seed, index, streams[1], st[lane, 1])
+        if random_road:
+            _seed_state(seed, index, streams[0], st[lane, 0])
+            z[4, lane] = road_std * _standard_normal(st[lane, 0])
+        else:
+            z[4, lane] = zr0
+    return nl, M, N, z, st
+
+
+@njit(cache=True, nogil=True)
+def _pattern(A, B):
+    """Columns of ``[A B]`` that are nonzero for some car of the batch, row by row (CSR).
+
+    A closed loop is sparse (about half the terms of the FSLQR loop are zero); a skipped
+    term is an exact zero, so the sums are the dense sums.
+    """
+    nb, rows, na = A.shape
+    ptr = np.zeros(rows + 1, dtype=np.intp)
+    idx = np.empty(rows * (na + B.shape[2]), dtype=np.intp)
+    n = 0
+    for i in range(rows):
+        for j in range(na + B.shape[2]):
+            for b in range(nb):
+                if (A[b, i, j] if j < na else B[b, i, j - na]) != 0.0:
+                    idx[n] = j
+                    n += 1
+                    break
+        ptr[i + 1] = n
+    return ptr, idx[:n]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rows(M, ptr, idx, z, out):
+    """out = M z for the eight lanes over the nonzero columns (``M`` (rows, ns+3, 8)).
+
+    The eight accumulators are scalars so that they stay in registers: the arrays may
+    alias as far as the compiler knows, which would force a store per term.
+    """
+    for i in range(M.shape[0]):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        for p in range(ptr[i], ptr[i + 1]):
+            j = idx[p]
+            a0 += M[i, j, 0] * z[j, 0]
+            a1 += M[i, j, 1] * z[j, 1]
+            a2 += M[i, j, 2] * z[j, 2]
+            a3 += M[i, j, 3] * z[j, 3]
+            a4 += M[i, j, 4] * z[j, 4]
+            a5 += M[i, j, 5] * z[j, 5]
+            a6 += M[i, j, 6] * z[j, 6]
+            a7 += M[i, j, 7] * z[j, 7]
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+        out[i, 3] = a3
+        out[i, 4] = a4
+        out[i, 5] = a5
+        out[i, 6] = a6
+        out[i, 7] = a7
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _load(z, ns, buf, kk):
+    for j in range(3):
+        for lane in range(LANES):
+            z[ns + j, lane] = buf[kk, j, lane]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _store(z, nxt):
+    for i in range(nxt.shape[0]):
+        for lane in range(LANES):
+            z[i, lane] = nxt[i, lane]
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def run_series(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+               warm, out):
+    """Simulate cars ``first ..`` and store the outputs of steps ``warm ..`` in ``out`` (n, ny, T).
+
+    ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
+    deterministic road (ignored for a random one). Every lane does the same arithmetic in
+    the same order, so a car's numbers do not depend on its group or its chunk.
+    """
+    nb, ns, _ = F.shape
+    ny, T = out.shape[1], out.shape[2]
+    m_ptr, m_idx = _pattern(F, G)
+    n_ptr, n_idx = _pattern(H, J)
+    for g in prange((nb + LANES - 1) // LANES):
+        b0 = g * LANES
+        nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, streams, random_road, zr0,
+                                 road_std)
+        nxt = np.empty((ns, LANES))
+        y = np.empty((ny, LANES))
+        buf = np.zeros((BLOCK, 3, LANES))
+        for k0 in range(0, warm + T, BLOCK):
+            nk = min(BLOCK, warm + T - k0)
+            for lane in range(nl):
+                _draw_block(st[lane, 0], st[lane, 1], random_road, noisy, w, k0, nk, buf, lane)
+            for kk in range(nk):
+                k = k0 + kk
+                _load(z, ns, buf, kk)
+                if k >= warm:
+                    _rows(N, n_ptr, n_idx, z, y)
+                    for lane in range(nl):
+                        for i in range(ny):
+                            out[b0 + lane, i, k - warm] = y[i, lane]
+                _rows(M, m_ptr, m_idx, z, nxt)
+                _store(z, nxt)
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def run_stats(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+              warm, T, sumsq, peak, finite):
+    """As :func:`run_series`, keeping only each output's sum of squares and peak |value|."""
+    nb, ns, _ = F.shape
+    ny = H.shape[1]
+    m_ptr, m_idx = _pattern(F, G)
+    n_ptr, n_idx = _pattern(H, J)
+    for g in prange((nb + LANES - 1) // LANES):
+        b0 = g * LANES
+        nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, streams, random_road, zr0,
+                                 road_std)
+        nxt = np.empty((ns, LANES))
+        y = np.empty((ny, LANES))
+        buf = np.zeros((BLOCK, 3, LANES))
+        sq = np.zeros((ny, LANES))
+        pk = np.zeros((ny, LANES))
+        for k0 in range(0, warm + T, BLOCK):
+            nk = min(BLOCK, warm + T - k0)
+            for lane in range(nl):
+                _draw_block(st[lane, 0], st[lane, 1], random_road, noisy, w, k0, nk, buf, lane)
+            for kk in range(nk):
+                _load(z, ns, buf, kk)
+                if k0 + kk >= warm:
+                    _rows(N, n_ptr, n_idx, z, y)
+                    for i in range(ny):
+                        for lane in range(LANES):
+                            v = y[i, lane]
+                            sq[i, lane] += v * v
+                            # a NaN never wins "a > peak": the finite flag below reports it
+                            a = abs(v)
+                            if a > pk[i, lane]:
+                                pk[i, lane] = a
+                _rows(M, m_ptr, m_idx, z, nxt)
+                _store(z, nxt)
+        for lane in range(nl):
+            ok = True
+            for i in range(ny):
+                sumsq[b0 + lane, i] = sq[i, lane]
+                peak[b0 + lane, i] = pk[i, lane]
+                if not np.isfinite(sq[i, lane]):
+                    ok = False
+            finite[b0 + lane] = ok

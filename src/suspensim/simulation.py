@@ -16,7 +16,7 @@ from ._checks import (
     check_nonnegative,
     check_positive,
 )
-from ._kernel import run_series, run_stats
+from ._kernel import run_series, run_stats, seed_words, uniforms
 from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
 from .controllers.base import Controller
 from .roads import RandomRoad
@@ -47,9 +47,14 @@ def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
 def sample_batch(
     car: QuarterCar, ranges: ParameterRanges | None, seed: int, indices: Sequence[int]
 ) -> VehicleBatch:
-    """The cars ``indices`` of a seeded Monte Carlo over ``ranges`` (None: all nominal)."""
-    u = np.array([vehicle_streams(seed, int(i))[_MASS].random(2) for i in indices])
-    return VehicleBatch.sample(car, ranges, u.reshape(len(indices), 2))
+    """The cars ``indices`` of a seeded Monte Carlo over ``ranges`` (None: all nominal).
+
+    The masses are ``vehicle_streams(seed, i)[0].random(2)`` mapped onto the ranges; the
+    compiled streams give exactly those numbers without building a Generator per car.
+    """
+    idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
+    u = uniforms(seed_words(seed), idx, _MASS, 2)
+    return VehicleBatch.sample(car, ranges, u)
 
 
 @dataclass(eq=False)
@@ -224,8 +229,15 @@ def simulate(
         raise SuspensionError(f"controller must be a Controller; got {controller!r}")
     law = controller.law(dt)
     random_road = isinstance(road, RandomRoad)
-    if not random_road:
-        w = road.velocity_input(dt, warm + steps, start=-warm * dt)[None, :]
+    if random_road:
+        w, zr0 = np.zeros(0), 0.0
+    else:
+        w = road.velocity_input(dt, warm + steps, start=-warm * dt)
+        zr0 = float(road.height(np.array([-warm * dt]))[0])
+    road_std = road.height_std if random_road else 0.0
+    noisy = bool(any(noise.std))
+    words = seed_words(seed)
+    streams = np.array([_ROAD, _NOISE], dtype=np.uint64)
     n_out = len(OUTPUTS)
     rms = np.empty((samples, n_out))
     peak = np.empty((samples, n_out))
@@ -236,29 +248,18 @@ def simulate(
     signals = np.empty((samples, n_out, steps)) if record == "series" else None
     for lo in range(0, samples, chunk_size):
         hi = min(lo + chunk_size, samples)
-        idx = range(first_vehicle + lo, first_vehicle + hi)
-        batch = sample_batch(car, ranges, seed, idx)
+        batch = sample_batch(car, ranges, seed, range(first_vehicle + lo, first_vehicle + hi))
         ms[lo:hi], mu[lo:hi] = batch.ms, batch.mu
         loop = closed_loop(batch, law, road, noise, dt)
         if not allow_unstable:
             require_stable(loop, controller.name)
         rho[lo:hi] = vehicle_spectral_radius(loop)
-        streams = [vehicle_streams(seed, i) for i in idx]
-        xi0 = np.zeros((hi - lo, loop.n_states))
-        if random_road:
-            e = np.array([s[_ROAD].standard_normal(warm + steps + 1) for s in streams])
-            xi0[:, 4] = road.height_std * e[:, 0]
-            road_in, offset = e, 1
-        else:
-            xi0[:, 4] = road.height(np.array([-warm * dt]))[0]
-            road_in, offset = w, 0
-        if any(noise.std):
-            nz = np.array([s[_NOISE].standard_normal((warm + steps, 2)) for s in streams])
-        else:
-            nz = np.zeros((0, 1, 2))
+        # each car draws its own streams inside the kernel, so chunking changes nothing
+        args = (loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
+                random_road, zr0, road_std, noisy, w, warm)
         if record == "series":
             out = signals[lo:hi]
-            run_series(loop.F, loop.G, loop.H, loop.J, xi0, road_in, offset, nz, warm, out)
+            run_series(*args, out)
             finite[lo:hi] = np.all(np.isfinite(out), axis=(1, 2))
             with np.errstate(invalid="ignore", over="ignore"):
                 rms[lo:hi] = np.sqrt(np.mean(out * out, axis=2))
@@ -267,8 +268,7 @@ def simulate(
             sq = np.empty((hi - lo, n_out))
             pk = np.empty((hi - lo, n_out))
             fin = np.empty(hi - lo, dtype=np.bool_)
-            run_stats(loop.F, loop.G, loop.H, loop.J, xi0, road_in, offset, nz, warm,
-                      steps, sq, pk, fin)
+            run_stats(*args, steps, sq, pk, fin)
             rms[lo:hi] = np.sqrt(sq / steps)
             peak[lo:hi] = pk
             finite[lo:hi] = fin
