@@ -136,6 +136,9 @@ def plot_comparison(results: Mapping[str, object], signal: str, ax: Axes | None 
         ax = new_figure()[1][0, 0]
     for label, result in results.items():
         plot_signal(result, signal, ax=ax, vehicle=vehicle, label=label)
+    # headroom so that the legend does not hide the curves
+    low, high = ax.get_ylim()
+    ax.set_ylim(low, high + 0.25 * (high - low))
     ax.legend(loc="upper right", fontsize="small", ncols=min(len(results), 4))
     if title:
         ax.set_title(title, fontsize="medium")

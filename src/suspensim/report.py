@@ -48,7 +48,7 @@ __all__ = [
 #: What each cell of Table 3 holds: Monte Carlo (pooled) RMS, the paper's, the exact stationary RMS
 #: of the nominal car, and the spread over the sampled cars.
 TABLE3_KINDS = ("ours", "paper", "exact", "std", "p05", "p95")
-#: Each cell of Table 4: improvement of our mean, the paper's, of the exact RMS, and the
+#: Each cell of Table 4: improvement of our Monte Carlo RMS, the paper's, of the exact RMS, and the
 #: 5-95 % range of the per-car improvement (each car against passive on its own road).
 TABLE4_KINDS = ("ours", "paper", "exact", "p05", "p95")
 TABLE3_FIELDS = ("method",) + tuple(
