@@ -1,0 +1,160 @@
+"""The compiled fast path: NumPy-identical streams, python-control-equal responses, chunking."""
+
+import numpy as np
+import pytest
+
+from suspensim import _kernel
+from suspensim._checks import SuspensionError
+from suspensim.closedloop import OUTPUTS, closed_loop
+from suspensim.controllers import CONTROLLER_NAMES, make_controller
+from suspensim.roads import Bump, RandomRoad
+from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
+from suspensim.simulation import sample_batch, simulate, vehicle_streams
+from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
+
+control = pytest.importorskip("control")
+
+DT = 1e-3
+
+
+def _idx(*values):
+    return np.array(values, dtype=np.uint64)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 12345, 2**32 + 5, 2**70 + 3])
+def test_stream_states_equal_numpy_seedsequence(seed):
+    words = _kernel.seed_words(seed)
+    indices = _idx(0, 3, 2**32 - 1, 2**33 + 7)
+    for stream in (0, 1, 2):
+        states = _kernel.stream_states(words, indices, stream)
+        for i, st in zip(indices, states):
+            ref = np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(int(i), stream)))
+            s = ref.state["state"]
+            expected = [s["state"] >> 64, s["state"] & (2**64 - 1), s["inc"] >> 64,
+                        s["inc"] & (2**64 - 1)]
+            assert [int(v) for v in st] == expected
+
+
+def test_compiled_draws_equal_numpy_generator():
+    # 40 x 50,000 normals: about 14,000 go through the ziggurat's slow branches
+    indices = np.arange(40, dtype=np.uint64)
+    z = _kernel.normals(_kernel.seed_words(7), indices, 1, 50_000)
+    u = _kernel.uniforms(_kernel.seed_words(7), indices, 0, 3)
+    for i in range(40):
+        mass, road, _ = vehicle_streams(7, i)
+        np.testing.assert_array_equal(z[i], road.standard_normal(50_000))
+        np.testing.assert_array_equal(u[i], mass.random(3))
+    assert np.abs(z).max() > _kernel._ZIG_R  # the tail branch was exercised
+
+
+def _reference(controller, road, noise, n, steps, seed):
+    """python-control forced_response on each car's closed loop, inputs from NumPy streams."""
+    batch = sample_batch(PAPER_VEHICLE, PAPER_RANGES, seed, range(n))
+    loop = closed_loop(batch, controller.law(DT), road, noise, DT)
+    random_road = isinstance(road, RandomRoad)
+    w = None if random_road else road.velocity_input(DT, steps)
+    out = np.empty((n, len(OUTPUTS), steps))
+    for b in range(n):
+        _, g_road, g_noise = vehicle_streams(seed, b)
+        x0 = np.zeros(loop.n_states)
+        if random_road:
+            e = g_road.standard_normal(steps + 1)
+            x0[4] = road.height_std * e[0]
+            d0 = e[1:]
+        else:
+            x0[4] = road.height(np.array([0.0]))[0]
+            d0 = w
+        nz = g_noise.standard_normal((steps, 2)) if any(noise.std) else np.zeros((steps, 2))
+        d = np.vstack([d0, nz.T])
+        sys = control.ss(loop.F[b], loop.G[b], loop.H[b], loop.J[b], DT)
+        out[b] = control.forced_response(sys, T=DT * np.arange(steps), U=d, X0=x0).outputs
+    return out
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+@pytest.mark.parametrize("road", [RandomRoad("C", 35.0), Bump()], ids=["random", "bump"])
+def test_responses_equal_python_control(name, road):
+    controller = make_controller(name, PAPER_VEHICLE)
+    n, steps = 3, 1500
+    ref = _reference(controller, road, DEFAULT_NOISE, n, steps, seed=11)
+    res = simulate(controller, road, duration=steps * DT, samples=n, seed=11)
+    for i, key in enumerate(OUTPUTS):
+        scale = np.max(np.abs(ref[:, i]), axis=1, keepdims=True)
+        scale[scale == 0] = 1.0  # the passive car's force is exactly zero
+        err = np.max(np.abs(res.signals[key] - ref[:, i]) / scale)
+        assert err < 1e-9, (key, err)
+
+
+def test_noise_free_random_road_equals_python_control():
+    controller = make_controller("fslqr", PAPER_VEHICLE)
+    ref = _reference(controller, RandomRoad("E", 60.0), NO_NOISE, 2, 800, seed=4)
+    res = simulate(controller, RandomRoad("E", 60.0), duration=0.8, samples=2, seed=4,
+                   noise=NO_NOISE)
+    got = np.stack([res.signals[k] for k in OUTPUTS], axis=1)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+def test_same_numbers_whatever_the_chunking(name):
+    controller = make_controller(name, PAPER_VEHICLE)
+    road = RandomRoad("C", 35.0)
+    opts = dict(duration=0.5, seed=3)
+    whole = simulate(controller, road, samples=21, chunk_size=256, **opts)
+    pieces = simulate(controller, road, samples=21, chunk_size=5, **opts)
+    ones = simulate(controller, road, samples=21, chunk_size=1, **opts)
+    stats = simulate(controller, road, samples=21, chunk_size=7, record="stats", **opts)
+    tail = simulate(controller, road, samples=9, first_vehicle=12, chunk_size=4, **opts)
+    for k in OUTPUTS:
+        np.testing.assert_array_equal(whole.signals[k], pieces.signals[k])
+        np.testing.assert_array_equal(whole.signals[k], ones.signals[k])
+        np.testing.assert_array_equal(whole.signals[k][12:], tail.signals[k])
+        np.testing.assert_array_equal(whole.peak[k], stats.peak[k])
+        np.testing.assert_allclose(whole.rms[k], stats.rms[k], rtol=1e-13, atol=0)
+    np.testing.assert_array_equal(whole.ms[12:], tail.ms)
+
+
+def test_stats_mode_streams_rms_and_peak():
+    controller = make_controller("pid", PAPER_VEHICLE)
+    road = RandomRoad("D", 50.0)
+    series = simulate(controller, road, duration=1.0, warmup=0.3, samples=10, seed=2)
+    stats = simulate(controller, road, duration=1.0, warmup=0.3, samples=10, seed=2,
+                     record="stats")
+    for k in OUTPUTS:
+        sig = series.signals[k]
+        np.testing.assert_allclose(stats.rms[k], np.sqrt(np.mean(sig**2, axis=1)), rtol=1e-12)
+        np.testing.assert_array_equal(stats.peak[k], np.max(np.abs(sig), axis=1))
+    assert stats.signals is None
+
+
+def test_diverging_cars_are_flagged_in_both_modes():
+    # Ki < 0: spectral radius about 6, so the loop overflows within a few hundred steps
+    unstable = make_controller("pid", PAPER_VEHICLE, gains=(0.0, -5e6, 0.0))
+    mixed = {"pid": unstable, "passive": make_controller("passive", PAPER_VEHICLE)}
+    for name, ctrl in mixed.items():
+        opts = dict(duration=1.0, samples=9, seed=1, allow_unstable=True)
+        a = simulate(ctrl, RandomRoad("C", 35.0), **opts)
+        b = simulate(ctrl, RandomRoad("C", 35.0), record="stats", **opts)
+        expected = "diverged" if name == "pid" else "ok"
+        assert (a.status == expected).all() and (b.status == expected).all()
+
+
+def test_progress_counts_every_car_once():
+    calls = []
+    simulate(make_controller("passive", PAPER_VEHICLE), RandomRoad(), duration=0.1,
+             samples=23, chunk_size=5, record="stats", progress=calls.append)
+    assert calls == [5, 5, 5, 5, 3]
+
+
+def test_bad_chunk_size_is_refused():
+    with pytest.raises(SuspensionError, match="chunk_size must be an integer >= 1; got 0"):
+        simulate(make_controller("passive", PAPER_VEHICLE), RandomRoad(), chunk_size=0)
+
+
+def test_negative_seed_is_refused():
+    with pytest.raises(SuspensionError, match="seed must be an integer >= 0; got -1"):
+        simulate(make_controller("passive", PAPER_VEHICLE), RandomRoad(), seed=-1)
+
+
+def test_negative_first_vehicle_is_refused():
+    with pytest.raises(SuspensionError, match="first_vehicle must be an integer >= 0; got -2"):
+        simulate(make_controller("passive", PAPER_VEHICLE), RandomRoad(), first_vehicle=-2)
