@@ -456,6 +456,8 @@ class StudyRun:
         Chunks of the study, found on disk (resume) and computed now.
     vehicles : int
         Cars in the final table.
+    computed_vehicles : int
+        Cars simulated now.
     seconds : float
         Wall time of the computation (not of assembling the tables).
     files : tuple of Path
@@ -467,13 +469,14 @@ class StudyRun:
     skipped: int
     computed: int
     vehicles: int
+    computed_vehicles: int
     seconds: float
     files: tuple
 
     @property
     def vehicles_per_second(self) -> float:
-        computed_cars = self.vehicles * self.computed / max(self.chunks, 1)
-        return computed_cars / self.seconds if self.seconds > 0 else float("nan")
+        """Cars simulated per second of wall time by this invocation."""
+        return self.computed_vehicles / self.seconds if self.seconds > 0 else float("nan")
 
 
 def run_study(
@@ -522,7 +525,8 @@ def run_study(
     table = read_results(out)
     files = _write_tables(out, study, table)
     return StudyRun(out=out, chunks=len(chunks), skipped=len(chunks) - len(todo),
-                    computed=len(todo), vehicles=len(table), seconds=seconds,
+                    computed=len(todo), vehicles=len(table),
+                    computed_vehicles=sum(c.vehicles for c in todo), seconds=seconds,
                     files=files)
 
 

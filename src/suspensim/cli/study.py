@@ -31,10 +31,6 @@ def study():
     """
 
 
-def _label(row, varying) -> str:
-    return " / ".join(str(row[k]) for k in varying) or str(row["controller"])
-
-
 def plot_vs_speed(summary, quantity: str, *, road: str, road_class: str, ax):
     """Mean of ``quantity`` against speed, one line per controller (x sensors x uncertainty).
 
