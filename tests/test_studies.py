@@ -223,7 +223,7 @@ def test_table_has_every_car_once_and_matches_a_direct_simulation(tiny_run):
     np.testing.assert_array_equal(rows["rms_swsc"], ref.rms["swsc"])
 
 
-def test_controllers_of_an_environment_share_cars_and_environments_differ(tiny_run):
+def test_controllers_on_a_road_share_cars_and_speeds_differ(tiny_run):
     study, _, table = tiny_run
     by = {s.index: s for s in study.scenarios}
     a, b = table[table["scenario"] == 0], table[table["scenario"] == 1]
@@ -232,6 +232,32 @@ def test_controllers_of_an_environment_share_cars_and_environments_differ(tiny_r
     c = table[table["scenario"] == 2]  # class B at 70 km/h: a different environment
     assert by[2].seed != by[0].seed
     assert not np.array_equal(a["ms"].to_numpy(), c["ms"].to_numpy())
+
+
+def test_sensor_grades_and_uncertainty_levels_share_the_cars_of_a_road(tmp_path):
+    text = TINY.replace('[[sensors]]\nlabel = "noisy"', '[[sensors]]\nlabel = "noisy"\n\n'
+                        '[[sensors]]\nlabel = "ideal"\nenabled = false\n\n'
+                        '[[uncertainty]]\nlabel = "none"')
+    text = text.replace("vehicles = 20", "vehicles = 4").replace(
+        'road_class = ["B", "C"]', 'road_class = "B"').replace("speed_kmh = [35, 70]",
+                                                               "speed_kmh = 35")
+    study = load_study(write(tmp_path, text))
+    assert len(study.scenarios) == 2 * 2 * 2 * 2
+    run_study(study, tmp_path / "run")
+    t = read_results(tmp_path / "run")
+    road = t[t["road_kind"] == "random"]
+    assert road["seed"].nunique() == 1
+    key = ["vehicle"]
+    pick = {(c, s, u): g.set_index(key) for (c, s, u), g in
+            road.groupby(["controller", "sensors", "uncertainty"])}
+    # the passive car reads no sensor: the grades give it exactly the same ride
+    pd.testing.assert_series_equal(pick["passive", "noisy", "5pct"]["rms_acc"],
+                                   pick["passive", "ideal", "5pct"]["rms_acc"])
+    assert not pick["FSLQR", "noisy", "5pct"]["rms_acc"].equals(
+        pick["FSLQR", "ideal", "5pct"]["rms_acc"])
+    # the level without uncertainty keeps the nominal masses; the road profile is shared
+    assert (pick["passive", "noisy", "none"]["ms"] == 962.0).all()
+    assert not (pick["passive", "noisy", "5pct"]["ms"] == 962.0).any()
 
 
 def test_results_do_not_depend_on_chunking_or_on_the_rest_of_the_study(tiny_run, tmp_path):

@@ -67,14 +67,16 @@ def _need_pandas():
     return pandas
 
 
-def _environment_seed(study_seed: int, environment: dict) -> int:
-    """The seed shared by every controller of one environment (road, sensors, uncertainty).
+def _road_seed(study_seed: int, road: dict) -> int:
+    """The seed shared by every scenario on one road (kind, class, speed, parameters).
 
     A spawned child of ``SeedSequence(study_seed)`` whose spawn key is a digest of the
-    environment's content, so an environment gets the same cars, road and noise whatever
-    else the study holds, and different environments get independent streams.
+    road's content, so a road gets the same cars, profiles and noise whatever else the
+    study holds, and different roads or speeds get independent streams. Controllers,
+    sensor grades and uncertainty levels on that road share the streams (common random
+    numbers), so their differences are not blurred by sampling different cars.
     """
-    text = json.dumps(environment, sort_keys=True, separators=(",", ":"))
+    text = json.dumps(road, sort_keys=True, separators=(",", ":"))
     key = int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "little")
     child = np.random.SeedSequence(study_seed, spawn_key=(key,))
     # 63 bits, so that the seed fits the int64 column of the results table
@@ -98,7 +100,7 @@ class Scenario:
     sensors, uncertainty : dict
         The normalised sensor and uncertainty entries.
     seed : int
-        The environment's seed: car ``i`` of this scenario uses the streams
+        The road's seed: car ``i`` of this scenario uses the streams
         ``SeedSequence(seed, spawn_key=(i, j))`` of :func:`~suspensim.simulation.vehicle_streams`.
     duration_s, warmup_s : float
         Recorded and warm-up time of this scenario.
@@ -235,13 +237,10 @@ class Study:
                     one = dict(base, speed_kmh=speed)
                     if road_class is not None:
                         one["road_class"] = road_class
+                    seed = _road_seed(
+                        sim["seed"], {k: v for k, v in one.items() if k != "label"})
                     for sensors in spec["sensors"]:
                         for unc in spec["uncertainty"]:
-                            env = {"road": {k: v for k, v in one.items() if k != "label"},
-                                   "sensors": {k: v for k, v in sensors.items()
-                                               if k != "label"},
-                                   "uncertainty": {"ms": unc["ms"], "mu": unc["mu"]}}
-                            seed = _environment_seed(sim["seed"], env)
                             for ctrl in spec["controllers"]:
                                 out.append(Scenario(
                                     index=len(out), controller=ctrl["label"],
@@ -615,7 +614,7 @@ def summarise(table, study: Study):
 
     Statistics are over the cars with status ``ok``; ``unstable`` and ``diverged`` count
     them apart. ``improvement_pct`` compares the mean RMS with the first passive
-    controller's in the same environment (Table 4's sign: positive is better).
+    controller's on the same road, sensors and uncertainty (Table 4's sign: positive is better).
 
     Returns
     -------

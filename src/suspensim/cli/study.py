@@ -169,13 +169,13 @@ def write_study_md(out: Path, study, run, summary, figures) -> Path:
         f"({run.skipped} found on disk) in {run.seconds:.1f} s",
         "",
         "Each cell: mean ± standard deviation over the cars that stayed stable and finite; "
-        "in brackets the improvement over the passive car in the same environment "
+        "in brackets the improvement over the passive car under the same conditions "
         "(positive is better, Table 4's sign). All percentiles are in `summary.csv`; every "
         "car is a row of `results.parquet`.", "",
         _md_table(header, rows), "",
-        "Every controller of an environment (road, speed, sensors, uncertainty) meets the "
-        "same cars, road and sensor noise; environments get independent streams spawned "
-        "from the study seed.", "",
+        "On each road and speed, every controller, sensor grade and uncertainty level meets "
+        "the same sampled cars, road profile and unit noise draws (common random numbers); "
+        "roads and speeds get independent streams spawned from the study seed.", "",
         "## Figures", "",
     ]
     lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
