@@ -52,12 +52,18 @@ def main(argv=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         run_chunk(warm)
+        c0 = time.process_time()
         local = run_study(study, tmp / "in-process")
+        local_cpu = time.process_time() - c0
         t0 = time.perf_counter()
         with dask_client(workers=args.workers) as client:
             client.run(run_chunk, warm)
             startup = time.perf_counter() - t0
+            w0 = sum(client.run(time.process_time).values())
+            c0 = time.process_time()
             remote = run_study(study, tmp / "dask", client=client)
+            client_cpu = time.process_time() - c0
+            worker_cpu = sum(client.run(time.process_time).values()) - w0
         same = read_results(tmp / "in-process").equals(read_results(tmp / "dask"))
     cpu = os.cpu_count()
     ideal = local.seconds / min(args.workers, cpu)
@@ -73,6 +79,12 @@ def main(argv=None) -> dict:
         "dask_overhead_pct": 100.0 * (remote.seconds - ideal) / ideal,
         "dask_overhead_ms_per_chunk": 1e3 * (remote.seconds - ideal) * args.workers
         / local.chunks,
+        # CPU seconds, which the other processes on a shared machine disturb far less than
+        # wall time: the Dask path's workers plus its client, against the in-process run
+        "in_process_cpu_s": local_cpu,
+        "dask_worker_cpu_s": worker_cpu,
+        "dask_client_cpu_s": client_cpu,
+        "dask_cpu_overhead_pct": 100.0 * (worker_cpu + client_cpu - local_cpu) / local_cpu,
         "identical_tables": bool(same),
     }
     if args.json:
