@@ -283,7 +283,8 @@ def test_compare_with_passive_selected_does_not_add_it(client):
 def test_unstable_designs_are_refused_unless_allowed(client):
     body = {"controller": "pid", "gains": [0, -8e5, 0], "duration": 1.0}
     refused(client.post("/api/simulate", json=body), match="does not stabilise")
-    out = client.post("/api/simulate", json={**body, "allow_unstable": True}).json()
+    out = client.post("/api/simulate", json={**body, "allow_unstable": True,
+                                             "series": False}).json()
     assert out["diverged"] == 1 and out["rms"]["acc"] is None
 
 
@@ -403,6 +404,11 @@ def test_failed_jobs_report_the_core_message(client):
         {"controller": "pid", "gains": [0, -8e5, 0]}]}).json()
     failed = wait_for(client, job["id"], {"failed", "done"})
     assert failed["status"] == "failed" and "does not stabilise" in failed["error"]
+    job = client.post("/api/jobs", json={**SHORT, "duration": 0.0015, "controllers": [
+        {"controller": "passive"}]}).json()
+    failed = wait_for(client, job["id"], {"failed", "done"})
+    assert "whole number of time steps" in failed["error"]
+    assert failed["error_loc"] == ["body", "duration"]
 
 
 @pytest.mark.parametrize("method", ["get", "delete"])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from importlib import resources
@@ -112,16 +111,6 @@ def _error(message: str, loc: tuple = ()) -> JSONResponse:
                                              "type": "suspension_error"}]})
 
 
-_FIELDS = set(CompareRequest.model_fields) | set(ControllerSpec.model_fields) | set(
-    FSLQRDesignRequest.model_fields) | {"controllers"}
-
-
-def _field_named_in(message: str) -> str | None:
-    """The request field a core message starts with ("speed_kmh must be > 0; ...")."""
-    match = re.match(r"[A-Za-z_]+", message)
-    return match.group(0) if match and match.group(0) in _FIELDS else None
-
-
 def create_app(config: WebConfig | None = None) -> FastAPI:
     """The application: API under ``/api``, the page at ``/``, spec at ``/openapi.json``.
 
@@ -185,12 +174,7 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     async def refuse(request: Request, exc: ValueError):
         # SuspensionError names the argument; other ValueErrors (e.g. LinAlgError) are
         # numerical failures of a request that the model bounds let through
-        if isinstance(exc, engine.RequestError):
-            return _error(str(exc), exc.loc)
-        message = str(exc) if isinstance(exc, SuspensionError) else (
-            f"the request could not be computed: {exc}")
-        field = _field_named_in(message)
-        return _error(message, (field,) if field else ())
+        return _error(engine.message_of(exc), engine.loc_of(exc))
 
     def check_work(req: CompareRequest | SimulateRequest) -> None:
         steps = engine.steps_of(req)

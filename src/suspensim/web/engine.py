@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 
 from ..analysis import closed_loop_poles, stationary_stats
@@ -28,6 +29,8 @@ from .models import (
 
 __all__ = [
     "RequestError",
+    "message_of",
+    "loc_of",
     "vehicle_of",
     "ranges_of",
     "noise_of",
@@ -57,6 +60,27 @@ class RequestError(SuspensionError):
     def __init__(self, message: str, loc: tuple = ()):
         super().__init__(message)
         self.loc = tuple(loc)
+
+
+_FIELDS = (set(CompareRequest.model_fields) | set(ControllerSpec.model_fields)
+           | set(FSLQRDesignRequest.model_fields))
+
+
+def message_of(exc: ValueError) -> str:
+    """What to tell the client: the core's message, or what failed numerically."""
+    if isinstance(exc, SuspensionError):
+        return str(exc)
+    # e.g. LinAlgError: a request inside the model bounds that the numerics cannot take
+    return f"the request could not be computed: {exc}"
+
+
+def loc_of(exc: ValueError) -> tuple:
+    """The request field at fault: a RequestError's own, or the one its message starts
+    with ("speed_kmh must be > 0; ..."), else none."""
+    if isinstance(exc, RequestError):
+        return exc.loc
+    match = re.match(r"[A-Za-z_]+", str(exc))
+    return (match.group(0),) if match and match.group(0) in _FIELDS else ()
 
 
 #: Metrics whose improvement over passive Table 4 reports (the force has none).

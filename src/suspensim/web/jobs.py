@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from .._checks import SuspensionError
-from .engine import cars_of, compare_controllers
+from .engine import cars_of, compare_controllers, loc_of, message_of
 from .models import CompareRequest
 
 __all__ = ["Job", "JobManager", "JobCancelled", "TooManyJobs"]
@@ -36,6 +36,7 @@ class Job:
     status: str = "queued"
     done: int = 0
     error: str | None = None
+    error_loc: tuple = ()
     result: dict | None = None
     cancel: threading.Event = field(default_factory=threading.Event)
 
@@ -46,7 +47,8 @@ class Job:
     def snapshot(self) -> dict:
         return {"id": self.id, "status": self.status, "done": self.done, "total": self.total,
                 "progress": self.done / self.total if self.total else 0.0,
-                "error": self.error, "result": self.result}
+                "error": self.error, "error_loc": ["body", *self.error_loc] if self.error
+                else None, "result": self.result}
 
 
 class JobManager:
@@ -121,7 +123,8 @@ class JobManager:
         except JobCancelled:
             job.status = "cancelled"
         except ValueError as exc:  # SuspensionError and numerical failures of the core
-            job.error = str(exc)
+            job.error = message_of(exc)
+            job.error_loc = loc_of(exc)
             job.status = "failed"
         except Exception as exc:  # a bug: report it on the job rather than hang the page
             _log.exception("job %s failed", job.id)

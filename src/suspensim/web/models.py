@@ -222,6 +222,7 @@ class JobStatus(_Response):
     total: int
     progress: float
     error: str | None = None
+    error_loc: list[str | int] | None = None
     result: CompareResponse | None = None
 
 

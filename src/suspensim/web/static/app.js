@@ -89,11 +89,15 @@ function buildForm(cfg) {
     lab.className = "check controller";
     lab.innerHTML = `<input type="checkbox" id="c-${name}" value="${name}"> <span class="swatch" style="background:${controllerColor(name, i)}"></span>${name}`;
     list.appendChild(lab);
-    lab.querySelector("input").checked = PAPER_SET.includes(name);
+    const tick = lab.querySelector("input");
+    tick.checked = PAPER_SET.includes(name);
     const p = PARAMS[name];
     if (!p) return;
     const box = document.createElement("div");
     box.className = "param-box"; box.id = `params-${name}`;
+    const dim = () => box.classList.toggle("unused", !tick.checked);
+    tick.addEventListener("change", dim);
+    dim();
     const head = document.createElement("div");
     head.className = "param-title"; head.textContent = p.title;
     box.appendChild(head);
@@ -294,7 +298,10 @@ async function poll() {
   if (!r.ok) { finish(); $("err-form").textContent = String(r.data.detail); return; }
   setProgress(r.data);
   if (r.data.status === "done") { finish(); render(r.data.result, state.request); }
-  else if (r.data.status === "failed") { finish(); $("err-form").textContent = r.data.error; }
+  else if (r.data.status === "failed") {
+    finish();
+    showApiErrors([{ loc: r.data.error_loc || [], msg: r.data.error }], state.request);
+  }
   else if (r.data.status === "cancelled") { finish(); }
   else state.timer = setTimeout(poll, 200);
 }

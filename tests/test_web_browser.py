@@ -1,0 +1,164 @@
+"""End to end in headless Chromium: the page runs controllers and shows what the API computes."""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import socket
+import threading
+import time
+
+import pytest
+
+BROWSER = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+def _unavailable(reason: str):
+    if os.environ.get("SUSPENSIM_REQUIRE_BROWSER") == "1":
+        pytest.fail(f"{reason}, and SUSPENSIM_REQUIRE_BROWSER=1 forbids skipping")
+    pytest.skip(reason)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not (os.path.exists(BROWSER) and shutil.which(BROWSER)):
+        _unavailable(f"{BROWSER} is missing (apt-get install chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        _unavailable("playwright is not installed (pip install 'suspensim[test]')")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=BROWSER, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def server():
+    import httpx
+    import uvicorn
+
+    from suspensim.web import create_app
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    srv = uvicorn.Server(uvicorn.Config(create_app(), host="127.0.0.1", port=port,
+                                        log_level="warning"))
+    thread = threading.Thread(target=srv.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not srv.started:
+        assert time.monotonic() < deadline and thread.is_alive(), "server did not start"
+        time.sleep(0.05)
+    url = f"http://127.0.0.1:{port}"
+    with httpx.Client(base_url=url, timeout=120) as client:
+        yield url, client
+    srv.should_exit = True
+    thread.join(10)
+    assert not thread.is_alive()
+
+
+def test_page_runs_two_controllers_and_matches_the_api(browser, server, tmp_path):
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("requestfailed", lambda r: errors.append(f"request failed: {r.url}"))
+    outside = []
+    page.on("request", lambda r: None if r.url.startswith(url) else outside.append(r.url))
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+
+    # the paper's defaults are in the form
+    assert page.input_value("#f-ms") == "962" and page.input_value("#f-fslqr-weights-1") == "9990"
+
+    # change a parameter, keep two controllers, run with the keyboard
+    page.fill("#f-ms", "1000")
+    page.fill("#f-duration", "1")
+    page.fill("#f-samples", "2")
+    for name in ("passive", "pid"):
+        page.uncheck(f"#c-{name}")
+    page.check("#c-lqr")
+    page.check("#c-fslqr")
+    page.focus("#f-seed")
+    with page.expect_response("**/api/jobs") as posted:
+        page.keyboard.press("Enter")
+    assert posted.value.status == 202
+    page.wait_for_selector("#rms-table tbody tr", timeout=90_000)
+    assert "done" in page.inner_text("#progress-text")
+
+    request = {"ms": 1000.0, "road": "bump", "duration": 1.0, "samples": 2, "seed": 0,
+               "controllers": [{"controller": "lqr", "weights": [2, 1, 5, 0]},
+                               {"controller": "fslqr", "weights": [1, 9990, 2197, 0]}]}
+    expected = api.post("/api/compare", json=request).json()
+    cells = page.eval_on_selector_all(
+        "#rms-table td[data-key], #improvement-table td[data-key]",
+        "tds => tds.map(td => [td.dataset.controller, td.dataset.key, td.dataset.value, "
+        "td.textContent])")
+    assert {c[0] for c in cells} == {"lqr", "fslqr", "passive"}
+    assert len(cells) == 3 * (4 + 2 + 3)
+    for name, key, value, text in cells:
+        group, metric = key.split(".")
+        source = (expected["improvement_over_passive"][name] if group == "improvement"
+                  else expected["results"][name][group])
+        assert float(value) == source[metric], (name, key)
+        assert float(text) == pytest.approx(source[metric], rel=5e-3, abs=5e-3), (name, key)
+    # one trace per controller in each of the four plots, with units on the axes
+    assert page.locator("#chart-acc path.trace").count() == 3
+    assert "acceleration (m/s²)" in page.inner_text("#chart-acc")
+    assert "time (s)" in page.inner_text("#chart-force")
+    assert page.locator("#poles tbody tr").count() >= 6
+
+    with page.expect_download() as dl:
+        page.click("#download-csv")
+    path = tmp_path / "results.csv"
+    dl.value.save_as(path)
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 * 1000
+    lqr = [r for r in rows if r["controller"] == "lqr"]
+    assert float(lqr[500]["time"]) == pytest.approx(0.5)
+    assert float(lqr[500]["acc"]) == expected["results"]["lqr"]["series"]["acc"][500]
+
+    page.screenshot(path=str(tmp_path / "app.png"))
+    assert (tmp_path / "app.png").stat().st_size > 10_000
+
+    # a bad value is refused in the page, beside its field, and nothing is sent
+    sent = []
+    page.on("request", lambda r: sent.append(r.url) if "/api/jobs" in r.url else None)
+    page.fill("#f-samples", "0")
+    page.click("#run")
+    assert "must be ≥ 1" in page.inner_text("#err-f-samples")
+    assert page.get_attribute("#f-samples", "aria-invalid") == "true" and not sent
+    # one that only the core can judge comes back from the API to the same place
+    page.fill("#f-samples", "2")
+    page.fill("#f-duration", "0.0015")
+    page.click("#run")
+    page.wait_for_selector("#err-f-duration:has-text('whole number of time steps')")
+    assert sent
+    page.screenshot(path=str(tmp_path / "app-error.png"))
+    assert not errors and not outside
+    page.close()
+
+
+def test_long_runs_show_progress_and_cancel(browser, server):
+    url, _ = server
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.select_option("#f-road", "random")
+    assert page.input_value("#f-duration") == "10"
+    page.fill("#f-samples", "400")  # 4 controllers x 401 cars x 10 s: under the work cap
+    page.click("#run")
+    page.wait_for_function(
+        "() => /running: [1-9]\\d* \\//.test(document.getElementById('progress-text').textContent)",
+        timeout=60_000)
+    assert page.is_enabled("#cancel") and page.is_disabled("#run")
+    page.keyboard.press("Escape")
+    page.wait_for_selector("#progress-text:has-text('cancelled')", timeout=30_000)
+    assert page.is_enabled("#run") and page.locator("#rms-table tbody tr").count() == 0
+    page.close()
