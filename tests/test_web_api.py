@@ -26,7 +26,7 @@ from suspensim.controllers import (  # noqa: E402
 )
 from suspensim.roads import Bump, RandomRoad  # noqa: E402
 from suspensim.simulation import simulate  # noqa: E402
-from suspensim.vehicle import PAPER_VEHICLE, ParameterRanges  # noqa: E402
+from suspensim.vehicle import PAPER_VEHICLE  # noqa: E402
 from suspensim.web import STATIC_FILES, WebConfig, create_app  # noqa: E402
 from suspensim.web import engine  # noqa: E402
 
