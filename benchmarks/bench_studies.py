@@ -66,7 +66,8 @@ def main(argv=None) -> dict:
             worker_cpu = sum(client.run(time.process_time).values()) - w0
         same = read_results(tmp / "in-process").equals(read_results(tmp / "dask"))
     cpu = os.cpu_count()
-    ideal = local.seconds / min(args.workers, cpu)
+    # the in-process CPU time spread perfectly over the workers' cores
+    ideal = local_cpu / min(args.workers, cpu)
     result = {
         "vehicles": args.vehicles, "steps_per_car": round(args.duration / 1e-3),
         "chunk_size": args.chunk_size, "chunks": local.chunks, "workers": args.workers,
@@ -75,7 +76,7 @@ def main(argv=None) -> dict:
         "dask_s": remote.seconds, "dask_cars_per_s": remote.vehicles_per_second,
         "dask_startup_s": startup,
         "speedup": local.seconds / remote.seconds,
-        # time beyond a perfect split of the in-process work over min(workers, cores)
+        # wall time beyond a perfect split of the in-process work over min(workers, cores)
         "dask_overhead_pct": 100.0 * (remote.seconds - ideal) / ideal,
         "dask_overhead_ms_per_chunk": 1e3 * (remote.seconds - ideal) * args.workers
         / local.chunks,

@@ -338,6 +338,19 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     return cols
 
 
+def _run_chunk_on_worker(chunk: Chunk) -> dict[str, np.ndarray]:
+    """:func:`run_chunk` on one compiled-kernel thread: a Dask worker is one core's share.
+
+    The simulator's kernel is parallel over cars; a cluster already runs one worker per
+    core, so more threads per worker would only oversubscribe the cores. The numbers are
+    the same on any number of threads (each car is computed alone).
+    """
+    import numba
+
+    numba.set_num_threads(1)  # per calling thread: only this worker thread is affected
+    return run_chunk(chunk)
+
+
 def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
     """Write through ``write(tmp)`` to a temporary file in the same directory, then rename.
 
@@ -536,8 +549,8 @@ def _run_on_dask(client, study: Study, out: Path, todo: list[Chunk], progress) -
     futures = []
     for chunk in todo:
         # pure keys: a chunk lost with a killed worker is recomputed, never duplicated
-        fut = client.submit(run_chunk, chunk, key=f"suspensim-{study.hash[:16]}-{chunk.name}",
-                            pure=True, retries=2)
+        key = f"suspensim-{study.hash[:16]}-{chunk.name}"
+        fut = client.submit(_run_chunk_on_worker, chunk, key=key, pure=True, retries=2)
         by_key[fut.key] = chunk
         futures.append(fut)
     try:
