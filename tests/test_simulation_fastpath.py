@@ -158,3 +158,24 @@ def test_negative_seed_is_refused():
 def test_negative_first_vehicle_is_refused():
     with pytest.raises(SuspensionError, match="first_vehicle must be an integer >= 0; got -2"):
         simulate(make_controller("passive", PAPER_VEHICLE), RandomRoad(), first_vehicle=-2)
+
+
+def _run_cli(args, monkeypatch, terminal):
+    from click.testing import CliRunner
+
+    from suspensim.cli import cli
+    from suspensim.cli import run as run_module
+
+    monkeypatch.setattr(run_module, "stdout_is_terminal", lambda: terminal)
+    return CliRunner().invoke(cli, ["simulate", "--controller", "passive", "--samples", "300",
+                                    "--duration", "0.05", *args])
+
+
+def test_cli_progress_bar_only_on_a_terminal_without_json(monkeypatch):
+    shown = _run_cli([], monkeypatch, terminal=True)
+    assert shown.exit_code == 0, shown.output
+    assert "300/300" in shown.stderr
+    for args, terminal in (([], False), (["--json"], True)):
+        quiet = _run_cli(args, monkeypatch, terminal)
+        assert quiet.exit_code == 0, quiet.output
+        assert "car/s" not in quiet.stderr and "300/300" not in quiet.stderr
