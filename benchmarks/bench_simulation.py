@@ -153,7 +153,7 @@ def bench_scaling(vehicles, durations, base_n, base_duration, repeats):
 
 
 _CHILD = textwrap.dedent("""
-    import resource, sys, time, json
+    import sys, time, json
     t0 = time.perf_counter()
     from suspensim.controllers import make_controller
     from suspensim.roads import RandomRoad
@@ -166,8 +166,10 @@ _CHILD = textwrap.dedent("""
     simulate(ctrl, RandomRoad("C", 35.0), duration=duration, samples=n, seed=2023,
              record="stats")
     t_run = time.perf_counter() - t1
-    print(json.dumps({"import_s": t_import, "run_s": t_run,
-                      "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+    # VmHWM, not ru_maxrss: after fork + exec, ru_maxrss still counts the parent's pages
+    with open("/proc/self/status") as status:
+        hwm = next(int(line.split()[1]) for line in status if line.startswith("VmHWM"))
+    print(json.dumps({"import_s": t_import, "run_s": t_run, "peak_rss_mib": hwm / 1024}))
 """)
 
 
