@@ -175,8 +175,17 @@ def fslqr_design(
         t = np.clip(t, bl, bu)
         return np.array([10 ** t[0], 10 ** t[1], 10 ** t[2], lo[3] + 10 ** t[3] - floor])
 
+    cache: dict[bytes, np.ndarray | None] = {}
+
     def gain(t):
-        return gain_of(weights(t))
+        # SLSQP and its finite differences ask for the objective and the constraint at
+        # the same points: one Riccati solve serves both
+        key = np.asarray(t, dtype=float).tobytes()
+        if key not in cache:
+            if len(cache) > 4096:
+                cache.clear()
+            cache[key] = gain_of(weights(t))
+        return cache[key]
 
     def constraint(t):
         k = gain(t)
