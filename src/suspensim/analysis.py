@@ -114,6 +114,6 @@ def closed_loop_poles(
                        RandomRoad(), DEFAULT_NOISE.off(), dt)
     keep = [i for i in range(loop.n_states) if i != 4]
     z = np.linalg.eigvals(loop.F[0][np.ix_(keep, keep)])
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # a pole at z = 0 maps to -inf
         s = np.log(z.astype(complex)) / dt
     return s[np.argsort(-s.real)]

@@ -161,7 +161,7 @@ class _Problem:
         lam = np.linalg.eigvals(F)
         if not self.discrete:
             return lam
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0 maps to -inf
             return np.log(lam.astype(complex)) / self.dt
 
     def stable(self, phi) -> bool:
