@@ -179,3 +179,64 @@ def test_cli_progress_bar_only_on_a_terminal_without_json(monkeypatch):
         quiet = _run_cli(args, monkeypatch, terminal)
         assert quiet.exit_code == 0, quiet.output
         assert "car/s" not in quiet.stderr and "300/300" not in quiet.stderr
+
+
+def test_finite_values_with_an_overflowing_rms_are_diverged_in_both_modes():
+    # after 0.3 s every value is still finite (~1e238) but their squares overflow
+    unstable = make_controller("pid", PAPER_VEHICLE, gains=(0.0, -5e6, 0.0))
+    opts = dict(duration=0.3, samples=5, seed=1, allow_unstable=True)
+    series = simulate(unstable, RandomRoad("C", 35.0), **opts)
+    stats = simulate(unstable, RandomRoad("C", 35.0), record="stats", **opts)
+    assert all(np.isfinite(v).all() for v in series.signals.values())
+    assert not np.isfinite(series.rms["force"]).any()
+    assert (series.status == "diverged").all() and (stats.status == "diverged").all()
+    for k in OUTPUTS:
+        np.testing.assert_array_equal(series.rms[k], stats.rms[k])
+        np.testing.assert_array_equal(series.peak[k], stats.peak[k])
+
+
+def _kernel_args(name, road, n, steps, seed=5):
+    controller = make_controller(name, PAPER_VEHICLE)
+    batch = sample_batch(PAPER_VEHICLE, PAPER_RANGES, seed, range(n))
+    loop = closed_loop(batch, controller.law(DT), road, DEFAULT_NOISE, DT)
+    random_road = isinstance(road, RandomRoad)
+    w = np.zeros(0) if random_road else road.velocity_input(DT, steps)
+    zr0 = 0.0 if random_road else float(road.height(np.array([0.0]))[0])
+    std = road.height_std if random_road else 0.0
+    return (loop.F, loop.G, loop.H, loop.J, _kernel.seed_words(seed), 0,
+            np.array([1, 2], dtype=np.uint64), random_road, zr0, std, True, w, 0, steps)
+
+
+def _run(kernel, args, n, steps, series):
+    from suspensim.simulation import _NO_LIMIT
+
+    ny = len(OUTPUTS)
+    out = np.empty((n, ny, steps)) if series else np.empty((0, 0, 0))
+    sq, pk, fin = np.empty((n, ny)), np.empty((n, ny)), np.empty(n, dtype=np.bool_)
+    kernel(*args, *_NO_LIMIT, out, sq, pk, fin)
+    return out, sq, pk, fin
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+@pytest.mark.parametrize("road", [RandomRoad("C", 35.0), Bump()], ids=["random", "bump"])
+def test_narrow_kernel_is_bit_identical_to_the_lanes(name, road):
+    n, steps = 3, 700  # three cars: the lane kernel pads them to a group of eight
+    args = _kernel_args(name, road, n, steps)
+    for series in (True, False):
+        narrow = _run(_kernel.run_narrow, args, n, steps, series)
+        lanes = _run(_kernel.run_lanes, args, n, steps, series)
+        for a, b in zip(narrow, lanes):
+            np.testing.assert_array_equal(a, b)
+    assert narrow[3].all() and np.all(narrow[1][:, OUTPUTS.index("acc")] > 0)
+
+
+def test_single_car_run_uses_the_narrow_path_and_matches_a_batch():
+    from suspensim import simulation
+
+    assert simulation.NARROW >= 1
+    controller = make_controller("fslqr", PAPER_VEHICLE)
+    one = simulate(controller, RandomRoad("C", 35.0), duration=0.6, samples=1, seed=8)
+    batch = simulate(controller, RandomRoad("C", 35.0), duration=0.6, samples=12, seed=8)
+    for k in OUTPUTS:
+        np.testing.assert_array_equal(one.signals[k][0], batch.signals[k][0])
+        np.testing.assert_array_equal(one.rms[k][0], batch.rms[k][0])

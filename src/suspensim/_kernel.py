@@ -18,8 +18,8 @@ __all__ = [
     "stream_states",
     "uniforms",
     "normals",
-    "run_series",
-    "run_stats",
+    "run_lanes",
+    "run_narrow",
 ]
 
 #: Time steps whose random numbers are drawn together before they are used.
@@ -248,21 +248,21 @@ def _draw_block(road_st, noise_st, random_road, noisy, w, k0, nk, buf, lane):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _group(F, G, H, J, seed, first, b0, streams, random_road, zr0, road_std):
-    """Cars b0 .. b0+LANES side by side, the car innermost.
+def _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std):
+    """Cars b0 .. b0+width side by side, the car innermost.
 
-    Returns the number of real lanes, ``M = [F G]`` (ns, ns+3, LANES), ``N = [H J]``
-    (ny, ns+3, LANES), ``z = [xi; d]`` (ns+3, LANES) at the initial state, and the PCG64
-    states (LANES, 2, 4) of each lane's road and noise streams. Lanes past the batch
+    Returns the number of real lanes, ``M = [F G]`` (ns, ns+3, width), ``N = [H J]``
+    (ny, ns+3, width), ``z = [xi; d]`` (ns+3, width) at the initial state, and the PCG64
+    states (width, 2, 4) of each lane's road and noise streams. Lanes past the batch
     keep zero matrices and inputs, so they stay at rest.
     """
     nb, ns, _ = F.shape
     ny = H.shape[1]
-    nl = min(LANES, nb - b0)
-    M = np.zeros((ns, ns + 3, LANES))
-    N = np.zeros((ny, ns + 3, LANES))
-    z = np.zeros((ns + 3, LANES))
-    st = np.zeros((LANES, 2, 4), dtype=np.uint64)
+    nl = min(width, nb - b0)
+    M = np.zeros((ns, ns + 3, width))
+    N = np.zeros((ny, ns + 3, width))
+    z = np.zeros((ns + 3, width))
+    st = np.zeros((width, 2, 4), dtype=np.uint64)
     for lane in range(nl):
         b = b0 + lane
         for i in range(ns):
@@ -337,95 +337,188 @@ def _rows(M, ptr, idx, z, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _rows_narrow(M, ptr, idx, z, out):
+    """As :func:`_rows` for any number of lanes, each lane's terms in the same order."""
+    for i in range(M.shape[0]):
+        for lane in range(M.shape[2]):
+            a = 0.0
+            for p in range(ptr[i], ptr[i + 1]):
+                j = idx[p]
+                a += M[i, j, lane] * z[j, lane]
+            out[i, lane] = a
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _load(z, ns, buf, kk):
     for j in range(3):
-        for lane in range(LANES):
+        for lane in range(z.shape[1]):
             z[ns + j, lane] = buf[kk, j, lane]
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _store(z, nxt):
     for i in range(nxt.shape[0]):
-        for lane in range(LANES):
+        for lane in range(z.shape[1]):
             z[i, lane] = nxt[i, lane]
 
 
-@njit(cache=True, nogil=True, parallel=True)
-def run_series(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-               warm, out):
-    """Simulate cars ``first ..`` and store the outputs of steps ``warm ..`` in ``out`` (n, ny, T).
+@njit(cache=True, nogil=True, inline="always")
+def _command(K, k_ptr, k_idx, z, lane, limit):
+    """The command ``u = K z`` of one lane and its clipped value, the force actually applied.
 
-    ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
-    deterministic road (ignored for a random one). Every lane does the same arithmetic in
-    the same order, so a car's numbers do not depend on its group or its chunk.
+    Same terms in the same order as the force row of ``N``, so that an inactive limit
+    leaves every number as it is without a limit.
     """
-    nb, ns, _ = F.shape
-    ny, T = out.shape[1], out.shape[2]
-    m_ptr, m_idx = _pattern(F, G)
-    n_ptr, n_idx = _pattern(H, J)
-    for g in prange((nb + LANES - 1) // LANES):
-        b0 = g * LANES
-        nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, streams, random_road, zr0,
-                                 road_std)
-        nxt = np.empty((ns, LANES))
-        y = np.empty((ny, LANES))
-        buf = np.zeros((BLOCK, 3, LANES))
-        for k0 in range(0, warm + T, BLOCK):
-            nk = min(BLOCK, warm + T - k0)
-            for lane in range(nl):
-                _draw_block(st[lane, 0], st[lane, 1], random_road, noisy, w, k0, nk, buf, lane)
-            for kk in range(nk):
-                k = k0 + kk
-                _load(z, ns, buf, kk)
-                if k >= warm:
+    u = 0.0
+    for p in range(k_ptr[0], k_ptr[1]):
+        u += K[0, k_idx[p], lane] * z[k_idx[p], lane]
+    return u, min(max(u, -limit), limit)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _accumulate(y, sq, pk, lane):
+    for i in range(y.shape[0]):
+        v = y[i, lane]
+        sq[i, lane] += v * v
+        # a NaN never wins "a > peak": the finite flag reports it through the sum of squares
+        a = abs(v)
+        if a > pk[i, lane]:
+            pk[i, lane] = a
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _saturate(K, k_ptr, k_idx, Bo, Do, force_out, limit, z, nxt, y, nl, record):
+    """Replace the linear command by the clipped one in the next state and the outputs.
+
+    ``nxt`` and ``y`` hold the linear update ``M z``, ``N z``; the force the car sees is
+    the clipped command, which enters through ``Bo`` (states) and ``Do`` (outputs).
+    """
+    for lane in range(nl):
+        u, v = _command(K, k_ptr, k_idx, z, lane, limit)
+        delta = v - u
+        if delta != 0.0:
+            for i in range(nxt.shape[0]):
+                nxt[i, lane] += Bo[i, 0, lane] * delta
+            if record:
+                for i in range(y.shape[0]):
+                    y[i, lane] += Do[i, 0, lane] * delta
+        if record and force_out >= 0:
+            y[force_out, lane] = v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lanes_of(A, b0, nl, width):
+    """``A[b0:b0+nl]`` (nb, r, c) as (r, c, width), lanes past the batch zero."""
+    out = np.zeros((A.shape[1], A.shape[2], width))
+    for lane in range(nl):
+        for i in range(A.shape[1]):
+            for j in range(A.shape[2]):
+                out[i, j, lane] = A[b0 + lane, i, j]
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _finish(sq, pk, b0, nl, sumsq, peak, finite):
+    for lane in range(nl):
+        ok = True
+        for i in range(sq.shape[0]):
+            sumsq[b0 + lane, i] = sq[i, lane]
+            peak[b0 + lane, i] = pk[i, lane]
+            # an overflow to inf or a NaN anywhere ends in the sum of squares
+            if not (np.isfinite(sq[i, lane]) and np.isfinite(pk[i, lane])):
+                ok = False
+        finite[b0 + lane] = ok
+
+
+@njit(cache=True, nogil=True)
+def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, noisy, w,
+               warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
+               k_idx, out, sumsq, peak, finite):
+    """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
+    ns = F.shape[1]
+    ny = H.shape[1]
+    keep = out.shape[0] > 0
+    saturating = limit < np.inf
+    nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0,
+                             road_std)
+    if saturating:
+        Kl = _lanes_of(K, b0, nl, width)
+        Bl = _lanes_of(Bo, b0, nl, width)
+        Dl = _lanes_of(Do, b0, nl, width)
+    else:
+        Kl = Bl = Dl = np.zeros((1, 1, width))
+    nxt = np.empty((ns, width))
+    y = np.empty((ny, width))
+    buf = np.zeros((BLOCK, 3, width))
+    sq = np.zeros((ny, width))
+    pk = np.zeros((ny, width))
+    for k0 in range(0, warm + T, BLOCK):
+        nk = min(BLOCK, warm + T - k0)
+        for lane in range(nl):
+            _draw_block(st[lane, 0], st[lane, 1], random_road, noisy, w, k0, nk, buf, lane)
+        for kk in range(nk):
+            k = k0 + kk
+            _load(z, ns, buf, kk)
+            record = k >= warm
+            # eight lanes take the register-blocked loop, a narrow group the plain one
+            if width == LANES:
+                if record:
                     _rows(N, n_ptr, n_idx, z, y)
+                _rows(M, m_ptr, m_idx, z, nxt)
+            else:
+                if record:
+                    _rows_narrow(N, n_ptr, n_idx, z, y)
+                _rows_narrow(M, m_ptr, m_idx, z, nxt)
+            if saturating:
+                _saturate(Kl, k_ptr, k_idx, Bl, Dl, force_out, limit, z, nxt, y, nl,
+                          record)
+            if record:
+                for lane in range(nl):
+                    _accumulate(y, sq, pk, lane)
+                if keep:
                     for lane in range(nl):
                         for i in range(ny):
                             out[b0 + lane, i, k - warm] = y[i, lane]
-                _rows(M, m_ptr, m_idx, z, nxt)
-                _store(z, nxt)
+            _store(z, nxt)
+    _finish(sq, pk, b0, nl, sumsq, peak, finite)
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def run_stats(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-              warm, T, sumsq, peak, finite):
-    """As :func:`run_series`, keeping only each output's sum of squares and peak |value|."""
-    nb, ns, _ = F.shape
-    ny = H.shape[1]
+def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+              warm, T, limit, K, Bo, Do, force_out, out, sumsq, peak, finite):
+    """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
+
+    ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
+    deterministic road (ignored for a random one). Steps ``warm .. warm+T`` are recorded,
+    and stored in ``out`` (n, ny, T) unless it is empty. ``limit`` < inf clips the
+    command ``K [xi; d]`` (n, 1, ns+3) at +-limit; the clipped part enters the states
+    through ``Bo`` (n, ns, 1) and the outputs through ``Do`` (n, ny, 1), and output
+    ``force_out`` (if >= 0) is the clipped command itself. Eight cars per group, each
+    group one ``prange`` iteration; every lane does the same arithmetic in the same
+    order, so a car's numbers do not depend on its group or its chunk.
+    """
     m_ptr, m_idx = _pattern(F, G)
     n_ptr, n_idx = _pattern(H, J)
-    for g in prange((nb + LANES - 1) // LANES):
-        b0 = g * LANES
-        nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, streams, random_road, zr0,
-                                 road_std)
-        nxt = np.empty((ns, LANES))
-        y = np.empty((ny, LANES))
-        buf = np.zeros((BLOCK, 3, LANES))
-        sq = np.zeros((ny, LANES))
-        pk = np.zeros((ny, LANES))
-        for k0 in range(0, warm + T, BLOCK):
-            nk = min(BLOCK, warm + T - k0)
-            for lane in range(nl):
-                _draw_block(st[lane, 0], st[lane, 1], random_road, noisy, w, k0, nk, buf, lane)
-            for kk in range(nk):
-                _load(z, ns, buf, kk)
-                if k0 + kk >= warm:
-                    _rows(N, n_ptr, n_idx, z, y)
-                    for i in range(ny):
-                        for lane in range(LANES):
-                            v = y[i, lane]
-                            sq[i, lane] += v * v
-                            # a NaN never wins "a > peak": the finite flag below reports it
-                            a = abs(v)
-                            if a > pk[i, lane]:
-                                pk[i, lane] = a
-                _rows(M, m_ptr, m_idx, z, nxt)
-                _store(z, nxt)
-        for lane in range(nl):
-            ok = True
-            for i in range(ny):
-                sumsq[b0 + lane, i] = sq[i, lane]
-                peak[b0 + lane, i] = pk[i, lane]
-                if not np.isfinite(sq[i, lane]):
-                    ok = False
-            finite[b0 + lane] = ok
+    k_ptr, k_idx = _pattern(K, K[:, :, :0])
+    for g in prange((F.shape[0] + LANES - 1) // LANES):
+        _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, random_road, zr0,
+                   road_std, noisy, w, warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr,
+                   n_idx, k_ptr, k_idx, out, sumsq, peak, finite)
+
+
+@njit(cache=True, nogil=True)
+def run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+               warm, T, limit, K, Bo, Do, force_out, out, sumsq, peak, finite):
+    """As :func:`run_lanes`, one car at a time on the calling thread.
+
+    For a handful of cars, where padding to eight lanes would do up to eight times the
+    work and waking the thread pool costs more than it gives. A car's arithmetic is that
+    of its lane in :func:`run_lanes`, so the numbers are the same.
+    """
+    m_ptr, m_idx = _pattern(F, G)
+    n_ptr, n_idx = _pattern(H, J)
+    k_ptr, k_idx = _pattern(K, K[:, :, :0])
+    for b in range(F.shape[0]):
+        _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std,
+                   noisy, w, warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr,
+                   n_idx, k_ptr, k_idx, out, sumsq, peak, finite)

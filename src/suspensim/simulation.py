@@ -16,7 +16,7 @@ from ._checks import (
     check_nonnegative,
     check_positive,
 )
-from ._kernel import run_series, run_stats, seed_words, uniforms
+from ._kernel import run_lanes, run_narrow, seed_words, uniforms
 from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
 from .controllers.base import Controller
 from .roads import RandomRoad
@@ -29,6 +29,11 @@ Record = Literal["series", "stats"]
 
 #: Sub-streams of each car's seed: its masses, its road, its sensor noise.
 _MASS, _ROAD, _NOISE = 0, 1, 2
+#: Chunks of up to this many cars run one car at a time (``_kernel.run_narrow``): below
+#: it, padding to eight lanes and waking the thread pool cost more than they give.
+NARROW = 4
+_NO_SERIES = np.empty((0, 0, 0))
+_NO_LIMIT = (np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), -1)
 
 
 def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
@@ -254,24 +259,15 @@ def simulate(
         if not allow_unstable:
             require_stable(loop, controller.name)
         rho[lo:hi] = vehicle_spectral_radius(loop)
-        # each car draws its own streams inside the kernel, so chunking changes nothing
-        args = (loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-                random_road, zr0, road_std, noisy, w, warm)
-        if record == "series":
-            out = signals[lo:hi]
-            run_series(*args, out)
-            finite[lo:hi] = np.all(np.isfinite(out), axis=(1, 2))
-            with np.errstate(invalid="ignore", over="ignore"):
-                rms[lo:hi] = np.sqrt(np.mean(out * out, axis=2))
-                peak[lo:hi] = np.max(np.abs(out), axis=2)
-        else:
-            sq = np.empty((hi - lo, n_out))
-            pk = np.empty((hi - lo, n_out))
-            fin = np.empty(hi - lo, dtype=np.bool_)
-            run_stats(*args, steps, sq, pk, fin)
-            rms[lo:hi] = np.sqrt(sq / steps)
-            peak[lo:hi] = pk
-            finite[lo:hi] = fin
+        # each car draws its own streams inside the kernel, so chunking changes nothing;
+        # both record modes stream the same sums, so they agree on RMS, peak and status
+        out = signals[lo:hi] if record == "series" else _NO_SERIES
+        sq = np.empty((hi - lo, n_out))
+        kernel = run_narrow if hi - lo <= NARROW else run_lanes
+        kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
+               random_road, zr0, road_std, noisy, w, warm, steps, *_NO_LIMIT, out, sq,
+               peak[lo:hi], finite[lo:hi])
+        rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
             progress(hi - lo)
     status = np.where(finite, "ok", "diverged")
