@@ -10,6 +10,7 @@ import numpy as np
 import scipy.linalg
 
 from ._checks import SuspensionError, check_positive
+from .actuator import IDEAL_ACTUATOR, Actuator
 from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
 from .controllers.base import Controller
 from .roads import RandomRoad
@@ -49,6 +50,7 @@ def stationary_stats(
     batch: VehicleBatch | None = None,
     noise: SensorNoise = DEFAULT_NOISE,
     dt: float = 1e-3,
+    actuator: Actuator = IDEAL_ACTUATOR,
 ) -> StationaryStats:
     """Stationary output RMS from the Lyapunov equation of the discrete closed loop.
 
@@ -60,19 +62,31 @@ def stationary_stats(
     ----------
     batch : VehicleBatch, optional
         Cars to analyse; default the nominal ``car`` alone.
+    actuator : Actuator
+        Its bandwidth is part of the linear loop (an extra state); a force limit is not
+        linear and is refused.
 
     Raises
     ------
     SuspensionError
-        If the road is not random or the loop is unstable for some car.
+        If the road is not random, the actuator has a force limit, or the loop is
+        unstable for some car.
     """
     if not isinstance(road, RandomRoad):
         raise SuspensionError(
             f"stationary statistics need a RandomRoad; got {type(road).__name__}"
         )
     dt = check_positive("dt", dt)
+    if not isinstance(actuator, Actuator):
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
+    if not actuator.linear:
+        raise SuspensionError(
+            f"a force limit (force_limit_n={actuator.force_limit_n!r}) makes the closed loop "
+            "no longer linear, so it has no exact stationary statistics; simulate it, or "
+            "keep only bandwidth_hz here"
+        )
     batch = VehicleBatch.repeat(car, 1) if batch is None else batch
-    loop = closed_loop(batch, controller.law(dt), road, noise, dt)
+    loop = closed_loop(batch, controller.law(dt), road, noise, dt, actuator)
     require_stable(loop, controller.name)
     n = len(batch)
     ny = len(OUTPUTS)

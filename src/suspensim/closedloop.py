@@ -10,6 +10,7 @@ import numpy as np
 import scipy.linalg
 
 from ._checks import SuspensionError, UnstableDesignError, check_positive
+from .actuator import IDEAL_ACTUATOR, Actuator
 from .controllers.base import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import SensorNoise
@@ -81,8 +82,15 @@ def one_blas_thread():
 class ClosedLoop:
     """``xi[k+1] = F xi[k] + G d[k]``, ``y[k] = H xi[k] + J d[k]`` for each car.
 
-    ``xi = [x (4), zr, c (controller states)]``; ``d`` as :data:`N_INPUTS`; ``y`` as
-    :data:`OUTPUTS`. Arrays have a leading batch axis.
+    ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag)]``;
+    ``d`` as :data:`N_INPUTS`; ``y`` as :data:`OUTPUTS`. Arrays have a leading batch
+    axis.
+
+    The command the law sends is ``u = K [xi; d]`` (``command``, (n, 1, ns+3)). A force
+    limit replaces it by ``clip(u)``, which changes the next state by
+    ``command_input * (clip(u) - u)`` ((n, ns, 1)) and the outputs by
+    ``command_output * (clip(u) - u)`` ((n, ny, 1)); output ``force_output`` (or none,
+    -1, when the force is the lag's state) is then the clipped command itself.
     """
 
     F: np.ndarray
@@ -91,6 +99,10 @@ class ClosedLoop:
     J: np.ndarray
     dt: float
     random_road: bool
+    command: np.ndarray | None = None
+    command_input: np.ndarray | None = None
+    command_output: np.ndarray | None = None
+    force_output: int = -1
 
     @property
     def n_states(self) -> int:
@@ -103,24 +115,65 @@ class ClosedLoop:
         return np.linalg.eigvals(self.F)
 
 
+def _discretise_with_lag(batch: VehicleBatch, dt: float, bandwidth_hz: float):
+    """Exact ZOH discretisation of the car with the actuator lag as a fifth state.
+
+    ``[x; Fa]' = [[A, B], [0, -w]] [x; Fa] + [0; w] u + [E; 0] zr'`` with
+    ``w = 2 pi bandwidth_hz``: the car sees the lag's output, which moves within a step,
+    so plant and lag are discretised together (one matrix exponential, as eq. 2 alone).
+    Returns Phi (n, 5, 5), Gamma_u (n, 5, 1), Gamma_w (n, 5, 1).
+    """
+    m = batch.matrices()
+    n = len(batch)
+    omega = 2.0 * np.pi * bandwidth_hz
+    M = np.zeros((n, 7, 7))
+    M[:, :4, :4] = m.A
+    M[:, :4, 4:5] = m.B
+    M[:, 4, 4] = -omega
+    M[:, 4, 5] = omega
+    M[:, :4, 6:7] = m.E
+    with one_blas_thread():
+        X = scipy.linalg.expm(M * dt)
+    return X[:, :5, :5], X[:, :5, 5:6], X[:, :5, 6:7]
+
+
 def closed_loop(
     batch: VehicleBatch,
     law: DiscreteLaw,
     road,
     noise: SensorNoise,
     dt: float,
+    actuator: Actuator = IDEAL_ACTUATOR,
 ) -> ClosedLoop:
-    """Assemble the discrete closed loop of ``law`` driving every car of ``batch``."""
+    """Assemble the discrete closed loop of ``law`` driving every car of ``batch``.
+
+    With ``actuator.bandwidth_hz`` the law's command goes through a first-order lag; the
+    "force" output is then the lag's output, the force that acts on the car, and the
+    accelerometer sees that force. ``actuator.force_limit_n`` is not part of the linear
+    loop: it is applied by the simulator through ``command``.
+    """
     dt = check_positive("dt", dt)
+    if not isinstance(actuator, Actuator):
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
     if abs(law.dt - dt) > 1e-15 * dt:
         raise SuspensionError(f"the law runs at dt = {law.dt!r}, the simulation at {dt!r}")
     n = len(batch)
     m = batch.matrices()
-    Phi, Gu, Gw = discretise_plant(batch, dt)
+    lag = actuator.bandwidth_hz is not None
     nc = law.n_states
-    ns = 5 + nc
+    ns = 5 + nc + lag
     sx, sr, sc = slice(0, 4), 4, slice(5, 5 + nc)
+    # the states the car's discretisation updates: x, and the actual force with a lag
+    sp = [0, 1, 2, 3, ns - 1] if lag else sx
     std = np.array(noise.std)
+    if lag:
+        Phi, Gu, Gw = _discretise_with_lag(batch, dt, actuator.bandwidth_hz)
+    else:
+        Phi, Gu, Gw = discretise_plant(batch, dt)
+    # the force on the car as a function of xi: the lag's state (the command otherwise)
+    Sf = np.zeros((n, 1, ns))
+    if lag:
+        Sf[:, 0, ns - 1] = 1.0
 
     # u = Ku xi + Kv d  (the controller's output, with the algebraic loop through Ds solved)
     Ku = np.zeros((n, 1, ns))
@@ -128,6 +181,12 @@ def closed_loop(
     if law.measures == "state":
         Ku[:, :, sx] = law.Dc
         Ku[:, :, sc] = law.Cc
+    elif lag:
+        # the accelerometer sees the lag's state, not the command: no algebraic loop
+        Ku[:, :, sx] = law.Dc[None] @ m.Cs
+        Ku = Ku + law.Dc[None] @ m.Ds @ Sf
+        Ku[:, :, sc] = law.Cc[None]
+        Kd[:, :, 1:3] = (law.Dc * std)[None]
     else:
         loop = 1.0 - (law.Dc[None, :, :] @ m.Ds)[:, 0, 0]
         if np.any(np.abs(loop) < 1e-12):
@@ -137,11 +196,13 @@ def closed_loop(
         Ku[:, :, sx] = g * (law.Dc[None] @ m.Cs)
         Ku[:, :, sc] = g * law.Cc[None]
         Kd[:, :, 1:3] = g * (law.Dc * std)[None]
+    # the force on the car, and how the outputs and states move with it
+    Fu, Fd = (Sf, np.zeros((n, 1, N_INPUTS))) if lag else (Ku, Kd)
     # sensor outputs ys = Cs x + Ds u + v (eq. 7 plus noise)
     Ys = np.zeros((n, 2, ns))
     Ys[:, :, sx] = m.Cs
-    Ys = Ys + m.Ds @ Ku
-    Yd = m.Ds @ Kd
+    Ys = Ys + m.Ds @ Fu
+    Yd = m.Ds @ Fd
     Yd[:, 0, 1] += std[0]
     Yd[:, 1, 2] += std[1]
     # what the law reads
@@ -170,10 +231,10 @@ def closed_loop(
 
     F = np.zeros((n, ns, ns))
     G = np.zeros((n, ns, N_INPUTS))
-    Px = np.zeros((n, 4, ns))
-    Px[:, :, sx] = Phi
-    F[:, sx, :] = Px + Gu @ Ku + Gw @ W
-    G[:, sx, :] = Gu @ Kd + Gw @ Wd
+    Px = np.zeros((n, len(Phi[0]), ns))
+    Px[:, :, sp] = Phi
+    F[:, sp, :] = Px + Gu @ Ku + Gw @ W
+    G[:, sp, :] = Gu @ Kd + Gw @ Wd
     F[:, sr:sr + 1, :] = R
     G[:, sr:sr + 1, :] = Rd
     if nc:
@@ -188,14 +249,28 @@ def closed_loop(
     H[:, 0, 0] = 1.0 / batch.nominal.z_max
     H[:, 1, 1] = batch.nominal.kt / ((batch.ms + batch.mu) * batch.nominal.g)
     H[:, 2:3, sx] = m.Cr[:, 2:3, :]
-    H[:, 2:3, :] += m.Dr[:, 2:3, :] @ Ku
-    J[:, 2:3, :] = m.Dr[:, 2:3, :] @ Kd
-    H[:, 3:4, :] = Ku
-    J[:, 3:4, :] = Kd
+    H[:, 2:3, :] += m.Dr[:, 2:3, :] @ Fu
+    J[:, 2:3, :] = m.Dr[:, 2:3, :] @ Fd
+    H[:, 3:4, :] = Fu
+    J[:, 3:4, :] = Fd
     H[:, 4:6, :] = Ys
     J[:, 4:6, :] = Yd
     H[:, 6, sr] = 1.0
-    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad))
+
+    # a force limit clips the command: where a change of the command enters
+    Bo = np.zeros((n, ns, 1))
+    Do = np.zeros((n, ny, 1))
+    Bo[:, sp, :] = Gu
+    if not lag:
+        # without a lag the clipped command is the force: the accelerometer sees it
+        Do[:, 2:3, :] = m.Dr[:, 2:3, :]
+        Do[:, 3, 0] = 1.0
+        Do[:, 4:6, :] = m.Ds
+        if nc and law.measures == "sensors":
+            Bo[:, sc, :] = law.Bc[None] @ m.Ds
+    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad),
+                      command=np.concatenate([Ku, Kd], axis=2), command_input=Bo,
+                      command_output=Do, force_output=-1 if lag else 3)
 
 
 def require_stable(loop: ClosedLoop, name: str) -> None:

@@ -18,6 +18,7 @@ from ._checks import (
 )
 from ._kernel import run_lanes, run_narrow, seed_words, uniforms
 from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .actuator import IDEAL_ACTUATOR, Actuator
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
@@ -183,6 +184,7 @@ def simulate(
     chunk_size: int = 256,
     first_vehicle: int = 0,
     progress: Callable[[int], None] | None = None,
+    actuator: Actuator = IDEAL_ACTUATOR,
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
@@ -213,6 +215,9 @@ def simulate(
         Index of the first car in the Monte Carlo (for splitting a campaign).
     progress : callable, optional
         Called with the number of cars finished after each chunk.
+    actuator : Actuator
+        Force limit and bandwidth between the law and the car (default ideal). With
+        either, the "force" output is the force that acts on the car.
 
     Raises
     ------
@@ -230,6 +235,8 @@ def simulate(
         duration, dt, samples, seed, warmup, chunk_size, record
     )
     first_vehicle = check_int("first_vehicle", first_vehicle)
+    if not isinstance(actuator, Actuator):
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
     if not isinstance(controller, Controller):
         raise SuspensionError(f"controller must be a Controller; got {controller!r}")
     law = controller.law(dt)
@@ -255,7 +262,7 @@ def simulate(
         hi = min(lo + chunk_size, samples)
         batch = sample_batch(car, ranges, seed, range(first_vehicle + lo, first_vehicle + hi))
         ms[lo:hi], mu[lo:hi] = batch.ms, batch.mu
-        loop = closed_loop(batch, law, road, noise, dt)
+        loop = closed_loop(batch, law, road, noise, dt, actuator)
         if not allow_unstable:
             require_stable(loop, controller.name)
         rho[lo:hi] = vehicle_spectral_radius(loop)
@@ -264,8 +271,11 @@ def simulate(
         out = signals[lo:hi] if record == "series" else _NO_SERIES
         sq = np.empty((hi - lo, n_out))
         kernel = run_narrow if hi - lo <= NARROW else run_lanes
+        limit = _NO_LIMIT if actuator.linear else (
+            actuator.limit, loop.command, loop.command_input,
+            loop.command_output, loop.force_output)
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-               random_road, zr0, road_std, noisy, w, warm, steps, *_NO_LIMIT, out, sq,
+               random_road, zr0, road_std, noisy, w, warm, steps, *limit, out, sq,
                peak[lo:hi], finite[lo:hi])
         rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
@@ -284,7 +294,7 @@ def simulate(
         seed=seed,
         first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
-                  "noise": noise, "ranges": ranges, "car": car},
+                  "noise": noise, "ranges": ranges, "car": car, "actuator": actuator},
     )
 
 

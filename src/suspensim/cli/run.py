@@ -44,6 +44,18 @@ def noise_options(func):
     return func
 
 
+def bandwidth_option(func):
+    return click.option("--actuator-bandwidth", "actuator_bandwidth", type=float,
+                        default=None, metavar="HZ",
+                        help="First-order actuator bandwidth, Hz (default ideal).")(func)
+
+
+def _actuator(force_limit=None, bandwidth=None):
+    from ..actuator import Actuator
+
+    return Actuator(force_limit_n=force_limit, bandwidth_hz=bandwidth)
+
+
 def _noise(opts):
     from ..sensors import SensorNoise
 
@@ -57,26 +69,31 @@ def _noise(opts):
 @click.option("--speed-kmh", type=float, default=35.0, show_default=True, help="Speed, km/h.")
 @click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
 @noise_options
+@bandwidth_option
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @vehicle_options
-def analyze(controller, weights, gains, road_class, speed_kmh, dt, as_json, **opts):
+def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_bandwidth,
+            as_json, **opts):
     """Exact stationary RMS on a random road (Lyapunov equation, no sampling error).
 
     \b
     Example:
       suspensim analyze --controller fslqr --road-class C --speed-kmh 35 --json
+      suspensim analyze --controller fslqr --actuator-bandwidth 10
     """
     car = vehicle_from_options(opts)
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
     road = RandomRoad(road_class, speed_kmh)
     noise = _noise(opts)
-    stats = stationary_stats(ctrl, road, car=car, noise=noise, dt=dt).mean_rms()
+    actuator = _actuator(bandwidth=actuator_bandwidth)
+    stats = stationary_stats(ctrl, road, car=car, noise=noise, dt=dt,
+                             actuator=actuator).mean_rms()
     passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
                                dt=dt).mean_rms()
     rms = {k: stats[k] for k in METRICS}
     payload = {
         "controller": controller, "road_class": road_class, "speed_kmh": speed_kmh,
-        "noise": noise.enabled, "rms": rms,
+        "noise": noise.enabled, "actuator": actuator.describe(), "rms": rms,
         "improvement_over_passive": {k: improvement(stats[k], passive[k])
                                      for k in METRICS if k != "force"},
         **ctrl.describe(),
@@ -111,6 +128,9 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, as_json, **op
 @noise_options
 @click.option("--no-uncertainty", is_flag=True, help="Every car at the nominal masses.")
 @click.option("--allow-unstable", is_flag=True, help="Simulate a non-stabilising design.")
+@click.option("--force-limit", type=float, default=None, metavar="N",
+              help="Actuator force limit (saturation), N (default none).")
+@bandwidth_option
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None,
               help="Write the time series to this CSV file.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
@@ -119,17 +139,20 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, as_json, **op
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_height,
                  bump_length, duration, warmup, dt, samples, seed, no_uncertainty,
-                 allow_unstable, csv_path, plot_path, as_json, **opts):
+                 allow_unstable, force_limit, actuator_bandwidth, csv_path, plot_path,
+                 as_json, **opts):
     """Simulate a batch of sampled cars and print mean RMS and peaks.
 
     \b
     Example:
       suspensim simulate --controller fslqr --road random --road-class C --samples 100 --json
       suspensim simulate --controller lqr --road bump --csv bump.csv --plot bump.png
+      suspensim simulate --controller fslqr --force-limit 1500 --actuator-bandwidth 10
     """
     car = vehicle_from_options(opts)
     ranges = None if no_uncertainty else ranges_from_options(opts)
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
+    actuator = _actuator(force_limit, actuator_bandwidth)
     if road == "bump":
         road_obj = Bump(height_m=bump_height, length_m=bump_length, speed_kmh=speed_kmh)
     else:
@@ -147,6 +170,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
             ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples, seed=seed,
             noise=_noise(opts), ranges=ranges, warmup=warmup, record=record,
             allow_unstable=allow_unstable, progress=None if bar is None else bar.update,
+            actuator=actuator,
         )
     finally:
         if bar is not None:
@@ -160,7 +184,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
     rms, peak = result.mean_rms(), result.mean_peak()
     payload = {
         "controller": controller, "road": road, "samples": samples, "seed": seed,
-        "duration": duration, "dt": dt,
+        "duration": duration, "dt": dt, "actuator": actuator.describe(),
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
         "within_limits": within_limits(result.peak["swsc"][result.ok],
                                        result.peak["dtlc"][result.ok]),

@@ -1,0 +1,87 @@
+"""The actuator between the control law and the car: force limit and first-order bandwidth."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._checks import SuspensionError, check_positive
+
+__all__ = ["Actuator", "IDEAL_ACTUATOR"]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """What happens to the commanded force before it reaches the car.
+
+    Parameters
+    ----------
+    force_limit_n : float or None
+        Saturation: the force applied to the car is clipped at +-force_limit_n, N, each
+        step (the command is held over the step). Nonlinear: simulation only.
+    bandwidth_hz : float or None
+        First-order lag ``F' = 2 pi f_b (u - F)`` between the command ``u`` and the actual
+        force ``F``, discretised exactly with the command held over the step; an extra
+        state of the closed loop. Linear: the exact statistics include it.
+
+    None for either means ideal in that respect (the paper's actuator).
+
+    Raises
+    ------
+    SuspensionError
+        If a value is not a finite number > 0.
+
+    Examples
+    --------
+    >>> Actuator(force_limit_n=1500.0, bandwidth_hz=10.0).linear
+    False
+    >>> round(Actuator(bandwidth_hz=10.0).pole(1e-3), 6)
+    0.939101
+    """
+
+    force_limit_n: float | None = None
+    bandwidth_hz: float | None = None
+
+    def __post_init__(self):
+        for name in ("force_limit_n", "bandwidth_hz"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool):
+                raise SuspensionError(f"{name} must be a number > 0 or None; got {value!r}")
+            try:
+                number = check_positive(name, value)
+            except SuspensionError:
+                raise SuspensionError(
+                    f"{name} must be a finite number > 0 or None (ideal); got {value!r}"
+                ) from None
+            object.__setattr__(self, name, number)
+
+    @property
+    def ideal(self) -> bool:
+        """Neither a limit nor a lag: the command is the force on the car."""
+        return self.force_limit_n is None and self.bandwidth_hz is None
+
+    @property
+    def linear(self) -> bool:
+        """No force limit, so the closed loop stays linear."""
+        return self.force_limit_n is None
+
+    @property
+    def limit(self) -> float:
+        """The force limit, inf when there is none (the kernel's convention)."""
+        return math.inf if self.force_limit_n is None else self.force_limit_n
+
+    def pole(self, dt: float) -> float:
+        """The lag's discrete pole ``exp(-2 pi f_b dt)`` (0 for an ideal actuator)."""
+        dt = check_positive("dt", dt)
+        if self.bandwidth_hz is None:
+            return 0.0
+        return math.exp(-2.0 * math.pi * self.bandwidth_hz * dt)
+
+    def describe(self) -> dict:
+        return {"force_limit_n": self.force_limit_n, "bandwidth_hz": self.bandwidth_hz}
+
+
+#: The paper's actuator: the commanded force acts on the car at once, unbounded.
+IDEAL_ACTUATOR = Actuator()
