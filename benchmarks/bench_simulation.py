@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from suspensim.actuator import IDEAL_ACTUATOR, Actuator
 from suspensim.closedloop import closed_loop
 from suspensim.controllers import make_controller
 from suspensim.roads import RandomRoad
@@ -114,22 +115,32 @@ def bench_rng_floor(n, steps, repeats):
     return n * steps / draw_time, n * steps / best_of(repeats, with_generators)
 
 
-def bench_suspensim(n, steps, repeats, record="stats"):
+def bench_suspensim(n, steps, repeats, record="stats", actuator=IDEAL_ACTUATOR):
     ctrl = make_controller("fslqr", PAPER_VEHICLE)
     return n * steps / best_of(repeats, lambda: simulate(
-        ctrl, ROAD, duration=steps * DT, samples=n, seed=SEED, record=record))
+        ctrl, ROAD, duration=steps * DT, samples=n, seed=SEED, record=record,
+        actuator=actuator))
 
 
 def bench_single_run(repeats):
-    """One vehicle, 10 s, each of the four controllers of the paper (time series kept)."""
+    """One vehicle, 10 s, each of the four controllers of the paper (time series kept).
+
+    Returns the wall time of the four runs, ms, and the part of it spent assembling the
+    four closed loops (sampling the car, matrix exponential, the loop's matrices).
+    """
     ctrls = [make_controller(name, PAPER_VEHICLE) for name in ("passive", "lqr", "fslqr", "pid")]
 
     def run():
         for c in ctrls:
             simulate(c, ROAD, duration=10.0, samples=1, seed=SEED)
 
+    def assemble():
+        for c in ctrls:
+            batch = sample_batch(PAPER_VEHICLE, PAPER_RANGES, SEED, [0])
+            closed_loop(batch, c.law(DT), ROAD, DEFAULT_NOISE, DT)
+
     run()
-    return 1e3 * best_of(repeats, run)
+    return 1e3 * best_of(repeats, run), 1e3 * best_of(repeats, assemble)
 
 
 def linear_fit(x, t):
@@ -205,11 +216,13 @@ def main(argv=None):
 
     ours = bench_suspensim(n, steps, rep)
     ours_series = bench_suspensim(n, steps, rep, record="series")
+    ours_limit = bench_suspensim(n, steps, rep, actuator=Actuator(force_limit_n=1500.0))
+    ours_lag = bench_suspensim(n, steps, rep, actuator=Actuator(bandwidth_hz=10.0))
     floor_draws, floor_gens = bench_rng_floor(n, steps, rep)
     cars = reference_inputs(n_ref, steps)
     pc = bench_python_control(cars, steps, max(1, rep - 1))
     sp = bench_scipy(cars, steps, max(1, rep - 1))
-    single = bench_single_run(max(rep, 5))
+    single, single_assembly = bench_single_run(max(rep, 5))
     vehicles = [n // 8, n // 4, n // 2, n]
     durations = [duration / 8, duration / 4, duration / 2, duration]
     tv, td = bench_scaling(vehicles, durations, n // 4, duration, rep)
@@ -220,6 +233,8 @@ def main(argv=None):
     rows = [
         ("suspensim, streamed RMS/peak", ours, ""),
         ("suspensim, full time series", ours_series, ""),
+        ("suspensim, 1500 N force limit", ours_limit, "streamed, clipped in the kernel"),
+        ("suspensim, 10 Hz actuator lag", ours_lag, "streamed, one more state"),
         ("NumPy RNG floor, draws only", floor_draws, "the same normals, 1 thread"),
         ("NumPy RNG floor, with Generators", floor_gens, "incl. 3 Generators per car"),
         ("python-control forced_response", pc, f"{n_ref} cars, scaled"),
@@ -230,7 +245,8 @@ def main(argv=None):
         print(f"{name:36s} {rate:12.4g} {ours / rate:12.1f}x  {note}")
     print(f"\nsuspensim / RNG floor (draws only): {ours / floor_draws:.2f}")
     print(f"suspensim / python-control: {ours / pc:.0f}x; / scipy dlsim: {ours / sp:.0f}x")
-    print(f"one vehicle, 10 s, passive+lqr+fslqr+pid (series, warm): {single:.2f} ms")
+    print(f"one vehicle, 10 s, passive+lqr+fslqr+pid (series, warm): {single:.2f} ms "
+          f"({single_assembly:.2f} ms of it assembling the closed loops)")
     print(f"start-up, fresh process: import {warm['import_s']:.2f} s; first call "
           f"{warm['run_s']:.2f} s with the on-disk cache, {cold['run_s']:.2f} s compiling")
     print(f"streamed statistics, {mem_n} vehicles x {duration:g} s: "
@@ -246,6 +262,9 @@ def main(argv=None):
         "scipy_lsim_steps_per_s": sp,
         "rng_floor_steps_per_s": floor_draws,
         "single_run_ms": single,
+        "single_run_assembly_ms": single_assembly,
+        "suspensim_force_limit_steps_per_s": ours_limit,
+        "suspensim_actuator_lag_steps_per_s": ours_lag,
         "peak_rss_mib_100k": mem["peak_rss_mib"],
         "suspensim_series_steps_per_s": ours_series,
         "rng_floor_with_generators_steps_per_s": floor_gens,
