@@ -41,6 +41,7 @@ __all__ = [
     "findings",
     "pooled_rms",
     "reproduce",
+    "markdown_table",
     "TABLE3_FIELDS",
     "TABLE4_FIELDS",
 ]
@@ -803,7 +804,8 @@ def _figures(study: Study, out_dir: Path) -> list[Path]:
     return paths
 
 
-def _md_table(header, rows) -> str:
+def markdown_table(header, rows) -> str:
+    """A Markdown table from a header and rows of strings."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
@@ -826,7 +828,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         "## Settings",
         "",
-        _md_table(["Setting", "Value", "Source"], [
+        markdown_table(["Setting", "Value", "Source"], [
             ["Vehicle", f"ms {car.ms:g} kg, mu {car.mu:g} kg, kt {car.kt:g} N/m, ct "
                         f"{car.ct:g} N s/m, ks {car.ks:g} N/m, cs {car.cs:g} N s/m, z_max "
                         f"{1000 * car.z_max:g} mm", "Table 1 (masses at the midpoints)"],
@@ -883,7 +885,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         "Ours (Monte Carlo RMS ± std of the cars' RMS) / exact / paper.",
         "",
-        _md_table(head, [[r["method"]] + [
+        markdown_table(head, [[r["method"]] + [
             f"{_fmt(r[f'{m}_{c}_ours'])} ± {_fmt(r[f'{m}_{c}_std'], 2)} / "
             f"{_fmt(r[f'{m}_{c}_exact'])} / {_fmt(r[f'{m}_{c}_paper'])}" for m, c in cols]
             for r in t3]),
@@ -894,7 +896,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "against passive on its own road) / exact "
         "/ paper.",
         "",
-        _md_table(head, [[r["method"]] + [
+        markdown_table(head, [[r["method"]] + [
             f"{r[f'{m}_{c}_ours']:+.2f} ({r[f'{m}_{c}_p05']:+.1f}..{r[f'{m}_{c}_p95']:+.1f}) "
             f"/ {r[f'{m}_{c}_exact']:+.2f} / {r[f'{m}_{c}_paper']:+.2f}" for m, c in cols]
             for r in t4]),
@@ -904,7 +906,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "Mean over the cars of each car's peak |value| (largest over the cars in brackets), "
         f"over the {s.bump_duration_s:g} s from the wheel reaching the bump.",
         "",
-        _md_table(["Method", "SWSc peak", "DTLc peak", "acceleration peak (m/s²)",
+        markdown_table(["Method", "SWSc peak", "DTLc peak", "acceleration peak (m/s²)",
                    "force peak (N)"],
                   [[r["method"], f"{r['swsc_peak']:.4f} ({r['swsc_peak_max']:.4f})",
                     f"{r['dtlc_peak']:.4f} ({r['dtlc_peak_max']:.4f})",
@@ -913,7 +915,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         "## FSLQR with our optimised weights (for comparison)",
         "",
-        _md_table(["Road", "SWSc", "DTLc", "acceleration (m/s²)"], [
+        markdown_table(["Road", "SWSc", "DTLc", "acceleration (m/s²)"], [
             [c] + [f"{pooled_rms(_ok(study.optimised['random'][c], m)):.4f} (exact "
                    f"{study.optimised['exact'][c][m]:.4f})" for m in TABLE_METRICS]
             for c in case.road_classes]),

@@ -9,6 +9,7 @@ import click
 import numpy as np
 
 from .._checks import SuspensionError
+from ..report import markdown_table
 from . import cli
 from ._common import emit, stdout_is_terminal, to_jsonable
 
@@ -125,12 +126,6 @@ def write_figures(out: Path, table, summary, metrics) -> list[Path]:
     return written
 
 
-def _md_table(header, rows) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(rows_i) + " |" for rows_i in rows]
-    return "\n".join(lines)
-
-
 def _overview(summary, metrics):
     """Rows of mean RMS (and improvement over passive) per scenario, for people."""
     header = ["#", "controller", "road", "class", "km/h", "sensors", "uncertainty", "cars"]
@@ -172,7 +167,7 @@ def write_study_md(out: Path, study, run, summary, figures) -> Path:
         "in brackets the improvement over the passive car under the same conditions "
         "(positive is better, Table 4's sign). All percentiles are in `summary.csv`; every "
         "car is a row of `results.parquet`.", "",
-        _md_table(header, rows), "",
+        markdown_table(header, rows), "",
         "On each road and speed, every controller, sensor grade and uncertainty level meets "
         "the same sampled cars, road profile and unit noise draws (common random numbers); "
         "roads and speeds get independent streams spawned from the study seed.", "",

@@ -328,5 +328,7 @@ class FSLQR(Controller):
         out = {"controller": self.name}
         if self.design is not None:
             out["weights"] = list(self.design.weights)
+            if hasattr(self.design, "cost"):  # the H2 and robust designs of the same law
+                out["cost"] = self.design.cost
         out["gain"] = self.gain.tolist()
         return out

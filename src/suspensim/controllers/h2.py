@@ -661,13 +661,6 @@ class H2FSLQR(FSLQR):
         d = h2_design(car, structure="fslqr", **options)
         return cls(d.gain, car, d)
 
-    def describe(self) -> dict:
-        out = {"controller": self.name, "gain": self.gain.tolist()}
-        if self.design is not None:
-            out["weights"] = list(self.design.weights)
-            out["cost"] = self.design.cost
-        return out
-
 
 @dataclass(frozen=True, eq=False)
 class StaticOutputFeedback(Controller):

@@ -95,13 +95,6 @@ class RobustFSLQR(FSLQR):
         d = robust_design(car, structure="fslqr", **options)
         return cls(d.gain, car, d)
 
-    def describe(self) -> dict:
-        out = {"controller": self.name, "gain": self.gain.tolist()}
-        if self.design is not None:
-            out["weights"] = list(self.design.weights)
-            out["cost"] = self.design.cost
-        return out
-
 
 @dataclass(frozen=True)
 class StabilityMargin:
