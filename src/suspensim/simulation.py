@@ -80,7 +80,8 @@ class SimulationResult:
     signals : dict of str to ndarray, shape (n, T), or None
         The time series, when ``record="series"``.
     status : ndarray of str, shape (n,)
-        ``"ok"`` or ``"diverged"`` (a non-finite value), per car.
+        ``"ok"`` or ``"diverged"`` (a non-finite value, or an RMS or peak that is not
+        finite: a sum of squares that overflows), per car; the same in both record modes.
     spectral_radius : ndarray, shape (n,)
         Of each car's discrete closed loop (< 1 is stable).
     """
