@@ -211,12 +211,13 @@ def test_cli_simulate_and_analyze_take_the_actuator(capsys):
     assert code == 0, err
     free, capped = json.loads(out), json.loads(capped)
     assert capped["actuator"] == {"force_limit_n": 300.0, "bandwidth_hz": 10.0}
-    assert free["actuator"] == {"force_limit_n": None, "bandwidth_hz": None}
+    assert "actuator" not in free  # an ideal actuator leaves the payload as it was
     assert capped["peak"]["force"] <= 300.0 < free["peak"]["force"]
     code, out, err = _cli(["analyze", "--controller", "fslqr", "--actuator-bandwidth", "10",
                            "--json"], capsys)
     assert code == 0, err
     exact = json.loads(out)
+    assert exact["actuator"] == {"force_limit_n": None, "bandwidth_hz": 10.0}
     direct = stationary_stats(make_controller("fslqr", PAPER_VEHICLE), ROAD,
                               actuator=Actuator(bandwidth_hz=10.0)).mean_rms()
     assert exact["rms"]["acc"] == pytest.approx(direct["acc"], rel=1e-12)

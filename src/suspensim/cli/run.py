@@ -93,11 +93,13 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
     rms = {k: stats[k] for k in METRICS}
     payload = {
         "controller": controller, "road_class": road_class, "speed_kmh": speed_kmh,
-        "noise": noise.enabled, "actuator": actuator.describe(), "rms": rms,
+        "noise": noise.enabled, "rms": rms,
         "improvement_over_passive": {k: improvement(stats[k], passive[k])
                                      for k in METRICS if k != "force"},
         **ctrl.describe(),
     }
+    if not actuator.ideal:  # the paper's ideal actuator keeps the payload as it was
+        payload["actuator"] = actuator.describe()
     lines = [f"{controller} on class {road_class} at {speed_kmh:g} km/h "
              f"(sensor noise {'on' if noise.enabled else 'off'}): stationary RMS"]
     for k in METRICS:
@@ -184,7 +186,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
     rms, peak = result.mean_rms(), result.mean_peak()
     payload = {
         "controller": controller, "road": road, "samples": samples, "seed": seed,
-        "duration": duration, "dt": dt, "actuator": actuator.describe(),
+        "duration": duration, "dt": dt,
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
         "within_limits": within_limits(result.peak["swsc"][result.ok],
                                        result.peak["dtlc"][result.ok]),
@@ -193,6 +195,8 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
     }
     if road == "random":
         payload.update(road_class=road_class, speed_kmh=speed_kmh)
+    if not actuator.ideal:
+        payload["actuator"] = actuator.describe()
     lines = [f"{controller} on {'the bump' if road == 'bump' else f'class {road_class}'} at "
              f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s:"]
     lines += [f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}" for k in METRICS]
