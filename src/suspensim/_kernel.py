@@ -366,8 +366,8 @@ def _store(z, nxt):
 def _command(K, k_ptr, k_idx, z, lane, limit):
     """The command ``u = K z`` of one lane and its clipped value, the force actually applied.
 
-    Same terms in the same order as the force row of ``N``, so that an inactive limit
-    leaves every number as it is without a limit.
+    Without a lag ``K`` is the force row of ``N``, summed over the same columns in the same
+    order, so an inactive limit leaves every number as it is without a limit.
     """
     u = 0.0
     for p in range(k_ptr[0], k_ptr[1]):
