@@ -1,6 +1,7 @@
 """suspensim: active-suspension controllers for cars with few sensors (FSLQR and friends)."""
 
 from ._checks import SuspensionError, UnstableDesignError
+from .actuator import Actuator
 from .analysis import StationaryStats, closed_loop_poles, stationary_stats
 from .closedloop import OUTPUTS
 from .controllers import (
@@ -50,4 +51,5 @@ __all__ = [
     "StationaryStats",
     "closed_loop_poles",
     "OUTPUTS",
+    "Actuator",
 ]
