@@ -5,7 +5,7 @@ import pytest
 
 from suspensim import _kernel
 from suspensim._checks import SuspensionError
-from suspensim.closedloop import OUTPUTS, closed_loop
+from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
@@ -198,7 +198,7 @@ def test_finite_values_with_an_overflowing_rms_are_diverged_in_both_modes():
 def _kernel_args(name, road, n, steps, seed=5):
     controller = make_controller(name, PAPER_VEHICLE)
     batch = sample_batch(PAPER_VEHICLE, PAPER_RANGES, seed, range(n))
-    loop = closed_loop(batch, controller.law(DT), road, DEFAULT_NOISE, DT)
+    loop = closed_loop(batch, controller.law(DT), road, DEFAULT_NOISE, DT, comfort=True)
     random_road = isinstance(road, RandomRoad)
     w = np.zeros(0) if random_road else road.velocity_input(DT, steps)
     zr0 = 0.0 if random_road else float(road.height(np.array([0.0]))[0])
@@ -210,11 +210,12 @@ def _kernel_args(name, road, n, steps, seed=5):
 def _run(kernel, args, n, steps, series):
     from suspensim.simulation import _NO_LIMIT
 
-    ny = len(OUTPUTS)
+    ny = len(WEIGHTED_OUTPUTS)
     out = np.empty((n, ny, steps)) if series else np.empty((0, 0, 0))
     sq, pk, fin = np.empty((n, ny)), np.empty((n, ny)), np.empty(n, dtype=np.bool_)
-    kernel(*args, *_NO_LIMIT, out, sq, pk, fin)
-    return out, sq, pk, fin
+    s4 = np.empty(n)
+    kernel(*args, *_NO_LIMIT, ny - 1, out, sq, pk, s4, fin)
+    return out, sq, pk, s4, fin
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
@@ -227,7 +228,8 @@ def test_narrow_kernel_is_bit_identical_to_the_lanes(name, road):
         lanes = _run(_kernel.run_lanes, args, n, steps, series)
         for a, b in zip(narrow, lanes):
             np.testing.assert_array_equal(a, b)
-    assert narrow[3].all() and np.all(narrow[1][:, OUTPUTS.index("acc")] > 0)
+    assert narrow[4].all() and np.all(narrow[1][:, OUTPUTS.index("acc")] > 0)
+    assert np.all(narrow[3] > 0)
 
 
 def test_single_car_run_uses_the_narrow_path_and_matches_a_batch():

@@ -418,9 +418,11 @@ def _lanes_of(A, b0, nl, width):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _finish(sq, pk, b0, nl, sumsq, peak, finite):
+def _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite):
     for lane in range(nl):
-        ok = True
+        ok = np.isfinite(q4[lane])
+        if sum4.shape[0] > 0:
+            sum4[b0 + lane] = q4[lane]
         for i in range(sq.shape[0]):
             sumsq[b0 + lane, i] = sq[i, lane]
             peak[b0 + lane, i] = pk[i, lane]
@@ -432,8 +434,8 @@ def _finish(sq, pk, b0, nl, sumsq, peak, finite):
 
 @njit(cache=True, nogil=True)
 def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, noisy, w,
-               warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
-               k_idx, out, sumsq, peak, finite):
+               warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
+               k_idx, out, sumsq, peak, sum4, finite):
     """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
     ns = F.shape[1]
     ny = H.shape[1]
@@ -452,6 +454,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
     buf = np.zeros((BLOCK, 3, width))
     sq = np.zeros((ny, width))
     pk = np.zeros((ny, width))
+    q4 = np.zeros(width)
     for k0 in range(0, warm + T, BLOCK):
         nk = min(BLOCK, warm + T - k0)
         for lane in range(nl):
@@ -475,17 +478,21 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
             if record:
                 for lane in range(nl):
                     _accumulate(y, sq, pk, lane)
+                if fourth >= 0:
+                    for lane in range(nl):
+                        v2 = y[fourth, lane] * y[fourth, lane]
+                        q4[lane] += v2 * v2
                 if keep:
                     for lane in range(nl):
                         for i in range(ny):
                             out[b0 + lane, i, k - warm] = y[i, lane]
             _store(z, nxt)
-    _finish(sq, pk, b0, nl, sumsq, peak, finite)
+    _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite)
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-              warm, T, limit, K, Bo, Do, force_out, out, sumsq, peak, finite):
+              warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
@@ -493,7 +500,9 @@ def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, nois
     and stored in ``out`` (n, ny, T) unless it is empty. ``limit`` < inf clips the
     command ``K [xi; d]`` (n, 1, ns+3) at +-limit; the clipped part enters the states
     through ``Bo`` (n, ns, 1) and the outputs through ``Do`` (n, ny, 1), and output
-    ``force_out`` (if >= 0) is the clipped command itself. Eight cars per group, each
+    ``force_out`` (if >= 0) is the clipped command itself. Output ``fourth`` (if >= 0)
+    also sums its fourth powers into ``sum4`` (n,), for the vibration dose value; a sum
+    that overflows marks the car not finite. Eight cars per group, each
     group one ``prange`` iteration; every lane does the same arithmetic in the same
     order, so a car's numbers do not depend on its group or its chunk.
     """
@@ -502,13 +511,13 @@ def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, nois
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     for g in prange((F.shape[0] + LANES - 1) // LANES):
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, random_road, zr0,
-                   road_std, noisy, w, warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr,
-                   n_idx, k_ptr, k_idx, out, sumsq, peak, finite)
+                   road_std, noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
+                   m_idx, n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
 
 
 @njit(cache=True, nogil=True)
 def run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-               warm, T, limit, K, Bo, Do, force_out, out, sumsq, peak, finite):
+               warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
     For a handful of cars, where padding to eight lanes would do up to eight times the
@@ -520,5 +529,5 @@ def run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noi
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     for b in range(F.shape[0]):
         _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std,
-                   noisy, w, warm, T, limit, K, Bo, Do, force_out, m_ptr, m_idx, n_ptr,
-                   n_idx, k_ptr, k_idx, out, sumsq, peak, finite)
+                   noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
+                   n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)

@@ -11,6 +11,7 @@ import scipy.linalg
 
 from ._checks import SuspensionError, UnstableDesignError, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
+from .comfort import wk_state_space
 from .controllers.base import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import SensorNoise
@@ -18,6 +19,7 @@ from .vehicle import VehicleBatch
 
 __all__ = [
     "OUTPUTS",
+    "WEIGHTED_OUTPUTS",
     "ClosedLoop",
     "discretise_plant",
     "closed_loop",
@@ -35,6 +37,9 @@ OUTPUTS = (
     "acc_measured",  # accelerometer, with noise, m/s^2
     "road_height",  # zr, m
 )
+#: The outputs of a closed loop built with ``comfort=True``: the ISO 2631-1 Wk-weighted
+#: sprung-mass acceleration a_w (m/s^2) after the others; its RMS is aw.
+WEIGHTED_OUTPUTS = OUTPUTS + ("acc_weighted",)
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
@@ -82,9 +87,10 @@ def one_blas_thread():
 class ClosedLoop:
     """``xi[k+1] = F xi[k] + G d[k]``, ``y[k] = H xi[k] + J d[k]`` for each car.
 
-    ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag)]``;
-    ``d`` as :data:`N_INPUTS`; ``y`` as :data:`OUTPUTS`. Arrays have a leading batch
-    axis.
+    ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag),
+    q (8 Wk filter states, with comfort)]``; ``d`` as :data:`N_INPUTS`; ``y`` as
+    ``outputs`` (:data:`OUTPUTS`, or :data:`WEIGHTED_OUTPUTS` with comfort). Arrays have a
+    leading batch axis.
 
     The command the law sends is ``u = K [xi; d]`` (``command``, (n, 1, ns+3)). A force
     limit replaces it by ``clip(u)``, which changes the next state by
@@ -103,6 +109,8 @@ class ClosedLoop:
     command_input: np.ndarray | None = None
     command_output: np.ndarray | None = None
     force_output: int = -1
+    outputs: tuple[str, ...] = OUTPUTS
+    filter_states: int = 0
 
     @property
     def n_states(self) -> int:
@@ -144,8 +152,14 @@ def closed_loop(
     noise: SensorNoise,
     dt: float,
     actuator: Actuator = IDEAL_ACTUATOR,
+    *,
+    comfort: bool = False,
 ) -> ClosedLoop:
     """Assemble the discrete closed loop of ``law`` driving every car of ``batch``.
+
+    ``comfort=True`` appends the digital ISO 2631-1 Wk filter
+    (:func:`~suspensim.comfort.wk_state_space`) driven by the sprung-mass acceleration,
+    and its output "acc_weighted" (:data:`WEIGHTED_OUTPUTS`); it needs dt <= 2.5 ms.
 
     With ``actuator.bandwidth_hz`` the law's command goes through a first-order lag; the
     "force" output is then the lag's output, the force that acts on the car, and the
@@ -268,9 +282,43 @@ def closed_loop(
         Do[:, 4:6, :] = m.Ds
         if nc and law.measures == "sensors":
             Bo[:, sc, :] = law.Bc[None] @ m.Ds
-    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad),
-                      command=np.concatenate([Ku, Kd], axis=2), command_input=Bo,
-                      command_output=Do, force_output=-1 if lag else 3)
+    K = np.concatenate([Ku, Kd], axis=2)
+    if comfort:
+        F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
+    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
+                      command_input=Bo, command_output=Do, force_output=-1 if lag else 3,
+                      outputs=WEIGHTED_OUTPUTS if comfort else OUTPUTS,
+                      filter_states=F.shape[1] - ns)
+
+
+def _append_wk(F, G, H, J, K, Bo, Do, dt):
+    """The loop with the Wk filter's states and output appended, driven by "acc".
+
+    ``q[k+1] = Aw q + Bw acc[k]`` and ``a_w = Cw q + Dw acc[k]`` with ``acc = H_a xi + J_a d``:
+    the filter is linear, so comfort is one more block of the same linear system and the
+    simulator streams its RMS and peak like any other output.
+    """
+    Aw, Bw, Cw, Dw = wk_state_space(dt)
+    n, ns, _ = F.shape
+    ny = H.shape[1]
+    nq = Aw.shape[0]
+    a = OUTPUTS.index("acc")
+    Ha, Ja, Da = H[:, a:a + 1, :], J[:, a:a + 1, :], Do[:, a:a + 1, :]
+    F2 = np.zeros((n, ns + nq, ns + nq))
+    F2[:, :ns, :ns] = F
+    F2[:, ns:, :ns] = Bw[None, :, None] * Ha
+    F2[:, ns:, ns:] = Aw
+    G2 = np.concatenate([G, Bw[None, :, None] * Ja], axis=1)
+    H2 = np.zeros((n, ny + 1, ns + nq))
+    H2[:, :ny, :ns] = H
+    H2[:, ny:, :ns] = Dw * Ha
+    H2[:, ny, ns:] = Cw
+    J2 = np.concatenate([J, Dw * Ja], axis=1)
+    K2 = np.concatenate([K[:, :, :ns], np.zeros((n, 1, nq)), K[:, :, ns:]], axis=2)
+    # a clipped command moves the acceleration, and so the filter, by the same amount
+    Bo2 = np.concatenate([Bo, Bw[None, :, None] * Da], axis=1)
+    Do2 = np.concatenate([Do, Dw * Da], axis=1)
+    return F2, G2, H2, J2, K2, Bo2, Do2
 
 
 def require_stable(loop: ClosedLoop, name: str) -> None:
@@ -289,8 +337,9 @@ def vehicle_spectral_radius(loop: ClosedLoop) -> np.ndarray:
     """Spectral radius of the car and controller, leaving out the road's own state.
 
     The road state feeds the car but is never fed back (for a deterministic road it is
-    an integrator by construction), so its pole says nothing about the controller.
+    an integrator by construction), so its pole says nothing about the controller; nor
+    do the poles of the Wk filter, which only listens.
     """
-    keep = [i for i in range(loop.n_states) if i != 4]
+    keep = [i for i in range(loop.n_states - loop.filter_states) if i != 4]
     F = loop.F[:, keep][:, :, keep]
     return np.max(np.abs(np.linalg.eigvals(F)), axis=-1)

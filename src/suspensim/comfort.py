@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -9,14 +10,17 @@ import numpy as np
 import scipy.signal
 
 from ._checks import SuspensionError, check_int, check_positive
-from .closedloop import OUTPUTS, closed_loop, require_stable
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
-__all__ = ["WK_PARAMETERS", "COMFORT_CATEGORIES", "wk_weighting", "wk_filter",
-           "comfort_category", "Comfort", "comfort", "comfort_of_signal", "exact_weighted_rms"]
+__all__ = ["WK_PARAMETERS", "COMFORT_CATEGORIES", "WK_MAX_DT", "wk_weighting", "wk_sections",
+           "wk_state_space", "wk_filter", "comfort_category", "Comfort", "comfort",
+           "comfort_of_signal", "exact_weighted_rms"]
+
+#: The longest time step whose Nyquist frequency still holds Wk's 100 Hz band limit, s.
+WK_MAX_DT = 2.5e-3
 
 #: ISO 2631-1 / ISO 8041 parameters of Wk (vertical, seated): band limits f1, f2 (Q = 1/sqrt 2),
 #: a-v transition f3, f4, Q4, upward step f5, Q5, f6, Q6; Hz.
@@ -61,25 +65,76 @@ def wk_weighting(frequency_hz) -> np.ndarray:
     return np.polyval(num, s) / np.polyval(den, s)
 
 
-def wk_filter(acc, dt: float) -> np.ndarray:
-    """Wk-weighted acceleration along the last axis (bilinear transform, prewarped at 5 Hz).
-
-    Raises
-    ------
-    SuspensionError
-        If dt does not resolve the 100 Hz band limit (dt > 2.5 ms).
-    """
+def _check_wk_dt(dt) -> float:
     dt = check_positive("dt", dt)
-    if dt > 2.5e-3:
+    if dt > WK_MAX_DT:
         raise SuspensionError(f"dt must be <= 2.5 ms to resolve the Wk band (100 Hz); got {dt!r}")
+    return dt
+
+
+@functools.lru_cache(maxsize=8)
+def _wk_sections(dt: float) -> np.ndarray:
     num, den = _wk_polynomials()
     z, p, k = scipy.signal.tf2zpk(num, den)
     # prewarp at 5 Hz, the middle of the band Wk weights most
     fs = 1.0 / dt
     warp = 2 * math.pi * 5.0 / (2 * fs * math.tan(math.pi * 5.0 / fs))
     zd, pd, kd = scipy.signal.bilinear_zpk(z * warp, p * warp, k * warp ** (len(p) - len(z)), fs)
-    sos = scipy.signal.zpk2sos(zd, pd, kd)
-    return scipy.signal.sosfilt(sos, np.asarray(acc, dtype=float), axis=-1)
+    return scipy.signal.zpk2sos(zd, pd, kd)
+
+
+def wk_sections(dt: float) -> np.ndarray:
+    """The digital Wk filter at time step ``dt`` as second-order sections, (4, 6).
+
+    Bilinear transform prewarped at 5 Hz. This is the one discretisation of Wk: the
+    series filter (:func:`wk_filter`) and the closed loop's streamed Wk states
+    (:func:`wk_state_space`) both use it.
+
+    Raises
+    ------
+    SuspensionError
+        If dt does not resolve the 100 Hz band limit (dt > 2.5 ms).
+    """
+    return _wk_sections(_check_wk_dt(dt)).copy()
+
+
+def wk_state_space(dt: float):
+    """The sections of :func:`wk_sections` in cascade as one state-space system.
+
+    ``q[k+1] = A q[k] + B a[k]``, ``a_w[k] = C q[k] + D a[k]`` with the two transposed
+    direct-form II states of each section in the order ``scipy.signal.sosfilt`` keeps them,
+    so the outputs are sosfilt's up to rounding. Returns A (8, 8), B (8,), C (8,), D.
+    """
+    sos = wk_sections(dt)
+    n = 2 * len(sos)
+    A = np.zeros((n, n))
+    B = np.zeros(n)
+    # the input of the current section as cin @ q + din * a
+    cin, din = np.zeros(n), 1.0
+    for s, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+        i = 2 * s
+        # y = b0 u + z0; z0' = b1 u - a1 y + z1; z1' = b2 u - a2 y
+        cy = b0 * cin
+        cy[i] += 1.0
+        dy = b0 * din
+        A[i] = b1 * cin - a1 * cy
+        A[i, i + 1] += 1.0
+        B[i] = b1 * din - a1 * dy
+        A[i + 1] = b2 * cin - a2 * cy
+        B[i + 1] = b2 * din - a2 * dy
+        cin, din = cy, dy
+    return A, B, cin, din
+
+
+def wk_filter(acc, dt: float) -> np.ndarray:
+    """Wk-weighted acceleration along the last axis, from rest (:func:`wk_sections`).
+
+    Raises
+    ------
+    SuspensionError
+        If dt does not resolve the 100 Hz band limit (dt > 2.5 ms).
+    """
+    return scipy.signal.sosfilt(wk_sections(dt), np.asarray(acc, dtype=float), axis=-1)
 
 
 def comfort_category(aw) -> tuple[str, ...]:
@@ -134,14 +189,20 @@ def comfort_of_signal(acc, dt: float) -> Comfort:
 def comfort(result) -> Comfort:
     """ISO 2631-1 measures of each car of a :class:`~suspensim.simulation.SimulationResult`.
 
+    The streamed measures (:meth:`~suspensim.simulation.SimulationResult.comfort`) when
+    the result has them, else those of its acceleration series.
+
     Raises
     ------
     SuspensionError
-        If the result kept statistics only (simulate with ``record="series"``).
+        If the result has neither (simulated with ``comfort=False`` and
+        ``record="stats"``).
     """
+    if result.vdv is not None:
+        return result.comfort()
     if result.signals is None:
-        raise SuspensionError("comfort needs the acceleration series; simulate with "
-                              "record='series'")
+        raise SuspensionError("comfort needs comfort=True or the acceleration series "
+                              "(record='series')")
     return comfort_of_signal(result.signals["acc"], result.settings["dt"])
 
 
@@ -165,6 +226,9 @@ def exact_weighted_rms(
     if not isinstance(road, RandomRoad):
         raise SuspensionError(f"the exact weighted RMS needs a RandomRoad; got "
                               f"{type(road).__name__}")
+    # closedloop builds its Wk states from this module, so it is imported here
+    from .closedloop import OUTPUTS, closed_loop, require_stable
+
     dt = check_positive("dt", dt)
     points = check_int("points", points, minimum=100)
     loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt), road, noise, dt)

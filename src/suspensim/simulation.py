@@ -17,8 +17,15 @@ from ._checks import (
     check_positive,
 )
 from ._kernel import run_lanes, run_narrow, seed_words, uniforms
-from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .closedloop import (
+    OUTPUTS,
+    WEIGHTED_OUTPUTS,
+    closed_loop,
+    require_stable,
+    vehicle_spectral_radius,
+)
 from .actuator import IDEAL_ACTUATOR, Actuator
+from .comfort import WK_MAX_DT, Comfort, comfort_category
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
@@ -76,7 +83,8 @@ class SimulationResult:
     ms, mu : ndarray, shape (n,)
         The masses of each car.
     rms, peak : dict of str to ndarray, shape (n,)
-        RMS and peak |value| of each output in :data:`OUTPUTS`, per car.
+        RMS and peak |value| of each output in :data:`OUTPUTS`, per car, and of the
+        Wk-weighted acceleration "acc_weighted" when simulated with ``comfort=True``.
     signals : dict of str to ndarray, shape (n, T), or None
         The time series, when ``record="series"``.
     status : ndarray of str, shape (n,)
@@ -84,6 +92,8 @@ class SimulationResult:
         finite: a sum of squares that overflows), per car; the same in both record modes.
     spectral_radius : ndarray, shape (n,)
         Of each car's discrete closed loop (< 1 is stable).
+    vdv : ndarray, shape (n,), or None
+        Vibration dose value of each car, m/s^1.75, when simulated with ``comfort=True``.
     """
 
     controller: str
@@ -98,6 +108,7 @@ class SimulationResult:
     seed: int
     first_vehicle: int = 0
     settings: dict = field(default_factory=dict)
+    vdv: np.ndarray | None = None
 
     @property
     def samples(self) -> int:
@@ -115,6 +126,28 @@ class SimulationResult:
     def mean_peak(self) -> dict[str, float]:
         return {k: float(np.mean(v[self.ok])) if self.ok.any() else math.nan
                 for k, v in self.peak.items()}
+
+    def comfort(self) -> Comfort:
+        """ISO 2631-1 aw, VDV, crest factor and Annex C categories of each car.
+
+        Streamed during the simulation (``comfort=True``); the Wk filter starts at rest at
+        the first step, warm-up included, so with ``warmup=0`` these are
+        :func:`~suspensim.comfort.comfort_of_signal` of the recorded "acc" series.
+
+        Raises
+        ------
+        SuspensionError
+            If the result was simulated with ``comfort=False``.
+        """
+        if self.vdv is None:
+            raise SuspensionError("this result has no comfort measures; simulate with "
+                                  "comfort=True")
+        aw, top = self.rms["acc_weighted"], self.peak["acc_weighted"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crest = np.where(aw > 0, top / aw, 0.0)
+        # a diverged car has no category: its aw is not a number
+        cats = tuple(comfort_category(a) if ok else () for a, ok in zip(aw, self.ok))
+        return Comfort(aw, self.vdv, crest, cats)
 
     def to_pandas(self):
         """Tidy table, one row per car and time step (needs pandas)."""
@@ -186,6 +219,7 @@ def simulate(
     first_vehicle: int = 0,
     progress: Callable[[int], None] | None = None,
     actuator: Actuator = IDEAL_ACTUATOR,
+    comfort: bool = False,
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
@@ -219,6 +253,11 @@ def simulate(
     actuator : Actuator
         Force limit and bandwidth between the law and the car (default ideal). With
         either, the "force" output is the force that acts on the car.
+    comfort : bool
+        Stream the ISO 2631-1 measures (output "acc_weighted", :meth:`SimulationResult.comfort`)
+        through the digital Wk filter appended to the closed loop; needs dt <= 2.5 ms.
+        Off by default: the filter's eight states per car cost about 1.7x the time of
+        the FSLQR loop without them (the CLI and studies switch it on).
 
     Raises
     ------
@@ -240,6 +279,11 @@ def simulate(
         raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
     if not isinstance(controller, Controller):
         raise SuspensionError(f"controller must be a Controller; got {controller!r}")
+    if not isinstance(comfort, bool):
+        raise SuspensionError(f"comfort must be True or False; got {comfort!r}")
+    if comfort and dt > WK_MAX_DT:
+        raise SuspensionError(f"comfort needs dt <= 2.5 ms to resolve the Wk band (100 Hz); "
+                              f"got dt = {dt!r} (pass comfort=False)")
     law = controller.law(dt)
     random_road = isinstance(road, RandomRoad)
     if random_road:
@@ -251,7 +295,10 @@ def simulate(
     noisy = bool(any(noise.std))
     words = seed_words(seed)
     streams = np.array([_ROAD, _NOISE], dtype=np.uint64)
-    n_out = len(OUTPUTS)
+    outputs = WEIGHTED_OUTPUTS if comfort else OUTPUTS
+    n_out = len(outputs)
+    fourth = outputs.index("acc_weighted") if comfort else -1
+    sum4 = np.zeros(samples if comfort else 0)
     rms = np.empty((samples, n_out))
     peak = np.empty((samples, n_out))
     finite = np.ones(samples, dtype=bool)
@@ -263,7 +310,7 @@ def simulate(
         hi = min(lo + chunk_size, samples)
         batch = sample_batch(car, ranges, seed, range(first_vehicle + lo, first_vehicle + hi))
         ms[lo:hi], mu[lo:hi] = batch.ms, batch.mu
-        loop = closed_loop(batch, law, road, noise, dt, actuator)
+        loop = closed_loop(batch, law, road, noise, dt, actuator, comfort=comfort)
         if not allow_unstable:
             require_stable(loop, controller.name)
         rho[lo:hi] = vehicle_spectral_radius(loop)
@@ -276,8 +323,8 @@ def simulate(
             actuator.limit, loop.command, loop.command_input,
             loop.command_output, loop.force_output)
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-               random_road, zr0, road_std, noisy, w, warm, steps, *limit, out, sq,
-               peak[lo:hi], finite[lo:hi])
+               random_road, zr0, road_std, noisy, w, warm, steps, *limit, fourth, out, sq,
+               peak[lo:hi], sum4[lo:hi], finite[lo:hi])
         rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
             progress(hi - lo)
@@ -287,15 +334,17 @@ def simulate(
         time=dt * np.arange(steps),
         ms=ms,
         mu=mu,
-        rms={k: rms[:, i] for i, k in enumerate(OUTPUTS)},
-        peak={k: peak[:, i] for i, k in enumerate(OUTPUTS)},
-        signals=None if signals is None else {k: signals[:, i] for i, k in enumerate(OUTPUTS)},
+        rms={k: rms[:, i] for i, k in enumerate(outputs)},
+        peak={k: peak[:, i] for i, k in enumerate(outputs)},
+        signals=None if signals is None else {k: signals[:, i] for i, k in enumerate(outputs)},
         status=status,
         spectral_radius=rho,
         seed=seed,
         first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
-                  "noise": noise, "ranges": ranges, "car": car, "actuator": actuator},
+                  "noise": noise, "ranges": ranges, "car": car, "actuator": actuator,
+                  "comfort": comfort},
+        vdv=(sum4 * dt) ** 0.25 if comfort else None,
     )
 
 
