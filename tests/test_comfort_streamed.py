@@ -133,3 +133,117 @@ def test_errors():
         comfort(r)
     with pytest.raises(SuspensionError, match="dt must be <= 2.5 ms"):
         wk_state_space(0.01)
+
+
+# --- every simulation and study: the CLI, the studies, the web API ----------------------
+
+STUDY = """
+schema_version = 1
+name = "comfort"
+
+[[controllers]]
+name = "passive"
+
+[[controllers]]
+name = "fslqr"
+
+[[roads]]
+kind = "random"
+road_class = "C"
+speed_kmh = 35
+
+[simulation]
+vehicles = 6
+duration_s = 0.5
+seed = 3
+chunk_size = 4
+"""
+
+
+def test_study_table_has_aw_and_vdv_per_car_and_the_summary_their_stats(tmp_path):
+    from suspensim.sensors import SensorNoise
+    from suspensim.studies import load_study, read_results, run_study, summarise
+    from suspensim.vehicle import PAPER_RANGES
+
+    (tmp_path / "s.toml").write_text(STUDY)
+    study = load_study(tmp_path / "s.toml")
+    assert study.spec["outputs"]["comfort"] is True
+    run_study(study, tmp_path / "run")
+    table = read_results(tmp_path / "run")
+    sc = [s for s in study.scenarios if s.controller == "fslqr"][0]
+    ref = simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=0.5, samples=6,
+                   seed=sc.seed, noise=SensorNoise(), ranges=PAPER_RANGES, record="stats",
+                   comfort=True)
+    rows = table[table["scenario"] == sc.index].sort_values("vehicle")
+    np.testing.assert_array_equal(rows["aw"], ref.rms["acc_weighted"])
+    np.testing.assert_array_equal(rows["vdv"], ref.vdv)
+    summary = summarise(table, study)
+    row = summary[(summary["scenario"] == sc.index) & (summary["quantity"] == "aw")].iloc[0]
+    assert row["mean"] == pytest.approx(np.mean(ref.rms["acc_weighted"]), rel=1e-12)
+    assert row["std"] == pytest.approx(np.std(ref.rms["acc_weighted"], ddof=1), rel=1e-12)
+    assert np.isfinite(row["improvement_pct"])
+
+
+def test_study_comfort_switch_and_its_errors():
+    from suspensim.study_schema import normalise_study
+
+    base = {"schema_version": 1, "controllers": [{"name": "passive"}],
+            "roads": [{"kind": "random", "road_class": "C", "speed_kmh": 35}],
+            "simulation": {"vehicles": 2, "duration_s": 1.0}}
+    coarse = {"vehicles": 2, "duration_s": 1.0, "dt_s": 0.005}
+    off = normalise_study({**base, "outputs": {"comfort": False}, "simulation": coarse})
+    assert off["outputs"]["comfort"] is False
+    with pytest.raises(SuspensionError, match=r"outputs.comfort: must be true or false, got 1"):
+        normalise_study({**base, "outputs": {"comfort": 1}})
+    with pytest.raises(SuspensionError, match=r"outputs.comfort: needs simulation.dt_s <= "
+                                              r"0.0025.*dt_s is 0.005"):
+        normalise_study({**base, "simulation": coarse})
+
+
+def _cli(argv, capsys):
+    from suspensim.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def test_cli_simulate_json_has_the_mean_comfort(capsys):
+    import json
+
+    args = ["simulate", "--controller", "fslqr", "--samples", "5", "--duration", "1",
+            "--seed", "2"]
+    code, out, err = _cli(args + ["--json"], capsys)
+    assert code == 0, err
+    got = json.loads(out)["comfort"]
+    ref = simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=1.0, samples=5,
+                   seed=2, record="stats", comfort=True).comfort()
+    assert got["aw"] == pytest.approx(np.mean(ref.aw), rel=1e-12)
+    assert got["vdv"] == pytest.approx(np.mean(ref.vdv), rel=1e-12)
+    assert got["crest_factor"] == pytest.approx(np.mean(ref.crest_factor), rel=1e-12)
+    assert got["category"] == list(comfort_category(np.mean(ref.aw)))
+    code, out, _ = _cli(args + ["--no-comfort", "--json"], capsys)
+    assert code == 0 and "comfort" not in json.loads(out)
+    code, out, _ = _cli(args, capsys)
+    assert f"aw {np.mean(ref.aw):.4g} m/s^2" in out
+    code, _, err = _cli(args + ["--dt", "0.005"], capsys)
+    assert code == 2
+    assert "comfort needs dt <= 2.5 ms" in err and "--no-comfort" in err
+
+
+def test_web_simulate_reports_the_cli_comfort():
+    pytest.importorskip("fastapi")
+    from suspensim.web.engine import simulate_one
+    from suspensim.web.models import SimulateRequest
+
+    req = SimulateRequest(controller="fslqr", road="random", samples=5, duration=1.0, seed=2)
+    got = simulate_one(req)["comfort"]
+    ref = simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=1.0, samples=5,
+                   seed=2, record="stats", comfort=True).comfort().summary()
+    for key in ("aw", "vdv", "crest_factor"):
+        assert got[key] == pytest.approx(ref[key], rel=1e-12)
+    assert got["category"] == ref["category"]
+    coarse = SimulateRequest(controller="fslqr", road="random", samples=1, duration=1.0,
+                             dt=0.005)
+    assert "comfort" not in simulate_one(coarse)

@@ -291,7 +291,7 @@ def test_summary_matches_numpy(tiny_run):
     passive = table[(table["scenario"] == 4)]["rms_dtlc"].mean()
     assert got["improvement_pct"] == pytest.approx(100 * (passive - rows.mean()) / passive)
     again = summarise(table, study)
-    assert len(again) == len(study.scenarios) * 8
+    assert len(again) == len(study.scenarios) * 10  # RMS and peak of 4 metrics, aw, vdv
 
 
 def test_unstable_cars_are_data_not_errors(tmp_path):

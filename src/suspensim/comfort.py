@@ -172,6 +172,18 @@ class Comfort:
                 "crest_factor": self.crest_factor.tolist(),
                 "categories": [list(c) for c in self.categories]}
 
+    def summary(self, ok=None) -> dict:
+        """Means over the cars ``ok`` (default all) of aw, VDV and crest factor, and the
+        Annex C category of the mean aw (NaN and no category when no car is ok)."""
+        keep = np.ones(self.aw.shape, dtype=bool) if ok is None else np.asarray(ok, bool)
+        if not keep.any():
+            return {"aw": math.nan, "vdv": math.nan, "crest_factor": math.nan,
+                    "category": []}
+        aw = float(np.mean(self.aw[keep]))
+        return {"aw": aw, "vdv": float(np.mean(self.vdv[keep])),
+                "crest_factor": float(np.mean(self.crest_factor[keep])),
+                "category": list(comfort_category(aw))}
+
 
 def comfort_of_signal(acc, dt: float) -> Comfort:
     """ISO 2631-1 measures of acceleration series ``acc`` (shape (T,) or (n, T))."""

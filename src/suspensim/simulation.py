@@ -283,7 +283,7 @@ def simulate(
         raise SuspensionError(f"comfort must be True or False; got {comfort!r}")
     if comfort and dt > WK_MAX_DT:
         raise SuspensionError(f"comfort needs dt <= 2.5 ms to resolve the Wk band (100 Hz); "
-                              f"got dt = {dt!r} (pass comfort=False)")
+                              f"got dt = {dt!r}; switch comfort off (comfort=False, --no-comfort)")
     law = controller.law(dt)
     random_road = isinstance(road, RandomRoad)
     if random_road:

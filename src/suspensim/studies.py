@@ -167,6 +167,7 @@ class Chunk:
     car: tuple
     dt_s: float
     metrics: tuple
+    comfort: bool = False
 
     @property
     def name(self) -> str:
@@ -259,7 +260,8 @@ class Study:
         car = tuple(self.spec["vehicle"].items())
         metrics = tuple(self.spec["outputs"]["metrics"])
         return [Chunk(sc, lo, min(size, self.vehicles - lo), car,
-                      self.spec["simulation"]["dt_s"], metrics)
+                      self.spec["simulation"]["dt_s"], metrics,
+                      self.spec["outputs"]["comfort"])
                 for sc in self._scenarios for lo in range(0, self.vehicles, size)]
 
 
@@ -317,7 +319,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
             samples=chunk.vehicles, seed=sc.seed, noise=sc.build_noise(),
             ranges=sc.build_ranges(), warmup=sc.warmup_s, record="stats",
             allow_unstable=True, first_vehicle=chunk.first_vehicle,
-            chunk_size=chunk.vehicles,
+            chunk_size=chunk.vehicles, comfort=chunk.comfort,
         )
     status = np.where(result.spectral_radius >= 1.0, "unstable", result.status)
     n = chunk.vehicles
@@ -335,6 +337,10 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         cols[f"rms_{m}"] = result.rms[m]
     for m in chunk.metrics:
         cols[f"peak_{m}"] = result.peak[m]
+    if chunk.comfort:
+        # ISO 2631-1: Wk-weighted RMS, m/s^2, and vibration dose value, m/s^1.75
+        cols["aw"] = result.rms["acc_weighted"]
+        cols["vdv"] = result.vdv
     return cols
 
 
@@ -632,12 +638,14 @@ def summarise(table, study: Study):
     Returns
     -------
     pandas.DataFrame
-        One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ...).
+        One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ..., and ISO 2631-1
+        ``aw`` and ``vdv`` with ``outputs.comfort``).
     """
     pd = _need_pandas()
     pct = study.spec["outputs"]["percentiles"]
     quantities = ([f"rms_{m}" for m in study.spec["outputs"]["metrics"]]
-                  + [f"peak_{m}" for m in study.spec["outputs"]["metrics"]])
+                  + [f"peak_{m}" for m in study.spec["outputs"]["metrics"]]
+                  + (["aw", "vdv"] if study.spec["outputs"]["comfort"] else []))
     scen = pd.DataFrame([s.columns() for s in study.scenarios])
     rows = []
     for index, group in table.groupby("scenario", sort=True):
@@ -663,7 +671,9 @@ def summarise(table, study: Study):
         env = ["road", "road_class", "speed_kmh", "sensors", "uncertainty", "quantity"]
         ref = summary[summary["controller"] == passive[0]][env + ["mean"]]
         merged = summary.merge(ref, on=env, how="left", suffixes=("", "_passive"))
-        rms = merged["quantity"].str.startswith("rms_") & (merged["quantity"] != "rms_force")
+        # aw is an RMS too (of the weighted acceleration); lower VDV is better as well
+        rms = ((merged["quantity"].str.startswith("rms_") & (merged["quantity"] != "rms_force"))
+               | merged["quantity"].isin(["aw", "vdv"]))
         imp = 100.0 * (merged["mean_passive"] - merged["mean"]) / merged["mean_passive"]
         summary["improvement_pct"] = np.where(rms, imp, np.nan)
     return summary

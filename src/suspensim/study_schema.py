@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ._checks import SuspensionError
 from .controllers import registry
+from .comfort import WK_MAX_DT
 from .metrics import METRICS
 from .roads import ROAD_CLASSES
 from .sensors import DEFAULT_NOISE
@@ -31,7 +32,7 @@ _BUMP = {"kind", "label", "speed_kmh", "height_m", "length_m", "start_s", "durat
          "warmup_s"}
 _SENSORS = {"label", "travel_std", "acc_std", "enabled"}
 _SIMULATION = {"vehicles", "duration_s", "dt_s", "warmup_s", "seed", "chunk_size"}
-_OUTPUTS = {"metrics", "percentiles", "figures"}
+_OUTPUTS = {"metrics", "percentiles", "figures", "comfort"}
 
 
 def _fail(path: str, message: str, value=None, *, show_value: bool = True):
@@ -303,8 +304,11 @@ def _outputs(raw) -> dict:
     figures = table.get("figures", True)
     if not isinstance(figures, bool):
         _fail("outputs.figures", "must be true or false", figures)
+    comfort = table.get("comfort", True)
+    if not isinstance(comfort, bool):
+        _fail("outputs.comfort", "must be true or false", comfort)
     return {"metrics": [m for m in METRICS if m in metrics],
-            "percentiles": sorted(set(percentiles)), "figures": figures}
+            "percentiles": sorted(set(percentiles)), "figures": figures, "comfort": comfort}
 
 
 def normalise_study(raw: dict) -> dict:
@@ -361,6 +365,9 @@ def normalise_study(raw: dict) -> dict:
     if not isinstance(study["description"], str):
         _fail("description", "must be a string", study["description"])
     dt = study["simulation"]["dt_s"]
+    if study["outputs"]["comfort"] and dt > WK_MAX_DT:
+        _fail("outputs.comfort", f"needs simulation.dt_s <= {WK_MAX_DT:g} to resolve the Wk "
+              f"band (100 Hz; dt_s is {dt:g}); set it to false", show_value=False)
     for i, road in enumerate(study["roads"]):
         for key in ("duration_s", "warmup_s"):
             if key in road:

@@ -133,6 +133,8 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @click.option("--force-limit", type=float, default=None, metavar="N",
               help="Actuator force limit (saturation), N (default none).")
 @bandwidth_option
+@click.option("--comfort/--no-comfort", default=True, show_default=True,
+              help="ISO 2631-1 aw, VDV, crest factor and category (needs dt <= 2.5 ms).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None,
               help="Write the time series to this CSV file.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
@@ -141,8 +143,8 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_height,
                  bump_length, duration, warmup, dt, samples, seed, no_uncertainty,
-                 allow_unstable, force_limit, actuator_bandwidth, csv_path, plot_path,
-                 as_json, **opts):
+                 allow_unstable, force_limit, actuator_bandwidth, comfort, csv_path,
+                 plot_path, as_json, **opts):
     """Simulate a batch of sampled cars and print mean RMS and peaks.
 
     \b
@@ -172,7 +174,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
             ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples, seed=seed,
             noise=_noise(opts), ranges=ranges, warmup=warmup, record=record,
             allow_unstable=allow_unstable, progress=None if bar is None else bar.update,
-            actuator=actuator,
+            actuator=actuator, comfort=comfort,
         )
     finally:
         if bar is not None:
@@ -197,10 +199,16 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
         payload.update(road_class=road_class, speed_kmh=speed_kmh)
     if not actuator.ideal:
         payload["actuator"] = actuator.describe()
+    if comfort:
+        payload["comfort"] = result.comfort().summary(result.ok)
     lines = [f"{controller} on {'the bump' if road == 'bump' else f'class {road_class}'} at "
              f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s:"]
     lines += [f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}" for k in METRICS]
     lines.append(f"  SWSc and DTLc below 1: {'yes' if payload['within_limits'] else 'NO'}")
+    if comfort:
+        c = payload["comfort"]
+        lines.append(f"  ISO 2631-1: aw {c['aw']:.4g} m/s^2, VDV {c['vdv']:.4g} m/s^1.75, "
+                     f"crest factor {c['crest_factor']:.3g} ({', '.join(c['category'])})")
     if payload["diverged"]:
         lines.append(f"  {payload['diverged']} car(s) diverged")
     for path in (csv_path, plot_path):

@@ -12,6 +12,7 @@ from ..controllers import FSLQR, fslqr_design, lqr_design, make_controller
 from ..metrics import METRICS, improvement, within_limits
 from ..roads import Bump, RandomRoad
 from ..sensors import SensorNoise
+from ..comfort import WK_MAX_DT
 from ..simulation import simulate
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar
 from .._checks import SuspensionError
@@ -212,8 +213,11 @@ def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
                    allow_unstable=req.allow_unstable, progress=progress)
     road = road_of(req)
     whole = req.series and req.samples == 1
+    # as the CLI's default, where the time step resolves the Wk band
+    comfort = req.dt <= WK_MAX_DT
     result = simulate(ctrl, road, samples=req.samples, record="series" if whole else "stats",
-                      chunk_size=max(1, math.ceil(req.samples / _PROGRESS_STEPS)), **options)
+                      chunk_size=max(1, math.ceil(req.samples / _PROGRESS_STEPS)),
+                      comfort=comfort, **options)
     rms, peak = result.mean_rms(), result.mean_peak()
     payload = {
         "controller": spec.controller, "road": req.road, "samples": req.samples,
@@ -226,6 +230,8 @@ def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
     }
     if req.road == "random":
         payload.update(road_class=req.road_class, speed_kmh=req.speed_kmh)
+    if comfort:
+        payload["comfort"] = result.comfort().summary(result.ok)
     payload["closed_loop_poles"] = _poles(closed_loop_poles(ctrl, car=car, dt=req.dt))
     if req.series:
         # car 0 of the batch: its masses, road and noise depend on (seed, 0) only
