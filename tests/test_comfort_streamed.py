@@ -8,6 +8,7 @@ import scipy.linalg
 
 from suspensim import RandomRoad, simulate
 from suspensim._checks import SuspensionError
+from suspensim.analysis import stationary_stats
 from suspensim.actuator import Actuator
 from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
 from suspensim.comfort import (
@@ -111,7 +112,12 @@ def test_lyapunov_rms_of_the_weighted_output_is_the_exact_aw(ctrl):
     row = WEIGHTED_OUTPUTS.index("acc_weighted")
     aw = np.sqrt(H[row] @ S @ H[row] + J[row] @ J[row])
     # the analogue |Wk|^2 against its bilinear image: they part only near Nyquist
-    assert aw == pytest.approx(exact_weighted_rms(ctrl, ROAD), rel=2e-3)
+    assert aw == pytest.approx(exact_weighted_rms(ctrl, ROAD), rel=2e-4)
+    stats = stationary_stats(ctrl, ROAD, comfort=True)
+    assert stats.rms["acc_weighted"][0] == pytest.approx(aw, rel=1e-7)  # another solver
+    plain = stationary_stats(ctrl, ROAD)
+    for k in OUTPUTS:
+        assert stats.rms[k][0] == pytest.approx(plain.rms[k][0], rel=1e-9)
 
 
 def test_categories_of_diverged_cars_are_empty():

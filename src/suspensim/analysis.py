@@ -11,7 +11,7 @@ import scipy.linalg
 
 from ._checks import SuspensionError, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
-from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .closedloop import closed_loop, require_stable, vehicle_spectral_radius
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
@@ -27,7 +27,7 @@ class StationaryStats:
     Attributes
     ----------
     rms : dict of str to ndarray, shape (n,)
-        Keys as :data:`~suspensim.closedloop.OUTPUTS`.
+        Keys as :data:`~suspensim.closedloop.OUTPUTS` (``WEIGHTED_OUTPUTS`` with comfort).
     covariance : ndarray, shape (n, ny, ny)
         Output covariance.
     spectral_radius : ndarray, shape (n,)
@@ -51,8 +51,12 @@ def stationary_stats(
     noise: SensorNoise = DEFAULT_NOISE,
     dt: float = 1e-3,
     actuator: Actuator = IDEAL_ACTUATOR,
+    comfort: bool = False,
 ) -> StationaryStats:
     """Stationary output RMS from the Lyapunov equation of the discrete closed loop.
+
+    ``comfort=True`` includes the Wk filter's states, so ``rms["acc_weighted"]`` is the
+    exact ISO 2631-1 aw of the simulated (digitally weighted) acceleration.
 
     ``Sigma = F Sigma F^T + G G^T`` for the state covariance of plant, road filter and
     controller driven by the unit normals of road and sensor noise; the outputs have
@@ -86,10 +90,11 @@ def stationary_stats(
             "keep only bandwidth_hz here"
         )
     batch = VehicleBatch.repeat(car, 1) if batch is None else batch
-    loop = closed_loop(batch, controller.law(dt), road, noise, dt, actuator)
+    loop = closed_loop(batch, controller.law(dt), road, noise, dt, actuator,
+                       comfort=bool(comfort))
     require_stable(loop, controller.name)
     n = len(batch)
-    ny = len(OUTPUTS)
+    ny = len(loop.outputs)
     cov = np.empty((n, ny, ny))
     for b in range(n):
         F, G, H, J = loop.F[b], loop.G[b], loop.H[b], loop.J[b]
@@ -110,7 +115,7 @@ def stationary_stats(
         cov[b] = H @ S @ H.T + J @ J.T
     rms = np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2), 0.0, None))
     return StationaryStats(
-        controller.name, {k: rms[:, i] for i, k in enumerate(OUTPUTS)}, cov,
+        controller.name, {k: rms[:, i] for i, k in enumerate(loop.outputs)}, cov,
         vehicle_spectral_radius(loop),
     )
 
