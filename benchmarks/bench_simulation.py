@@ -115,11 +115,12 @@ def bench_rng_floor(n, steps, repeats):
     return n * steps / draw_time, n * steps / best_of(repeats, with_generators)
 
 
-def bench_suspensim(n, steps, repeats, record="stats", actuator=IDEAL_ACTUATOR):
+def bench_suspensim(n, steps, repeats, record="stats", actuator=IDEAL_ACTUATOR,
+                    comfort=False):
     ctrl = make_controller("fslqr", PAPER_VEHICLE)
     return n * steps / best_of(repeats, lambda: simulate(
         ctrl, ROAD, duration=steps * DT, samples=n, seed=SEED, record=record,
-        actuator=actuator))
+        actuator=actuator, comfort=comfort))
 
 
 def bench_single_run(repeats):
@@ -218,6 +219,7 @@ def main(argv=None):
     ours_series = bench_suspensim(n, steps, rep, record="series")
     ours_limit = bench_suspensim(n, steps, rep, actuator=Actuator(force_limit_n=1500.0))
     ours_lag = bench_suspensim(n, steps, rep, actuator=Actuator(bandwidth_hz=10.0))
+    ours_comfort = bench_suspensim(n, steps, rep, comfort=True)
     floor_draws, floor_gens = bench_rng_floor(n, steps, rep)
     cars = reference_inputs(n_ref, steps)
     pc = bench_python_control(cars, steps, max(1, rep - 1))
@@ -235,6 +237,7 @@ def main(argv=None):
         ("suspensim, full time series", ours_series, ""),
         ("suspensim, 1500 N force limit", ours_limit, "streamed, clipped in the kernel"),
         ("suspensim, 10 Hz actuator lag", ours_lag, "streamed, one more state"),
+        ("suspensim, ISO 2631-1 comfort", ours_comfort, "streamed, 8 Wk states, VDV sum"),
         ("NumPy RNG floor, draws only", floor_draws, "the same normals, 1 thread"),
         ("NumPy RNG floor, with Generators", floor_gens, "incl. 3 Generators per car"),
         ("python-control forced_response", pc, f"{n_ref} cars, scaled"),
@@ -265,6 +268,7 @@ def main(argv=None):
         "single_run_assembly_ms": single_assembly,
         "suspensim_force_limit_steps_per_s": ours_limit,
         "suspensim_actuator_lag_steps_per_s": ours_lag,
+        "suspensim_comfort_steps_per_s": ours_comfort,
         "peak_rss_mib_100k": mem["peak_rss_mib"],
         "suspensim_series_steps_per_s": ours_series,
         "rng_floor_with_generators_steps_per_s": floor_gens,
