@@ -242,3 +242,35 @@ def test_single_car_run_uses_the_narrow_path_and_matches_a_batch():
     for k in OUTPUTS:
         np.testing.assert_array_equal(one.signals[k][0], batch.signals[k][0])
         np.testing.assert_array_equal(one.rms[k][0], batch.rms[k][0])
+
+
+_SCALAR_BUILD = """
+import sys
+import numpy as np
+from numba.core import config
+config.SLP_VECTORIZE = 0
+from suspensim import _kernel, simulation
+simulation.run_lanes = _kernel._run_lanes  # the plain dispatcher: no SLP vectoriser
+from suspensim.controllers import make_controller
+from suspensim.roads import RandomRoad
+from suspensim.vehicle import PAPER_VEHICLE
+r = simulation.simulate(make_controller("fslqr", PAPER_VEHICLE), RandomRoad("C", 35.0),
+                        duration=0.5, samples=21, seed=7, record="stats", comfort=True)
+np.save(sys.argv[1], np.concatenate([r.rms[k] for k in r.rms] + [r.peak[k] for k in r.peak]
+                                    + [r.vdv]))
+"""
+
+
+def test_vectorised_kernel_is_bit_identical_to_the_scalar_build(tmp_path):
+    """The SLP-vectorised lanes against a fresh build of the same kernel without SLP."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_SLP_VECTORIZE="0")
+    subprocess.run([sys.executable, "-c", _SCALAR_BUILD, str(tmp_path / "scalar.npy")],
+                   env=env, check=True, timeout=300)
+    r = simulate(make_controller("fslqr", PAPER_VEHICLE), RandomRoad("C", 35.0), duration=0.5,
+                 samples=21, seed=7, record="stats", comfort=True)
+    mine = np.concatenate([r.rms[k] for k in r.rms] + [r.peak[k] for k in r.peak] + [r.vdv])
+    np.testing.assert_array_equal(mine, np.load(tmp_path / "scalar.npy"))

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+import threading
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
+from numba.core import config
 from numba.extending import intrinsic
 
 # NumPy's ziggurat tables for the standard normal (Numba ships a copy of them for its own
@@ -387,6 +391,20 @@ def _accumulate(y, sq, pk, lane):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _accumulate_lanes(y, sq, pk):
+    """:func:`_accumulate` of all eight lanes, the lane innermost (one vector per output).
+
+    Lanes past the batch are at rest (zero), so summing them changes nothing that is kept.
+    """
+    for i in range(y.shape[0]):
+        for lane in range(LANES):
+            v = y[i, lane]
+            sq[i, lane] += v * v
+            a = abs(v)
+            pk[i, lane] = a if a > pk[i, lane] else pk[i, lane]
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _saturate(K, k_ptr, k_idx, Bo, Do, force_out, limit, z, nxt, y, nl, record):
     """Replace the linear command by the clipped one in the next state and the outputs.
 
@@ -476,8 +494,11 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
                 _saturate(Kl, k_ptr, k_idx, Bl, Dl, force_out, limit, z, nxt, y, nl,
                           record)
             if record:
-                for lane in range(nl):
-                    _accumulate(y, sq, pk, lane)
+                if width == LANES:
+                    _accumulate_lanes(y, sq, pk)
+                else:
+                    for lane in range(nl):
+                        _accumulate(y, sq, pk, lane)
                 if fourth >= 0:
                     for lane in range(nl):
                         v2 = y[fourth, lane] * y[fourth, lane]
@@ -490,8 +511,37 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
     _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite)
 
 
+_SLP_LOCK = threading.Lock()
+
+
+def _slp_vectorised(kernel):
+    """``kernel`` compiled (or loaded from the cache) with LLVM's SLP vectoriser on.
+
+    Numba leaves the SLP vectoriser off (``NUMBA_SLP_VECTORIZE=0``); it is what packs the
+    eight lanes' multiply-adds into vector instructions. The switch is read when a function
+    is compiled, so it is turned on, under a lock, only for the call that compiles. The
+    vectoriser does not reorder floating-point arithmetic (``fastmath`` stays off), so the
+    numbers are those of the scalar code, bit for bit.
+    """
+
+    @functools.wraps(kernel)
+    def call(*args):
+        if kernel.overloads:
+            return kernel(*args)
+        with _SLP_LOCK:
+            before = config.SLP_VECTORIZE
+            config.SLP_VECTORIZE = 1
+            try:
+                return kernel(*args)
+            finally:
+                config.SLP_VECTORIZE = before
+
+    call.kernel = kernel
+    return call
+
+
 @njit(cache=True, nogil=True, parallel=True)
-def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
               warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
@@ -516,7 +566,7 @@ def run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, nois
 
 
 @njit(cache=True, nogil=True)
-def run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
@@ -531,3 +581,7 @@ def run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noi
         _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std,
                    noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
                    n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
+
+
+run_lanes = _slp_vectorised(_run_lanes)
+run_narrow = _slp_vectorised(_run_narrow)
