@@ -392,16 +392,30 @@ def _accumulate(y, sq, pk, lane):
 
 @njit(cache=True, nogil=True, inline="always")
 def _accumulate_lanes(y, sq, pk):
-    """:func:`_accumulate` of all eight lanes, the lane innermost (one vector per output).
+    """:func:`_accumulate` of all eight lanes, one vector per output.
 
-    Lanes past the batch are at rest (zero), so summing them changes nothing that is kept.
+    Every load comes before every store (the arrays may alias as far as the compiler
+    knows), so that the vectoriser can pack them. Lanes past the batch are at rest
+    (zero), so summing them changes nothing that is kept.
     """
     for i in range(y.shape[0]):
-        for lane in range(LANES):
-            v = y[i, lane]
-            sq[i, lane] += v * v
-            a = abs(v)
-            pk[i, lane] = a if a > pk[i, lane] else pk[i, lane]
+        v0, v1, v2, v3 = y[i, 0], y[i, 1], y[i, 2], y[i, 3]
+        v4, v5, v6, v7 = y[i, 4], y[i, 5], y[i, 6], y[i, 7]
+        s0, s1, s2, s3 = sq[i, 0], sq[i, 1], sq[i, 2], sq[i, 3]
+        s4, s5, s6, s7 = sq[i, 4], sq[i, 5], sq[i, 6], sq[i, 7]
+        p0, p1, p2, p3 = pk[i, 0], pk[i, 1], pk[i, 2], pk[i, 3]
+        p4, p5, p6, p7 = pk[i, 4], pk[i, 5], pk[i, 6], pk[i, 7]
+        a0, a1, a2, a3 = abs(v0), abs(v1), abs(v2), abs(v3)
+        a4, a5, a6, a7 = abs(v4), abs(v5), abs(v6), abs(v7)
+        sq[i, 0], sq[i, 1] = s0 + v0 * v0, s1 + v1 * v1
+        sq[i, 2], sq[i, 3] = s2 + v2 * v2, s3 + v3 * v3
+        sq[i, 4], sq[i, 5] = s4 + v4 * v4, s5 + v5 * v5
+        sq[i, 6], sq[i, 7] = s6 + v6 * v6, s7 + v7 * v7
+        # a NaN never wins "a > peak" (the finite flag reports it through the sum of squares)
+        pk[i, 0], pk[i, 1] = a0 if a0 > p0 else p0, a1 if a1 > p1 else p1
+        pk[i, 2], pk[i, 3] = a2 if a2 > p2 else p2, a3 if a3 > p3 else p3
+        pk[i, 4], pk[i, 5] = a4 if a4 > p4 else p4, a5 if a5 > p5 else p5
+        pk[i, 6], pk[i, 7] = a6 if a6 > p6 else p6, a7 if a7 > p7 else p7
 
 
 @njit(cache=True, nogil=True, inline="always")
