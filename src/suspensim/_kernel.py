@@ -28,7 +28,7 @@ __all__ = [
 
 #: Time steps whose random numbers are drawn together before they are used.
 BLOCK = 256
-#: Cars stepped side by side in SIMD lanes (one AVX-512 register of float64).
+#: Cars stepped side by side in SIMD lanes (two 256-bit registers of float64).
 LANES = 8
 
 # SeedSequence (numpy/random/bit_generator.pyx), in 64-bit integers masked to 32 bits:
@@ -316,7 +316,8 @@ def _rows(M, ptr, idx, z, out):
     """out = M z for the eight lanes over the nonzero columns (``M`` (rows, ns+3, 8)).
 
     The eight accumulators are scalars so that they stay in registers: the arrays may
-    alias as far as the compiler knows, which would force a store per term.
+    alias as far as the compiler knows, which would force a store per term. The SLP
+    vectoriser (:func:`_slp_vectorised`) packs them into vector multiplies and adds.
     """
     for i in range(M.shape[0]):
         a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
