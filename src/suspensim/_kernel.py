@@ -294,11 +294,12 @@ def _pattern(A, B):
     """Columns of ``[A B]`` that are nonzero for some car of the batch, row by row (CSR).
 
     A closed loop is sparse (about half the terms of the FSLQR loop are zero); a skipped
-    term is an exact zero, so the sums are the dense sums.
+    term is an exact zero, so the sums are the dense sums. The indices are unsigned: a
+    signed index costs a test for a negative (wrap-around) index in every term.
     """
     nb, rows, na = A.shape
-    ptr = np.zeros(rows + 1, dtype=np.intp)
-    idx = np.empty(rows * (na + B.shape[2]), dtype=np.intp)
+    ptr = np.zeros(rows + 1, dtype=np.uintp)
+    idx = np.empty(rows * (na + B.shape[2]), dtype=np.uintp)
     n = 0
     for i in range(rows):
         for j in range(na + B.shape[2]):
