@@ -321,11 +321,14 @@ def _append_wk(F, G, H, J, K, Bo, Do, dt):
     return F2, G2, H2, J2, K2, Bo2, Do2
 
 
-def require_stable(loop: ClosedLoop, name: str) -> None:
-    """Refuse a closed loop that is not asymptotically stable for every car."""
-    rho = vehicle_spectral_radius(loop)
-    worst = int(np.argmax(rho))
-    if rho[worst] >= 1.0:
+def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None) -> None:
+    """Refuse a closed loop that is not asymptotically stable for every car.
+
+    ``rho`` is :func:`vehicle_spectral_radius` of ``loop`` when the caller has it already.
+    """
+    rho = vehicle_spectral_radius(loop) if rho is None else np.asarray(rho)
+    if not np.all(rho < 1.0):  # NaN counts as unstable
+        worst = int(np.argmax(np.where(np.isnan(rho), np.inf, rho)))
         raise UnstableDesignError(
             f"controller {name!r} does not stabilise car {worst}: closed-loop spectral "
             f"radius {rho[worst]:.6g} >= 1 (pass allow_unstable=True / --allow-unstable "

@@ -312,9 +312,8 @@ def simulate(
         ms[lo:hi], mu[lo:hi] = batch.ms, batch.mu
         loop = closed_loop(batch, law, road, noise, dt, actuator, comfort=comfort)
         rho[lo:hi] = vehicle_spectral_radius(loop)
-        # the eigenvalues once per chunk: require_stable (which recomputes them) only raises
-        if not allow_unstable and not rho[lo:hi].max() < 1.0:
-            require_stable(loop, controller.name)
+        if not allow_unstable:
+            require_stable(loop, controller.name, rho[lo:hi])
         # each car draws its own streams inside the kernel, so chunking changes nothing;
         # both record modes stream the same sums, so they agree on RMS, peak and status
         out = signals[lo:hi] if record == "series" else _NO_SERIES
