@@ -29,7 +29,8 @@ from suspensim.closedloop import closed_loop
 from suspensim.controllers import make_controller
 from suspensim.roads import RandomRoad
 from suspensim.sensors import DEFAULT_NOISE
-from suspensim.simulation import sample_batch, simulate, vehicle_streams
+from suspensim.sampling import sample_batch, vehicle_streams
+from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
 
 DT = 1e-3

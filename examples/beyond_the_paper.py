@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from suspensim import PAPER_RANGES, PAPER_VEHICLE, RandomRoad
-from suspensim.comfort import comfort_category, exact_weighted_rms
+from suspensim.analysis import exact_weighted_rms
+from suspensim.comfort import comfort_category
 from suspensim.controllers import h2_cost, make_controller
 from suspensim.controllers.robust import vehicle_set, worst_case_margin
 

@@ -11,7 +11,7 @@ import scipy.signal
 from suspensim import PAPER_VEHICLE, QuarterCar
 from suspensim.controllers import FSLQR, PID, FullStateLQR, Passive, make_controller
 from suspensim.roads import RandomRoad
-from suspensim.simulation import vehicle_streams
+from suspensim.sampling import vehicle_streams
 
 __all__ = ["eq1_model", "reference_simulation", "CONTROLLERS"]
 

@@ -11,7 +11,8 @@ from suspensim.closedloop import OUTPUTS
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE
-from suspensim.simulation import simulate, vehicle_streams
+from suspensim.sampling import vehicle_streams
+from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE, VehicleBatch
 
 DT = 1e-3

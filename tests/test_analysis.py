@@ -22,7 +22,7 @@ from suspensim import (
     stationary_stats,
 )
 from suspensim.closedloop import OUTPUTS, closed_loop
-from suspensim.simulation import sample_batch
+from suspensim.sampling import sample_batch
 
 from conftest import CONTROLLERS, eq1_model
 

@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 
 from suspensim import QuarterCar, RandomRoad, simulate
-from suspensim.analysis import stationary_stats
+from suspensim.analysis import exact_weighted_rms, stationary_stats
 from suspensim.comfort import (
     comfort,
     comfort_category,
     comfort_of_signal,
-    exact_weighted_rms,
     wk_filter,
     wk_weighting,
 )

@@ -8,14 +8,13 @@ import scipy.linalg
 
 from suspensim import RandomRoad, simulate
 from suspensim._checks import SuspensionError
-from suspensim.analysis import stationary_stats
+from suspensim.analysis import exact_weighted_rms, stationary_stats
 from suspensim.actuator import Actuator
 from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
 from suspensim.comfort import (
     comfort,
     comfort_category,
     comfort_of_signal,
-    exact_weighted_rms,
     wk_filter,
     wk_sections,
     wk_state_space,

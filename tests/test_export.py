@@ -25,7 +25,7 @@ from suspensim import (
     simulate,
 )
 from suspensim.cli import main
-from suspensim.controllers.base import DiscreteLaw
+from suspensim.law import DiscreteLaw
 from suspensim.export import c_sources, design_record, exportable_law, write_c, write_json
 from suspensim.realtime import RealTimeController, drive
 

@@ -9,7 +9,8 @@ from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
-from suspensim.simulation import sample_batch, simulate, vehicle_streams
+from suspensim.sampling import sample_batch, vehicle_streams
+from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
 
 control = pytest.importorskip("control")

@@ -1,4 +1,4 @@
-"""Input checks shared by every module: one helper, one kind of message."""
+"""The ground floor: input checks, errors that carry their argument, JSON-ready values."""
 
 from __future__ import annotations
 
@@ -17,15 +17,34 @@ __all__ = [
     "check_choice",
     "check_vector",
     "check_int",
+    "to_jsonable",
 ]
 
 
 class SuspensionError(ValueError):
-    """Bad input or an impossible request; the message names the argument."""
+    """Bad input or an impossible request; the message names the argument.
+
+    Parameters
+    ----------
+    message : str
+        One line for a person, in the core's vocabulary (never a CLI flag or a web field).
+    argument : str, optional
+        The Python name of the argument at fault (``"ms"``, ``"speed_kmh"``,
+        ``"weights[2]"``), so that a face can point at its own spelling of it: the CLI
+        maps it to its flag, the web app to its field.
+    """
+
+    def __init__(self, message: str, *, argument: str | None = None):
+        super().__init__(message)
+        self.argument = argument
 
 
 class UnstableDesignError(SuspensionError):
     """A controller that does not stabilise the car it is asked to drive."""
+
+
+def _refuse(name: str, message: str) -> SuspensionError:
+    return SuspensionError(f"{name} {message}", argument=name)
 
 
 def check_finite(name: str, value) -> float:
@@ -33,39 +52,36 @@ def check_finite(name: str, value) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise SuspensionError(f"{name} must be a number; got {value!r}") from None
+        raise _refuse(name, f"must be a number; got {value!r}") from None
     if not math.isfinite(number):
-        raise SuspensionError(f"{name} must be finite; got {value!r}")
+        raise _refuse(name, f"must be finite; got {value!r}")
     return number
 
 
 def check_positive(name: str, value) -> float:
     number = check_finite(name, value)
     if number <= 0:
-        raise SuspensionError(f"{name} must be > 0; got {value!r}")
+        raise _refuse(name, f"must be > 0; got {value!r}")
     return number
 
 
 def check_nonnegative(name: str, value) -> float:
     number = check_finite(name, value)
     if number < 0:
-        raise SuspensionError(f"{name} must be >= 0; got {value!r}")
+        raise _refuse(name, f"must be >= 0; got {value!r}")
     return number
 
 
 def check_int(name: str, value, *, minimum: int = 0) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise SuspensionError(f"{name} must be an integer >= {minimum}; got {value!r}")
-    if value < minimum:
-        raise SuspensionError(f"{name} must be an integer >= {minimum}; got {value!r}")
+    if (isinstance(value, bool) or not isinstance(value, (int, np.integer))
+            or value < minimum):
+        raise _refuse(name, f"must be an integer >= {minimum}; got {value!r}")
     return int(value)
 
 
 def check_choice(name: str, value, allowed: Sequence[str]) -> str:
     if value not in allowed:
-        raise SuspensionError(
-            f"{name} must be one of {', '.join(map(str, allowed))}; got {value!r}"
-        )
+        raise _refuse(name, f"must be one of {', '.join(map(str, allowed))}; got {value!r}")
     return value
 
 
@@ -74,10 +90,11 @@ def check_shape(name: str, array, shape: tuple[int, ...]) -> np.ndarray:
     arr = np.asarray(array, dtype=float)
     if arr.shape != tuple(shape):
         raise SuspensionError(
-            f"Incompatible dimensions of {name}; expected {tuple(shape)}, found {arr.shape}"
+            f"Incompatible dimensions of {name}; expected {tuple(shape)}, found {arr.shape}",
+            argument=name,
         )
     if not np.all(np.isfinite(arr)):
-        raise SuspensionError(f"{name} must be finite; got {arr.tolist()!r}")
+        raise _refuse(name, f"must be finite; got {arr.tolist()!r}")
     return arr
 
 
@@ -86,7 +103,24 @@ def check_vector(name: str, values, length: int) -> tuple[float, ...]:
     try:
         items = list(values)
     except TypeError:
-        raise SuspensionError(f"{name} must be {length} numbers; got {values!r}") from None
+        raise _refuse(name, f"must be {length} numbers; got {values!r}") from None
     if len(items) != length:
-        raise SuspensionError(f"{name} must be {length} numbers; got {len(items)} ({values!r})")
+        raise _refuse(name, f"must be {length} numbers; got {len(items)} ({values!r})")
     return tuple(check_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+
+def to_jsonable(value):
+    """``value`` with NumPy scalars and arrays as Python ones, non-finite floats as None."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import contextlib
-import functools
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
+from ._blas import one_blas_thread
 from ._checks import SuspensionError, UnstableDesignError, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .comfort import wk_state_space
-from .controllers.base import DiscreteLaw
+from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import SensorNoise
 from .vehicle import VehicleBatch
@@ -60,27 +59,6 @@ def discretise_plant(batch: VehicleBatch, dt: float):
     with one_blas_thread():
         X = scipy.linalg.expm(M * dt)
     return X[:, :4, :4], X[:, :4, 4:5], X[:, :4, 5:6]
-
-
-@functools.lru_cache(maxsize=1)
-def _blas_pools():
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:  # pragma: no cover - a core dependency
-        return None
-    return ThreadpoolController()
-
-
-def one_blas_thread():
-    """A context in which BLAS runs on the calling thread only.
-
-    The closed loop's matrices have 4 to 10 rows: a multi-threaded OpenBLAS spends its
-    time waking and synchronising threads, which on a busy 2-core machine made one 6 x 6
-    matrix exponential take 5-10 ms instead of 0.05 ms.
-    """
-    pools = _blas_pools()
-    return contextlib.nullcontext() if pools is None else pools.limit(limits=1,
-                                                                      user_api="blas")
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,15 +9,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from ._checks import SuspensionError, check_int, check_positive
-from .controllers.base import Controller
-from .roads import RandomRoad
-from .sensors import DEFAULT_NOISE, SensorNoise
-from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
+from ._checks import SuspensionError, check_positive
 
 __all__ = ["WK_PARAMETERS", "COMFORT_CATEGORIES", "WK_MAX_DT", "wk_weighting", "wk_sections",
            "wk_state_space", "wk_filter", "comfort_category", "Comfort", "comfort",
-           "comfort_of_signal", "exact_weighted_rms"]
+           "comfort_of_signal"]
 
 #: The longest time step whose Nyquist frequency still holds Wk's 100 Hz band limit, s.
 WK_MAX_DT = 2.5e-3
@@ -216,47 +212,3 @@ def comfort(result) -> Comfort:
         raise SuspensionError("comfort needs comfort=True or the acceleration series "
                               "(record='series')")
     return comfort_of_signal(result.signals["acc"], result.settings["dt"])
-
-
-def exact_weighted_rms(
-    controller: Controller,
-    road: RandomRoad,
-    *,
-    car: QuarterCar = PAPER_VEHICLE,
-    noise: SensorNoise = DEFAULT_NOISE,
-    dt: float = 1e-3,
-    weighted: bool = True,
-    points: int = 20000,
-) -> float:
-    """Stationary Wk-weighted RMS body acceleration, from the frequency response, m/s^2.
-
-    ``aw^2 = 2 int_0^{fs/2} |Wk(f)|^2 sum_i |T_i(e^{j 2 pi f dt})|^2 dt df`` over the unit
-    white inputs of road and sensor noise of the discrete closed loop (their two-sided
-    PSD is dt). ``weighted=False`` gives the plain RMS (the check against the Lyapunov
-    equation).
-    """
-    if not isinstance(road, RandomRoad):
-        raise SuspensionError(f"the exact weighted RMS needs a RandomRoad; got "
-                              f"{type(road).__name__}")
-    # closedloop builds its Wk states from this module, so it is imported here
-    from .closedloop import OUTPUTS, closed_loop, require_stable
-
-    dt = check_positive("dt", dt)
-    points = check_int("points", points, minimum=100)
-    loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt), road, noise, dt)
-    require_stable(loop, controller.name)
-    F, G = loop.F[0], loop.G[0]
-    row = OUTPUTS.index("acc")
-    H, J = loop.H[0][row:row + 1], loop.J[0][row:row + 1]
-    nyq = 0.5 / dt
-    # log-spaced for the resonances, linear for the flat noise floor up to Nyquist
-    f = np.unique(np.concatenate([np.logspace(-4, math.log10(nyq), points),
-                                  np.linspace(0.0, nyq, points)[1:]]))
-    z = np.exp(2j * np.pi * f * dt)
-    T = H @ np.linalg.solve(z[:, None, None] * np.eye(F.shape[0]) - F, G) + J
-    power = np.sum(np.abs(T) ** 2, axis=(1, 2))
-    if weighted:
-        power = power * np.abs(wk_weighting(f)) ** 2
-    # the band below 1e-4 Hz: constant |T|^2 (unweighted), zero weight (weighted)
-    low = 0.0 if weighted else power[0] * f[0]
-    return math.sqrt(2.0 * dt * (np.trapezoid(power, f) + low))

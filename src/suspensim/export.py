@@ -12,7 +12,8 @@ import numpy as np
 
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_positive
 from .closedloop import closed_loop, vehicle_spectral_radius
-from .controllers.base import Controller, DiscreteLaw
+from .controllers.base import Controller
+from .law import DiscreteLaw
 from .controllers.fslqr import FSLQR, FSLQRDesign
 from .realtime import MEASUREMENT_NAMES
 from .roads import RandomRoad

@@ -8,10 +8,11 @@ import numpy as np
 
 from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
 from .closedloop import OUTPUTS, discretise_plant
-from .controllers.base import Controller, DiscreteLaw
+from .controllers.base import Controller
+from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
-from .simulation import sample_batch, vehicle_streams
+from .sampling import sample_batch, vehicle_streams
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
 __all__ = ["RealTimeController", "MEASUREMENT_NAMES", "drive"]

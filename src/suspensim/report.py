@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import SuspensionError, check_int, check_nonnegative, check_positive
+from ._checks import SuspensionError, check_int, check_nonnegative, check_positive, to_jsonable
 from .analysis import stationary_stats
 from .controllers import FSLQR, fslqr_design, fslqr_objective
 from .metrics import improvement
@@ -692,20 +692,6 @@ def findings(study: Study) -> list[dict]:
     return out
 
 
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    return value
-
-
 def _settings_record(settings: ReproductionSettings, study: Study) -> dict:
     case = settings.case
     road = case.random_road(case.road_classes[0])
@@ -1018,7 +1004,7 @@ def reproduce(out_dir: Path, *, samples: int = 200, seed: int = 0,
         "files": [p.name for p in written + figures] + ["results.json", "report.md"],
     }
     path = out_dir / "results.json"
-    path.write_text(json.dumps(_jsonable(results), indent=2, allow_nan=False) + "\n")
+    path.write_text(json.dumps(to_jsonable(results), indent=2, allow_nan=False) + "\n")
     written.append(path)
     written += figures
     path = out_dir / "report.md"

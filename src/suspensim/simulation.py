@@ -16,7 +16,7 @@ from ._checks import (
     check_nonnegative,
     check_positive,
 )
-from ._kernel import run_lanes, run_narrow, seed_words, uniforms
+from ._kernel import run_lanes, run_narrow, seed_words
 from .closedloop import (
     OUTPUTS,
     WEIGHTED_OUTPUTS,
@@ -28,46 +28,19 @@ from .actuator import IDEAL_ACTUATOR, Actuator
 from .comfort import WK_MAX_DT, Comfort, comfort_category
 from .controllers.base import Controller
 from .roads import RandomRoad
+from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 
-__all__ = ["SimulationResult", "simulate", "compare", "vehicle_streams", "sample_batch"]
+__all__ = ["SimulationResult", "simulate", "compare"]
 
 Record = Literal["series", "stats"]
 
-#: Sub-streams of each car's seed: its masses, its road, its sensor noise.
-_MASS, _ROAD, _NOISE = 0, 1, 2
 #: Chunks of up to this many cars run one car at a time (``_kernel.run_narrow``): below
 #: it, padding to eight lanes and waking the thread pool cost more than they give.
 NARROW = 4
 _NO_SERIES = np.empty((0, 0, 0))
 _NO_LIMIT = (np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), -1)
-
-
-def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
-    """The three generators of car ``index``: masses, road, sensor noise.
-
-    They depend on (seed, index) only, so a car gets the same numbers whatever the batch
-    size, the chunking or the machine it runs on, and every controller meets the same
-    cars, roads and noise.
-    """
-    return tuple(
-        np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(index, j))))
-        for j in (_MASS, _ROAD, _NOISE)
-    )
-
-
-def sample_batch(
-    car: QuarterCar, ranges: ParameterRanges | None, seed: int, indices: Sequence[int]
-) -> VehicleBatch:
-    """The cars ``indices`` of a seeded Monte Carlo over ``ranges`` (None: all nominal).
-
-    The masses are ``vehicle_streams(seed, i)[0].random(2)`` mapped onto the ranges; the
-    compiled streams give exactly those numbers without building a Generator per car.
-    """
-    idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
-    u = uniforms(seed_words(seed), idx, _MASS, 2)
-    return VehicleBatch.sample(car, ranges, u)
 
 
 @dataclass(eq=False)
@@ -294,7 +267,7 @@ def simulate(
     road_std = road.height_std if random_road else 0.0
     noisy = bool(any(noise.std))
     words = seed_words(seed)
-    streams = np.array([_ROAD, _NOISE], dtype=np.uint64)
+    streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
     outputs = WEIGHTED_OUTPUTS if comfort else OUTPUTS
     n_out = len(outputs)
     fourth = outputs.index("acc_weighted") if comfort else -1

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from ._blas import one_blas_thread
 from ._checks import SuspensionError, check_int
 from .controllers import registry
 from .roads import Bump, RandomRoad
@@ -101,7 +102,7 @@ class Scenario:
         The normalised sensor and uncertainty entries.
     seed : int
         The road's seed: car ``i`` of this scenario uses the streams
-        ``SeedSequence(seed, spawn_key=(i, j))`` of :func:`~suspensim.simulation.vehicle_streams`.
+        ``SeedSequence(seed, spawn_key=(i, j))`` of :func:`~suspensim.sampling.vehicle_streams`.
     duration_s, warmup_s : float
         Recorded and warm-up time of this scenario.
     """
@@ -283,26 +284,6 @@ def _controller(name: str, settings: tuple, car: tuple):
     return registry.make_controller(name, QuarterCar(**dict(car)), **opts)
 
 
-@functools.lru_cache(maxsize=1)
-def _blas_threads():
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:
-        return None
-    return ThreadpoolController()
-
-
-def _one_blas_thread():
-    """Run a chunk on one BLAS thread.
-
-    Its linear algebra is on matrices of 4 to 10 rows, where a multi-threaded OpenBLAS
-    spends its time synchronising: on a busy 2-core machine a chunk ran 10 times faster on
-    one thread. Parallelism comes from the chunks (Dask workers) instead.
-    """
-    ctl = _blas_threads()
-    return contextlib.nullcontext() if ctl is None else ctl.limit(limits=1, user_api="blas")
-
-
 def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """Simulate one chunk and return its columns of the results table.
 
@@ -312,7 +293,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """
     sc = chunk.scenario
     car = QuarterCar(**dict(chunk.car))
-    with _one_blas_thread():
+    with one_blas_thread():
         controller = _controller(sc.controller_name, sc.controller_settings, chunk.car)
         result = simulate(
             controller, sc.build_road(), car=car, duration=sc.duration_s, dt=chunk.dt_s,

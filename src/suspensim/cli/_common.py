@@ -7,9 +7,8 @@ import math
 import sys
 
 import click
-import numpy as np
 
-from .._checks import SuspensionError
+from .._checks import SuspensionError, to_jsonable
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
 
 __all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
@@ -82,23 +81,6 @@ def ranges_from_options(opts: dict) -> ParameterRanges:
         ms=opts["ms_range"] if opts.get("ms_range") else PAPER_RANGES.ms,
         mu=opts["mu_range"] if opts.get("mu_range") else PAPER_RANGES.mu,
     )
-
-
-def to_jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
 
 
 def emit(payload: dict, as_json: bool, text: str) -> None:

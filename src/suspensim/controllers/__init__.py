@@ -1,6 +1,7 @@
 """Controller families: each a design step and the discrete law that runs in the car."""
 
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 from .fslqr import (
     DEFAULT_LOWER,
     DEFAULT_UPPER,

@@ -1,50 +1,10 @@
-"""The discrete linear law that every controller runs in the car, and its checks."""
+"""The base of the controller families: a name and the law it runs at a time step."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from ..law import DiscreteLaw
 
-import numpy as np
-
-from .._checks import SuspensionError, check_shape
-
-__all__ = ["DiscreteLaw", "Measured", "Controller"]
-
-#: What a law reads: the ideal plant state ``x`` (4), or the sensors ``ys`` (2) plus noise.
-Measured = Literal["state", "sensors"]
-
-
-@dataclass(frozen=True, eq=False)
-class DiscreteLaw:
-    """``u[k] = Cc c[k] + Dc m[k]``, ``c[k+1] = Ac c[k] + Bc m[k]``, run every ``dt`` s.
-
-    ``m`` is the plant state (``measures="state"``) or the noisy sensor outputs
-    ``[travel, acceleration]`` (``measures="sensors"``). The acceleration sample depends
-    on ``u[k]`` itself (eq. 7, ``Ds``); a nonzero ``Dc`` on it is an algebraic loop that the
-    closed loop solves exactly.
-    """
-
-    Ac: np.ndarray
-    Bc: np.ndarray
-    Cc: np.ndarray
-    Dc: np.ndarray
-    measures: Measured
-    dt: float
-
-    def __post_init__(self):
-        nm = 4 if self.measures == "state" else 2
-        Dc = check_shape("Dc", self.Dc, (1, nm))
-        Ac = np.asarray(self.Ac, dtype=float)
-        nc = Ac.shape[0] if Ac.ndim == 2 else 0
-        object.__setattr__(self, "Ac", check_shape("Ac", Ac.reshape(nc, nc), (nc, nc)))
-        object.__setattr__(self, "Bc", check_shape("Bc", np.reshape(self.Bc, (nc, nm)), (nc, nm)))
-        object.__setattr__(self, "Cc", check_shape("Cc", np.reshape(self.Cc, (1, nc)), (1, nc)))
-        object.__setattr__(self, "Dc", Dc)
-
-    @property
-    def n_states(self) -> int:
-        return self.Ac.shape[0]
+__all__ = ["Controller"]
 
 
 class Controller:
@@ -63,13 +23,3 @@ class Controller:
         """JSON-ready description of the design."""
         return {"controller": self.name}
 
-
-def require_stable(name: str, poles: np.ndarray, *, discrete: bool) -> None:
-    """Raise if a closed loop is not asymptotically stable."""
-    margin = np.max(np.abs(poles)) if discrete else np.max(poles.real)
-    if (discrete and margin >= 1.0) or (not discrete and margin >= 0.0):
-        what = "spectral radius" if discrete else "largest real part of the poles"
-        limit = "< 1" if discrete else "< 0"
-        raise SuspensionError(
-            f"{name} does not stabilise the car: {what} is {margin:.6g}, must be {limit}"
-        )

@@ -12,7 +12,8 @@ import scipy.optimize
 
 from .._checks import SuspensionError, check_int, check_nonnegative, check_vector
 from ..vehicle import QuarterCar
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 from .lqr import LQRDesign, lqr_design
 
 __all__ = [

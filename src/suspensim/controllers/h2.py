@@ -12,11 +12,13 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
+from ..closedloop import closed_loop
 from .._checks import SuspensionError, check_choice, check_int, check_positive, check_vector
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 from .fslqr import FSLQR, PAPER_FSLQR_WEIGHTS
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, lqr_design
 from .passive import Passive
@@ -218,10 +220,6 @@ def _weight_root(weights) -> np.ndarray:
 
 def _discrete_problem(family, batch, weights, road, noise, dt) -> _Problem:
     """The affine basis from the simulator's own closed loop (exact for what runs)."""
-    # here, not at the top: closedloop imports controllers.base, so a top-level
-    # import would be circular
-    from ..closedloop import closed_loop
-
     w = _weight_root(weights)
     p = family.size
 

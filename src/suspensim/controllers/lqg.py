@@ -7,11 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ..closedloop import discretise_plant
 from .._checks import SuspensionError, check_vector
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 from .h2 import DEFAULT_ROAD
 from .lqr import PAPER_LQR_WEIGHTS, LQRDesign, lqr_design
 
@@ -52,10 +54,6 @@ def kalman_filter(
         If the sensor noise covariance is singular (a noise-free sensor makes the
         Riccati equation degenerate: the filter would trust it absolutely).
     """
-    # here, not at the top: closedloop imports controllers.base, so a top-level
-    # import would be circular
-    from ..closedloop import discretise_plant
-
     if not isinstance(road, RandomRoad):
         raise SuspensionError(f"the Kalman filter needs a RandomRoad model; got "
                               f"{type(road).__name__}")

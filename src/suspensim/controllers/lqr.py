@@ -9,7 +9,8 @@ import scipy.linalg
 
 from .._checks import SuspensionError, check_nonnegative, check_vector
 from ..vehicle import QuarterCar
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 
 __all__ = ["LQRDesign", "lqr_weights", "lqr_design", "FullStateLQR", "PAPER_LQR_WEIGHTS"]
 

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 
 __all__ = ["Passive"]
 

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import check_finite, check_nonnegative, check_positive
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 
 __all__ = ["PID", "PAPER_PID_GAINS"]
 

@@ -8,9 +8,11 @@ from typing import Literal
 
 import numpy as np
 
+from ..closedloop import closed_loop
 from .._checks import check_choice, check_int, check_positive
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
+from ..sampling import sample_batch
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 from .base import Controller
 from .fslqr import FSLQR
@@ -31,15 +33,13 @@ def vehicle_set(
 ) -> VehicleBatch:
     """The design set: the nominal car and the corners of ``ranges``, or seeded samples.
 
-    Sampled sets use the simulator's own streams (:func:`~suspensim.simulation.sample_batch`),
+    Sampled sets use the simulator's own streams (:func:`~suspensim.sampling.sample_batch`),
     so the design cars are the first cars of a Monte Carlo with the same seed.
     """
     check_choice("kind", kind, ("corners", "sampled"))
     if kind == "corners":
         cars = [car] + ranges.corners(car)
         return VehicleBatch(car, np.array([c.ms for c in cars]), np.array([c.mu for c in cars]))
-    from ..simulation import sample_batch
-
     samples = check_int("samples", samples, minimum=1)
     return sample_batch(car, ranges, check_int("seed", seed), range(samples))
 
@@ -149,10 +149,6 @@ def worst_case_margin(
     SuspensionError
         If grid < 2.
     """
-    # here, not at the top: closedloop imports controllers.base, so a top-level
-    # import would be circular
-    from ..closedloop import closed_loop
-
     grid = check_int("grid", grid, minimum=2)
     dt = check_positive("dt", dt)
     ms_r = ranges.ms or (car.ms, car.ms)

@@ -11,7 +11,8 @@ from .._checks import check_choice, check_finite, check_positive
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
-from .base import Controller, DiscreteLaw
+from ..law import DiscreteLaw
+from .base import Controller
 from .h2 import DEFAULT_ROAD, H2Design, LawFamily, optimise_family
 from .lqr import PAPER_LQR_WEIGHTS
 

@@ -7,7 +7,6 @@ import re
 from collections.abc import Callable
 
 from ..analysis import closed_loop_poles, stationary_stats
-from ..cli._common import to_jsonable
 from ..controllers import FSLQR, fslqr_design, lqr_design, make_controller
 from ..metrics import METRICS, improvement, within_limits
 from ..roads import Bump, RandomRoad
@@ -15,7 +14,7 @@ from ..sensors import SensorNoise
 from ..comfort import WK_MAX_DT
 from ..simulation import simulate
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar
-from .._checks import SuspensionError
+from .._checks import SuspensionError, to_jsonable
 from .models import (
     AnalyzeRequest,
     CompareRequest,
