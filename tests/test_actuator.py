@@ -7,7 +7,7 @@ import scipy.linalg
 from suspensim.actuator import IDEAL_ACTUATOR, Actuator
 from suspensim._checks import SuspensionError
 from suspensim.analysis import stationary_stats
-from suspensim.closedloop import OUTPUTS
+from suspensim.signals import OUTPUTS
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE

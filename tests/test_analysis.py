@@ -21,7 +21,8 @@ from suspensim import (
     simulate,
     stationary_stats,
 )
-from suspensim.closedloop import OUTPUTS, closed_loop
+from suspensim.closedloop import closed_loop
+from suspensim.signals import OUTPUTS
 from suspensim.sampling import sample_batch
 
 from conftest import CONTROLLERS, eq1_model

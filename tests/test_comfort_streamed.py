@@ -10,7 +10,8 @@ from suspensim import RandomRoad, simulate
 from suspensim._checks import SuspensionError
 from suspensim.analysis import exact_weighted_rms, stationary_stats
 from suspensim.actuator import Actuator
-from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
+from suspensim.closedloop import closed_loop
+from suspensim.signals import COMFORT_OUTPUTS, OUTPUTS
 from suspensim.comfort import (
     comfort,
     comfort_category,
@@ -108,7 +109,7 @@ def test_lyapunov_rms_of_the_weighted_output_is_the_exact_aw(ctrl):
                        DEFAULT_NOISE, DT, comfort=True)
     F, G, H, J = loop.F[0], loop.G[0], loop.H[0], loop.J[0]
     S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-    row = WEIGHTED_OUTPUTS.index("acc_weighted")
+    row = COMFORT_OUTPUTS.index("acc_weighted")
     aw = np.sqrt(H[row] @ S @ H[row] + J[row] @ J[row])
     # the analogue |Wk|^2 against its bilinear image: they part only near Nyquist
     assert aw == pytest.approx(exact_weighted_rms(ctrl, ROAD), rel=2e-4)

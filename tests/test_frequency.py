@@ -10,12 +10,12 @@ from suspensim.controllers import FSLQR, LQG, PID, FullStateLQR, Passive, lqr_de
 from suspensim.controllers.h2 import H2FSLQR, StaticOutputFeedback
 from suspensim.controllers.skyhook import Skyhook
 from suspensim.frequency import (
-    RESPONSE_OUTPUTS,
     continuous_response,
     frequency_response,
     invariant_frequencies,
 )
 from suspensim._checks import SuspensionError
+from suspensim.signals import PERFORMANCE
 
 CAR = QuarterCar()
 CAR0 = CAR.replace(ct=0.0)  # the invariant points are exact without tyre damping
@@ -33,7 +33,7 @@ def test_sampled_passive_car_matches_the_continuous_one(road_input):
     f = np.array([0.3, 1.0, 3.0, 8.0, 12.0, 20.0])
     d = frequency_response(Passive(), f, car=CAR, road_input=road_input)
     c = continuous_response(f, car=CAR, road_input=road_input)
-    for k in RESPONSE_OUTPUTS:
+    for k in PERFORMANCE:
         np.testing.assert_allclose(np.abs(d.response[k]), np.abs(c.response[k]), rtol=2e-3)
 
 

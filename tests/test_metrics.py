@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from suspensim.metrics import METRICS, improvement, improvement_table, peak, rms, within_limits
+from suspensim.signals import METRICS
+from suspensim.metrics import improvement, improvement_table, peak, rms, within_limits
 
 
 def test_rms_and_peak_by_hand():

@@ -22,10 +22,10 @@ from suspensim.paper import (
     TABLE3,
     TABLE4,
     TABLE_CLASSES,
-    TABLE_METRICS,
     PaperCase,
     table_column,
 )
+from suspensim.signals import PERFORMANCE
 from suspensim.report import (
     TABLE3_FIELDS,
     TABLE4_FIELDS,
@@ -73,7 +73,7 @@ def test_table3_has_the_papers_rows_columns_and_values(run):
     assert tuple(fields) == TABLE3_FIELDS
     assert [r["method"] for r in rows] == ["LQR", "FSLQR", "Passive control", "PID"]
     for row in rows:
-        for metric in TABLE_METRICS:
+        for metric in PERFORMANCE:
             for road_class in TABLE_CLASSES:
                 col = table_column(metric, road_class)
                 assert float(row[f"{col}_paper"]) == TABLE3[row["method"]][col]
@@ -103,7 +103,7 @@ def test_table3_passive_class_b_is_half_of_class_c_exactly():
     # a linear car on a linear road filter: RMS scales with sqrt(Gq) = sqrt(64 / 256)
     c = stationary_stats(PAPER_CASE.controller("Passive control"), RandomRoad("C", 35.0))
     b = stationary_stats(PAPER_CASE.controller("Passive control"), RandomRoad("B", 35.0))
-    for metric in TABLE_METRICS:
+    for metric in PERFORMANCE:
         assert b.rms[metric][0] / c.rms[metric][0] == pytest.approx(0.5, rel=1e-9)
 
 
@@ -114,7 +114,7 @@ def test_table4_is_our_table3_relative_to_passive(run):
     assert [r["method"] for r in t4] == list(METHODS)
     passive = next(r for r in t3 if r["method"] == "Passive control")
     for r3, r4 in zip(t3, t4):
-        for metric in TABLE_METRICS:
+        for metric in PERFORMANCE:
             for road_class in TABLE_CLASSES:
                 col = table_column(metric, road_class)
                 for kind in ("ours", "exact"):

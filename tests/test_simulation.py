@@ -16,7 +16,7 @@ from suspensim import (
     compare,
     simulate,
 )
-from suspensim.closedloop import OUTPUTS
+from suspensim.signals import OUTPUTS
 
 from conftest import CONTROLLERS
 

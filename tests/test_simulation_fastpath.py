@@ -5,7 +5,8 @@ import pytest
 
 from suspensim import _kernel
 from suspensim._checks import SuspensionError
-from suspensim.closedloop import OUTPUTS, WEIGHTED_OUTPUTS, closed_loop
+from suspensim.closedloop import closed_loop
+from suspensim.signals import COMFORT_OUTPUTS, OUTPUTS
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
@@ -211,7 +212,7 @@ def _kernel_args(name, road, n, steps, seed=5):
 def _run(kernel, args, n, steps, series):
     from suspensim.simulation import _NO_LIMIT
 
-    ny = len(WEIGHTED_OUTPUTS)
+    ny = len(COMFORT_OUTPUTS)
     out = np.empty((n, ny, steps)) if series else np.empty((0, 0, 0))
     sq, pk, fin = np.empty((n, ny)), np.empty((n, ny)), np.empty(n, dtype=np.bool_)
     s4 = np.empty(n)

@@ -3,7 +3,7 @@
 from ._checks import SuspensionError, UnstableDesignError
 from .actuator import Actuator
 from .analysis import StationaryStats, closed_loop_poles, stationary_stats
-from .closedloop import OUTPUTS
+from .signals import OUTPUTS
 from .controllers import (
     FSLQR,
     PID,

@@ -11,11 +11,12 @@ import scipy.linalg
 
 from ._checks import SuspensionError, check_int, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
-from .closedloop import OUTPUTS, closed_loop, require_stable, vehicle_spectral_radius
+from .closedloop import closed_loop, require_stable, vehicle_spectral_radius
 from .comfort import wk_weighting
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
+from .signals import OUTPUTS
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = ["StationaryStats", "stationary_stats", "closed_loop_poles", "exact_weighted_rms"]
@@ -28,7 +29,7 @@ class StationaryStats:
     Attributes
     ----------
     rms : dict of str to ndarray, shape (n,)
-        Keys as :data:`~suspensim.closedloop.OUTPUTS` (``WEIGHTED_OUTPUTS`` with comfort).
+        Keys as :data:`~suspensim.signals.OUTPUTS` (``COMFORT_OUTPUTS`` with comfort).
     covariance : ndarray, shape (n, ny, ny)
         Output covariance.
     spectral_radius : ndarray, shape (n,)

@@ -14,11 +14,10 @@ from .comfort import wk_state_space
 from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import SensorNoise
+from .signals import COMFORT_OUTPUTS, OUTPUTS
 from .vehicle import VehicleBatch
 
 __all__ = [
-    "OUTPUTS",
-    "WEIGHTED_OUTPUTS",
     "ClosedLoop",
     "discretise_plant",
     "closed_loop",
@@ -26,19 +25,6 @@ __all__ = [
     "vehicle_spectral_radius",
 ]
 
-#: The outputs of every closed loop, in order.
-OUTPUTS = (
-    "swsc",  # suspension work stroke coefficient, (zs - zu) / z_max
-    "dtlc",  # dynamic tyre load coefficient, kt (zu - zr) / ((ms + mu) g)
-    "acc",  # sprung-mass acceleration, m/s^2
-    "force",  # actuator force u, N
-    "travel_measured",  # suspension-travel sensor, with noise, m
-    "acc_measured",  # accelerometer, with noise, m/s^2
-    "road_height",  # zr, m
-)
-#: The outputs of a closed loop built with ``comfort=True``: the ISO 2631-1 Wk-weighted
-#: sprung-mass acceleration a_w (m/s^2) after the others; its RMS is aw.
-WEIGHTED_OUTPUTS = OUTPUTS + ("acc_weighted",)
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
@@ -67,7 +53,7 @@ class ClosedLoop:
 
     ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag),
     q (8 Wk filter states, with comfort)]``; ``d`` as :data:`N_INPUTS`; ``y`` as
-    ``outputs`` (:data:`OUTPUTS`, or :data:`WEIGHTED_OUTPUTS` with comfort). Arrays have a
+    ``outputs`` (:data:`OUTPUTS`, or :data:`COMFORT_OUTPUTS` with comfort). Arrays have a
     leading batch axis.
 
     The command the law sends is ``u = K [xi; d]`` (``command``, (n, 1, ns+3)). A force
@@ -137,7 +123,7 @@ def closed_loop(
 
     ``comfort=True`` appends the digital ISO 2631-1 Wk filter
     (:func:`~suspensim.comfort.wk_state_space`) driven by the sprung-mass acceleration,
-    and its output "acc_weighted" (:data:`WEIGHTED_OUTPUTS`); it needs dt <= 2.5 ms.
+    and its output "acc_weighted" (:data:`COMFORT_OUTPUTS`); it needs dt <= 2.5 ms.
 
     With ``actuator.bandwidth_hz`` the law's command goes through a first-order lag; the
     "force" output is then the lag's output, the force that acts on the car, and the
@@ -265,7 +251,7 @@ def closed_loop(
         F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                       command_input=Bo, command_output=Do, force_output=-1 if lag else 3,
-                      outputs=WEIGHTED_OUTPUTS if comfort else OUTPUTS,
+                      outputs=COMFORT_OUTPUTS if comfort else OUTPUTS,
                       filter_states=F.shape[1] - ns)
 
 

@@ -15,9 +15,9 @@ from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
 from .law import DiscreteLaw
 from .controllers.fslqr import FSLQR, FSLQRDesign
-from .realtime import MEASUREMENT_NAMES
 from .roads import RandomRoad
 from .sensors import NO_NOISE
+from .signals import MEASUREMENTS
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = [
@@ -459,7 +459,7 @@ def design_record(
         "timing": " ".join(_TIMING.replace("DT", "dt").split()),
         "law": {
             "measures": law.measures,
-            "measurements": list(MEASUREMENT_NAMES[law.measures]),
+            "measurements": list(MEASUREMENTS[law.measures]),
             "states": law.n_states,
             "feedthrough": bool(np.any(law.Dc != 0.0)),
             "Ac": law.Ac.tolist(),

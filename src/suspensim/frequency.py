@@ -8,17 +8,17 @@ from typing import Literal
 import numpy as np
 
 from ._checks import SuspensionError, check_choice, check_positive, check_shape
-from .closedloop import OUTPUTS, closed_loop
+from .closedloop import closed_loop
 from .controllers.base import Controller
 from .roads import Bump
 from .sensors import NO_NOISE
+from .signals import OUTPUTS, PERFORMANCE
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = ["FrequencyResponse", "frequency_response", "continuous_response",
-           "RESPONSE_OUTPUTS", "invariant_frequencies"]
+           "invariant_frequencies"]
 
 #: The outputs a frequency response reports.
-RESPONSE_OUTPUTS = ("swsc", "dtlc", "acc")
 Input = Literal["height", "velocity"]
 
 
@@ -31,7 +31,7 @@ class FrequencyResponse:
     controller : str
     frequency_hz : ndarray, shape (n,)
     response : dict of str to complex ndarray, shape (n,)
-        Keys as :data:`RESPONSE_OUTPUTS`: SWSc and DTLc per m (or per m/s) of road,
+        Keys as :data:`PERFORMANCE`: SWSc and DTLc per m (or per m/s) of road,
         acceleration in (m/s^2) per m (or per m/s).
     road_input : {"height", "velocity"}
     """
@@ -42,7 +42,7 @@ class FrequencyResponse:
     road_input: str
 
     def magnitude(self, output: str) -> np.ndarray:
-        check_choice("output", output, RESPONSE_OUTPUTS)
+        check_choice("output", output, PERFORMANCE)
         return np.abs(self.response[output])
 
     def to_pandas(self):
@@ -117,13 +117,13 @@ def frequency_response(
     F, G, H, J = loop.F[0], loop.G[0][:, :1], loop.H[0], loop.J[0][:, :1]
     z = np.exp(2j * np.pi * f * dt)
     n = F.shape[0]
-    out = {k: np.empty(f.size, dtype=complex) for k in RESPONSE_OUTPUTS}
-    rows = [OUTPUTS.index(k) for k in RESPONSE_OUTPUTS]
+    out = {k: np.empty(f.size, dtype=complex) for k in PERFORMANCE}
+    rows = [OUTPUTS.index(k) for k in PERFORMANCE]
     for i, zi in enumerate(z):
         T = H[rows] @ np.linalg.solve(zi * np.eye(n) - F, G) + J[rows]
         if road_input == "height":
             T = T * (zi - 1.0) / dt
-        for k, r in zip(RESPONSE_OUTPUTS, range(len(rows))):
+        for k, r in zip(PERFORMANCE, range(len(rows))):
             out[k][i] = T[r, 0]
     return FrequencyResponse(controller.name, f, out, road_input)
 
@@ -147,12 +147,12 @@ def continuous_response(
                                                           (1, 4))
     m = car.matrices()
     Acl, Ccl = m.A - m.B @ K, m.Cr - m.Dr @ K
-    out = {k: np.empty(f.size, dtype=complex) for k in RESPONSE_OUTPUTS}
+    out = {k: np.empty(f.size, dtype=complex) for k in PERFORMANCE}
     for i, s in enumerate(2j * np.pi * f):
         T = Ccl @ np.linalg.solve(s * np.eye(4) - Acl, m.E)
         if road_input == "height":
             T = T * s
-        for r, k in enumerate(RESPONSE_OUTPUTS):
+        for r, k in enumerate(PERFORMANCE):
             out[k][i] = T[r, 0]
     return FrequencyResponse(name, f, out, road_input)
 

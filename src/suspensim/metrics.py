@@ -6,10 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["rms", "peak", "improvement", "within_limits", "improvement_table", "METRICS"]
-
-#: The performance metrics of Tables 3-4 (plus the force), in order.
-METRICS = ("swsc", "dtlc", "acc", "force")
+__all__ = ["rms", "peak", "improvement", "within_limits", "improvement_table"]
 
 
 def rms(x, axis=-1):

@@ -13,6 +13,7 @@ from .controllers import (
     make_controller,
 )
 from .roads import ROAD_CLASSES, Bump, RandomRoad
+from .signals import PERFORMANCE
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
 __all__ = [
@@ -20,7 +21,6 @@ __all__ = [
     "PAPER_CASE",
     "METHODS",
     "METHOD_CONTROLLERS",
-    "TABLE_METRICS",
     "TABLE_CLASSES",
     "TABLE3",
     "TABLE4",
@@ -32,20 +32,19 @@ METHODS = ("LQR", "FSLQR", "Passive control", "PID")
 #: The registry name of the controller behind each row.
 METHOD_CONTROLLERS = {"LQR": "lqr", "FSLQR": "fslqr", "Passive control": "passive", "PID": "pid"}
 #: The metrics of the tables (SWSc, DTLc, sprung-mass acceleration) and the road classes.
-TABLE_METRICS = ("swsc", "dtlc", "acc")
 TABLE_CLASSES = ("C", "B")
 
 
 def table_column(metric: str, road_class: str) -> str:
     """The key of one cell column, e.g. ``"swsc_C"``."""
-    check_choice("metric", metric, TABLE_METRICS)
+    check_choice("metric", metric, PERFORMANCE)
     check_choice("road_class", road_class, TABLE_CLASSES)
     return f"{metric}_{road_class}"
 
 
 def _table(rows: dict[str, tuple[float, ...]]) -> dict[str, dict[str, float]]:
     # the paper's column order: SWSc C, B; DTLc C, B; acc C, B
-    cols = [table_column(m, c) for m in TABLE_METRICS for c in TABLE_CLASSES]
+    cols = [table_column(m, c) for m in PERFORMANCE for c in TABLE_CLASSES]
     return {method: dict(zip(cols, values)) for method, values in rows.items()}
 
 

@@ -10,7 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ._checks import SuspensionError, check_choice
-from .closedloop import OUTPUTS
+from .signals import METRICS, OUTPUTS
 
 __all__ = [
     "SIGNAL_LABELS",
@@ -41,7 +41,6 @@ CONTROLLER_STYLES: dict[str, dict] = {
 }
 
 #: The outputs of :func:`save_time_series_figure`, top to bottom.
-_SERIES_PANELS = ("swsc", "dtlc", "acc", "force")
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 8.0,
@@ -79,7 +78,7 @@ def plot_signal(result, signal: str = "acc", ax: Axes | None = None, vehicle: in
     result : SimulationResult
         Simulated with ``record="series"``.
     signal : str
-        One of :data:`~suspensim.closedloop.OUTPUTS`.
+        One of :data:`~suspensim.signals.OUTPUTS`.
     ax : Axes, optional
         Where to draw; default a new figure's axes.
     vehicle : int
@@ -118,7 +117,7 @@ def plot_comparison(results: Mapping[str, object], signal: str, ax: Axes | None 
     results : mapping of legend label to SimulationResult
         E.g. ``{"LQR": ..., "FSLQR": ..., "Passive control": ..., "PID": ...}``.
     signal : str
-        One of :data:`~suspensim.closedloop.OUTPUTS`.
+        One of :data:`~suspensim.signals.OUTPUTS`.
     ax : Axes, optional
         Where to draw; default a new figure's axes.
     vehicle : int
@@ -163,8 +162,8 @@ def save_time_series_figure(result, path, *, vehicle: int = 0, dpi: int = 120) -
         ``path``.
     """
     path = Path(path)
-    fig, axes = new_figure(len(_SERIES_PANELS), 1, row_height=1.9)
-    for ax, signal in zip(axes[:, 0], _SERIES_PANELS):
+    fig, axes = new_figure(len(METRICS), 1, row_height=1.9)
+    for ax, signal in zip(axes[:, 0], METRICS):
         plot_signal(result, signal, ax=ax, vehicle=vehicle)
         ax.label_outer()
     road = result.settings.get("road")

@@ -7,22 +7,16 @@ from collections.abc import Callable
 import numpy as np
 
 from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
-from .closedloop import OUTPUTS, discretise_plant
+from .closedloop import discretise_plant
 from .controllers.base import Controller
 from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
+from .signals import MEASUREMENTS, OUTPUTS
 from .sampling import sample_batch, vehicle_streams
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
-__all__ = ["RealTimeController", "MEASUREMENT_NAMES", "drive"]
-
-#: What ``step`` reads, in order, for each kind of law.
-MEASUREMENT_NAMES = {
-    "sensors": ("suspension_travel", "sprung_acceleration"),
-    "state": ("suspension_travel", "tyre_deflection", "sprung_velocity", "unsprung_velocity"),
-}
-
+__all__ = ["RealTimeController", "drive"]
 
 class RealTimeController:
     """One controller running sample by sample, exactly as the simulator runs it.
@@ -85,7 +79,7 @@ class RealTimeController:
 
     @property
     def measurement_names(self) -> tuple[str, ...]:
-        return MEASUREMENT_NAMES[self.law.measures]
+        return MEASUREMENTS[self.law.measures]
 
     @property
     def feedthrough(self) -> bool:
@@ -195,7 +189,7 @@ def drive(
     Returns
     -------
     dict of str to ndarray, shape (T,)
-        Every output of :data:`~suspensim.closedloop.OUTPUTS`.
+        Every output of :data:`~suspensim.signals.OUTPUTS`.
 
     Raises
     ------

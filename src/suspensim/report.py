@@ -23,12 +23,12 @@ from .paper import (
     TABLE3,
     TABLE4,
     TABLE_CLASSES,
-    TABLE_METRICS,
     PaperCase,
     table_column,
 )
 from .roads import ROAD_CLASSES
 from .sensors import DEFAULT_NOISE, SensorNoise
+from .signals import PERFORMANCE
 from .simulation import SimulationResult, simulate
 from .vehicle import VehicleBatch
 
@@ -53,9 +53,9 @@ TABLE3_KINDS = ("ours", "paper", "exact", "std", "p05", "p95")
 #: 5-95 % range of the per-car improvement (each car against passive on its own road).
 TABLE4_KINDS = ("ours", "paper", "exact", "p05", "p95")
 TABLE3_FIELDS = ("method",) + tuple(
-    f"{table_column(m, c)}_{k}" for m in TABLE_METRICS for c in TABLE_CLASSES for k in TABLE3_KINDS)
+    f"{table_column(m, c)}_{k}" for m in PERFORMANCE for c in TABLE_CLASSES for k in TABLE3_KINDS)
 TABLE4_FIELDS = ("method",) + tuple(
-    f"{table_column(m, c)}_{k}" for m in TABLE_METRICS for c in TABLE_CLASSES for k in TABLE4_KINDS)
+    f"{table_column(m, c)}_{k}" for m in PERFORMANCE for c in TABLE_CLASSES for k in TABLE4_KINDS)
 
 #: The paper's figure captions, for the titles of ours.
 _CAPTIONS = {
@@ -230,7 +230,7 @@ def run_study(settings: ReproductionSettings,
             at_corners = stationary_stats(ctrl, road, car=case.car, batch=corner_batch,
                                           noise=settings.noise, dt=case.dt).rms
             study.mass_corners[road_class][method] = {
-                metric: at_corners[metric].tolist() for metric in TABLE_METRICS}
+                metric: at_corners[metric].tolist() for metric in PERFORMANCE}
             study.random_series[road_class][method] = simulate(
                 ctrl, road, **{**settings.simulate_options(), "samples": 1,
                                "duration": settings.plot_duration_s,
@@ -299,7 +299,7 @@ def table3_rows(study: Study) -> list[dict]:
     rows = []
     for method in METHODS:
         row = {"method": method}
-        for metric in TABLE_METRICS:
+        for metric in PERFORMANCE:
             for road_class in TABLE_CLASSES:
                 col = table_column(metric, road_class)
                 cell = _spread(_ok(study.random[road_class][method], metric))
@@ -315,7 +315,7 @@ def table4_rows(study: Study) -> list[dict]:
     rows = []
     for method in METHODS:
         row = {"method": method}
-        for metric in TABLE_METRICS:
+        for metric in PERFORMANCE:
             for road_class in TABLE_CLASSES:
                 col = table_column(metric, road_class)
                 ours = study.random[road_class][method]
@@ -343,7 +343,7 @@ def _bump_rows(study: Study) -> list[dict]:
     for method in METHODS:
         result = study.bump[method]
         row = {"method": method}
-        for metric in TABLE_METRICS:
+        for metric in PERFORMANCE:
             row[f"{metric}_peak"] = float(np.mean(result.peak[metric][result.ok]))
             row[f"{metric}_peak_max"] = float(np.max(result.peak[metric][result.ok]))
             row[f"{metric}_rms"] = float(np.mean(result.rms[metric][result.ok]))
@@ -385,7 +385,7 @@ def _mass_effect(study: Study) -> float:
 
 def _mc_exact_gap(t3: list[dict]) -> float:
     return max(abs(r[f"{table_column(m, c)}_ours"] / r[f"{table_column(m, c)}_exact"] - 1.0)
-               for r in t3 for m in TABLE_METRICS for c in TABLE_CLASSES)
+               for r in t3 for m in PERFORMANCE for c in TABLE_CLASSES)
 
 
 def _fmt(x: float, digits: int = 4) -> str:
@@ -438,10 +438,10 @@ def findings(study: Study) -> list[dict]:
     swsc = {m: [t4[m][f"swsc_{c}_ours"] for c in classes] for m in _ACTIVE}
     raised = {m: all(v < 0 for v in vals) for m, vals in swsc.items()}
     design_ratio = [TABLE3[m][table_column(k, c)] / t3[m][f"{table_column(k, c)}_exact"]
-                    for m in ("LQR", "FSLQR") for k in TABLE_METRICS for c in classes]
+                    for m in ("LQR", "FSLQR") for k in PERFORMANCE for c in classes]
     passive_ratio = [TABLE3["Passive control"][table_column(k, c)]
                      / t3["Passive control"][f"{table_column(k, c)}_exact"]
-                     for k in TABLE_METRICS for c in classes]
+                     for k in PERFORMANCE for c in classes]
     off_size = [m for m, vals in swsc.items()
                 if any(abs(v - t4[m][f"swsc_{c}_paper"]) > 5 for c, v in zip(classes, vals))]
     out.append({
@@ -469,7 +469,7 @@ def findings(study: Study) -> list[dict]:
     near = {m: all(abs(v - 80.0) <= _ABOUT_TOLERANCE for v in vals) for m, vals in acc.items()}
     passive_ideal = study.exact_noise_free[classes[0]]["Passive control"]
     ideal = {m: {k: improvement(study.exact_noise_free[classes[0]][m][k], passive_ideal[k])
-                 for k in TABLE_METRICS} for m in METHODS}
+                 for k in PERFORMANCE} for m in METHODS}
     order_ours = sorted(_ACTIVE, key=lambda m: -np.mean(acc[m]))
     order_paper = sorted(_ACTIVE, key=lambda m: -np.mean([t4[m][f"acc_{c}_paper"]
                                                           for c in classes]))
@@ -526,14 +526,14 @@ def findings(study: Study) -> list[dict]:
 
     # 4: B versus C
     ratio = {m: {metric: t3[m][f"{metric}_B_ours"] / t3[m][f"{metric}_C_ours"]
-                 for metric in TABLE_METRICS} for m in METHODS}
+                 for metric in PERFORMANCE} for m in METHODS}
     ratio_paper = {m: {metric: TABLE3[m][f"{metric}_B"] / TABLE3[m][f"{metric}_C"]
-                       for metric in TABLE_METRICS} for m in METHODS}
+                       for metric in PERFORMANCE} for m in METHODS}
     linear = math.sqrt(ROAD_CLASSES["B"] / ROAD_CLASSES["C"])
     gap = max(abs(t4[m][f"{metric}_B_ours"] - t4[m][f"{metric}_C_ours"])
-              for m in _ACTIVE for metric in TABLE_METRICS)
+              for m in _ACTIVE for metric in PERFORMANCE)
     gap_paper = max(abs(TABLE4[m][f"{metric}_B"] - TABLE4[m][f"{metric}_C"])
-                    for m in _ACTIVE for metric in TABLE_METRICS)
+                    for m in _ACTIVE for metric in PERFORMANCE)
     span = [v for m in METHODS for v in ratio[m].values()]
     span_paper = [v for m in METHODS if m != "PID" for v in ratio_paper[m].values()]
     out.append({
@@ -545,7 +545,7 @@ def findings(study: Study) -> list[dict]:
                 f"metric (linear theory without noise: sqrt(64/256) = {linear:.3f}); paper "
                 f"{min(span_paper):.3f} to {max(span_paper):.3f} without PID, PID "
                 + ", ".join(f"{metric} {ratio_paper['PID'][metric]:.3f}"
-                            for metric in TABLE_METRICS)
+                            for metric in PERFORMANCE)
                 + f". Improvements on B and C agree within {gap:.2f} points.",
         "verdict": _verdict(max(span) < 1.0 and gap <= max(2.0, 2 * gap_paper),
                             max(span) < 1.0),
@@ -572,7 +572,7 @@ def findings(study: Study) -> list[dict]:
     fs_roughest = smoothest[-1] == "FSLQR"
     # "similar": every active law's mean peak within a factor 1.5 of the others'
     similar = {metric: max(bump[m][f"{metric}_peak"] for m in _ACTIVE)
-               / min(bump[m][f"{metric}_peak"] for m in _ACTIVE) for metric in TABLE_METRICS}
+               / min(bump[m][f"{metric}_peak"] for m in _ACTIVE) for metric in PERFORMANCE}
     alike = all(v <= 1.5 for v in similar.values())
     holds = [all(smaller.values()), all(early.values()), all(acc_small.values()), alike,
              fs_roughest]
@@ -618,9 +618,9 @@ def findings(study: Study) -> list[dict]:
     # 6: absolute level of the passive car
     passive_ratio = {c: {metric: TABLE3["Passive control"][f"{metric}_{c}"]
                          / t3["Passive control"][f"{metric}_{c}_exact"]
-                         for metric in TABLE_METRICS} for c in classes}
+                         for metric in PERFORMANCE} for c in classes}
     err = max(abs(t3[m][f"{metric}_{c}_ours"] / t3[m][f"{metric}_{c}_paper"] - 1)
-              for m in METHODS for metric in TABLE_METRICS for c in classes)
+              for m in METHODS for metric in PERFORMANCE for c in classes)
     out.append({
         "id": "absolute_level",
         "claim": "Table 3's RMS values.",
@@ -665,7 +665,7 @@ def findings(study: Study) -> list[dict]:
     gain_mc = {c: {metric: improvement(pooled_rms(_ok(opt["random"][c], metric)),
                                        pooled_rms(_ok(study.random[c]["Passive control"],
                                                       metric)))
-                   for metric in TABLE_METRICS} for c in classes}
+                   for metric in PERFORMANCE} for c in classes}
     out.append({
         "id": "fslqr_weights",
         "claim": "Table 2's FSLQR weights (1, 9990, 2197, 0) solve eq. 15-18: K3 + K4 = 0 "
@@ -802,7 +802,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
     case = s.case
     sim = study.random[case.road_classes[0]]["Passive control"]
     car = case.car
-    cols = [(m, c) for m in TABLE_METRICS for c in TABLE_CLASSES]
+    cols = [(m, c) for m in PERFORMANCE for c in TABLE_CLASSES]
     head = ["Method"] + [f"{_METRIC_NAMES[m]} {c}" for m, c in cols]
     md = [
         "# Reproduction of Fu et al. (2023), section 4",
@@ -903,7 +903,7 @@ def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:
         "",
         markdown_table(["Road", "SWSc", "DTLc", "acceleration (m/s²)"], [
             [c] + [f"{pooled_rms(_ok(study.optimised['random'][c], m)):.4f} (exact "
-                   f"{study.optimised['exact'][c][m]:.4f})" for m in TABLE_METRICS]
+                   f"{study.optimised['exact'][c][m]:.4f})" for m in PERFORMANCE]
             for c in case.road_classes]),
         "",
         "## Findings",
@@ -994,9 +994,9 @@ def reproduce(out_dir: Path, *, samples: int = 200, seed: int = 0,
             "weights": study.optimised["weights"], "gain": study.optimised["gain"],
             "k3_plus_k4": study.optimised["k3_plus_k4"],
             "objective": study.optimised["objective"],
-            "rms": {c: {m: pooled_rms(_ok(r, m)) for m in TABLE_METRICS}
+            "rms": {c: {m: pooled_rms(_ok(r, m)) for m in PERFORMANCE}
                     for c, r in study.optimised["random"].items()},
-            "exact": {c: {m: v[m] for m in TABLE_METRICS}
+            "exact": {c: {m: v[m] for m in PERFORMANCE}
                       for c, v in study.optimised["exact"].items()},
         },
         "findings": found,

@@ -18,8 +18,6 @@ from ._checks import (
 )
 from ._kernel import run_lanes, run_narrow, seed_words
 from .closedloop import (
-    OUTPUTS,
-    WEIGHTED_OUTPUTS,
     closed_loop,
     require_stable,
     vehicle_spectral_radius,
@@ -30,6 +28,7 @@ from .controllers.base import Controller
 from .roads import RandomRoad
 from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch
 from .sensors import DEFAULT_NOISE, SensorNoise
+from .signals import COMFORT_OUTPUTS, OUTPUTS, Status
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 
 __all__ = ["SimulationResult", "simulate", "compare"]
@@ -56,7 +55,7 @@ class SimulationResult:
     ms, mu : ndarray, shape (n,)
         The masses of each car.
     rms, peak : dict of str to ndarray, shape (n,)
-        RMS and peak |value| of each output in :data:`OUTPUTS`, per car, and of the
+        RMS and peak |value| of each output in :data:`~suspensim.signals.OUTPUTS`, per car, and of the
         Wk-weighted acceleration "acc_weighted" when simulated with ``comfort=True``.
     signals : dict of str to ndarray, shape (n, T), or None
         The time series, when ``record="series"``.
@@ -89,7 +88,7 @@ class SimulationResult:
 
     @property
     def ok(self) -> np.ndarray:
-        return self.status == "ok"
+        return self.status == Status.OK
 
     def mean_rms(self) -> dict[str, float]:
         """Mean over the cars that did not diverge of each output's RMS."""
@@ -268,7 +267,7 @@ def simulate(
     noisy = bool(any(noise.std))
     words = seed_words(seed)
     streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
-    outputs = WEIGHTED_OUTPUTS if comfort else OUTPUTS
+    outputs = COMFORT_OUTPUTS if comfort else OUTPUTS
     n_out = len(outputs)
     fourth = outputs.index("acc_weighted") if comfort else -1
     sum4 = np.zeros(samples if comfort else 0)
@@ -301,7 +300,7 @@ def simulate(
         rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
             progress(hi - lo)
-    status = np.where(finite, "ok", "diverged")
+    status = np.where(finite, Status.OK, Status.DIVERGED)
     return SimulationResult(
         controller=controller.name,
         time=dt * np.arange(steps),

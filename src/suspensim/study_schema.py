@@ -13,7 +13,7 @@ from pathlib import Path
 from ._checks import SuspensionError
 from .controllers import registry
 from .comfort import WK_MAX_DT
-from .metrics import METRICS
+from .signals import METRICS
 from .roads import ROAD_CLASSES
 from .sensors import DEFAULT_NOISE
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, QuarterCar

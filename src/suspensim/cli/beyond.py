@@ -6,10 +6,11 @@ import click
 
 from ..analysis import closed_loop_poles
 from ..controllers import CONTROLLER_NAMES, PAPER_LQR_WEIGHTS, make_controller
-from ..controllers.h2 import SIGNALS, H2FSLQR, StaticOutputFeedback, h2_design
+from ..controllers.h2 import H2FSLQR, StaticOutputFeedback, h2_design
 from ..controllers.robust import RobustFSLQR, robust_design, worst_case_margin
 from ..roads import ROAD_CLASSES, RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE
+from ..signals import IDEAL_SIGNALS, PERFORMANCE
 from . import cli
 from ._common import (
     FloatList,
@@ -32,7 +33,7 @@ def _h2_options(func):
                      show_default=True, help="fslqr: K1, K3 of the eq. 22 law on the noisy "
                      "sensors; output: static feedback on ideal --outputs."),
         click.option("--outputs", default="suspension_travel,travel_rate", show_default=True,
-                     help=f"Signals of --structure output, comma-separated: {', '.join(SIGNALS)}."),
+                     help=f"Signals of --structure output, comma-separated: {', '.join(IDEAL_SIGNALS)}."),
         click.option("--road-class", type=click.Choice(tuple(ROAD_CLASSES)), default="C",
                      show_default=True, help="ISO 8608 class of the design road."),
         click.option("--speed-kmh", type=float, default=35.0, show_default=True,
@@ -161,7 +162,7 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, csv_path, plo
     """
     import numpy as np
 
-    from ..frequency import RESPONSE_OUTPUTS, frequency_response, invariant_frequencies
+    from ..frequency import frequency_response, invariant_frequencies
 
     car = vehicle_from_options(opts)
     if not 0 < fmin < fmax:
@@ -182,7 +183,7 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, csv_path, plo
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-        for ax, out in zip(axes, RESPONSE_OUTPUTS):
+        for ax, out in zip(axes, PERFORMANCE):
             for r in responses.values():
                 r.plot(out, ax=ax)
             ax.set_title(out)

@@ -8,7 +8,8 @@ import click
 
 from ..analysis import stationary_stats
 from ..controllers import CONTROLLER_NAMES, make_controller
-from ..metrics import METRICS, improvement, within_limits
+from ..metrics import improvement, within_limits
+from ..signals import METRICS, PERFORMANCE
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
 from ..simulation import simulate
@@ -95,7 +96,7 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
         "controller": controller, "road_class": road_class, "speed_kmh": speed_kmh,
         "noise": noise.enabled, "rms": rms,
         "improvement_over_passive": {k: improvement(stats[k], passive[k])
-                                     for k in METRICS if k != "force"},
+                                     for k in PERFORMANCE},
         **ctrl.describe(),
     }
     if not actuator.ideal:  # the paper's ideal actuator keeps the payload as it was

@@ -16,6 +16,7 @@ from ..closedloop import closed_loop
 from .._checks import SuspensionError, check_choice, check_int, check_positive, check_vector
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
+from ..signals import IDEAL_SIGNALS
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ..law import DiscreteLaw
 from .base import Controller
@@ -24,7 +25,6 @@ from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, lqr_design
 from .passive import Passive
 
 __all__ = [
-    "SIGNALS",
     "H2Design",
     "H2FSLQR",
     "StaticOutputFeedback",
@@ -38,14 +38,6 @@ __all__ = [
     "cached_h2",
 ]
 
-#: The ideal signals a static output feedback may read: rows of the state map C.
-SIGNALS: dict[str, tuple[float, float, float, float]] = {
-    "suspension_travel": (1.0, 0.0, 0.0, 0.0),
-    "tyre_deflection": (0.0, 1.0, 0.0, 0.0),
-    "sprung_velocity": (0.0, 0.0, 1.0, 0.0),
-    "unsprung_velocity": (0.0, 0.0, 0.0, 1.0),
-    "travel_rate": (0.0, 0.0, 1.0, -1.0),
-}
 #: The design road of the issue: class C at 35 km/h.
 DEFAULT_ROAD = RandomRoad("C", 35.0)
 
@@ -95,11 +87,11 @@ def fslqr_family(car: QuarterCar) -> LawFamily:
         return FSLQR(np.array([k1, 0.0, k3, -k3]), car).law(dt)
 
     return LawFamily("fslqr", ("K1", "K3"), make_law, np.array([1e4, 1e3]),
-                     C=np.array([SIGNALS["suspension_travel"], SIGNALS["travel_rate"]]))
+                     C=np.array([IDEAL_SIGNALS["suspension_travel"], IDEAL_SIGNALS["travel_rate"]]))
 
 
 def output_family(signals: Sequence[str] = ("suspension_travel", "travel_rate")) -> LawFamily:
-    """Static output feedback ``u = -sum_i K_i s_i`` on ideal signals of :data:`SIGNALS`.
+    """Static output feedback ``u = -sum_i K_i s_i`` on ideal signals of :data:`IDEAL_SIGNALS`.
 
     Raises
     ------
@@ -109,12 +101,12 @@ def output_family(signals: Sequence[str] = ("suspension_travel", "travel_rate"))
     signals = tuple(signals)
     if not signals:
         raise SuspensionError("outputs must name at least one signal; allowed: "
-                              f"{', '.join(SIGNALS)}")
+                              f"{', '.join(IDEAL_SIGNALS)}")
     for s in signals:
-        check_choice("output", s, tuple(SIGNALS))
+        check_choice("output", s, tuple(IDEAL_SIGNALS))
     if len(set(signals)) != len(signals):
         raise SuspensionError(f"outputs must not repeat a signal; got {list(signals)}")
-    C = np.array([SIGNALS[s] for s in signals])
+    C = np.array([IDEAL_SIGNALS[s] for s in signals])
     if np.linalg.matrix_rank(C) < len(signals):
         raise SuspensionError(
             f"outputs {list(signals)} are linearly dependent (travel_rate is "
@@ -630,7 +622,7 @@ def h2_design(
 
     ``structure="fslqr"`` optimises K1, K3 of the eq. 22 law that FSLQR runs (noisy
     travel and acceleration sensors, one-step delay); ``structure="output"`` a static
-    feedback on the ideal ``outputs`` (names of :data:`SIGNALS`; all four states give
+    feedback on the ideal ``outputs`` (names of :data:`IDEAL_SIGNALS`; all four states give
     unrestricted static state feedback, whose optimum is the LQR gain in continuous time).
     The cost is eq. 10 (Q, N, R of :func:`~suspensim.controllers.lqr_weights`) per unit
     time under the random road and the sensor noise.
@@ -662,7 +654,7 @@ class H2FSLQR(FSLQR):
 
 @dataclass(frozen=True, eq=False)
 class StaticOutputFeedback(Controller):
-    """``u = -sum_i K_i s_i`` on ideal signals (names of :data:`SIGNALS`)."""
+    """``u = -sum_i K_i s_i`` on ideal signals (names of :data:`IDEAL_SIGNALS`)."""
 
     gains: np.ndarray
     outputs: tuple[str, ...]
@@ -678,7 +670,7 @@ class StaticOutputFeedback(Controller):
     @property
     def gain(self) -> np.ndarray:
         """As a full-state row K, u = -K x."""
-        return self.gains @ np.array([SIGNALS[s] for s in self.outputs])
+        return self.gains @ np.array([IDEAL_SIGNALS[s] for s in self.outputs])
 
     def law(self, dt: float) -> DiscreteLaw:
         return output_family(self.outputs).make_law(self.gains, dt)

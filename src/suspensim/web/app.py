@@ -14,7 +14,7 @@ from starlette.routing import Match
 
 from .. import __version__
 from .._checks import SuspensionError, check_int
-from ..closedloop import OUTPUTS
+from ..signals import OUTPUTS
 from ..controllers import (
     CONTROLLER_NAMES,
     DEFAULT_LOWER,

@@ -8,7 +8,8 @@ from collections.abc import Callable
 
 from ..analysis import closed_loop_poles, stationary_stats
 from ..controllers import FSLQR, fslqr_design, lqr_design, make_controller
-from ..metrics import METRICS, improvement, within_limits
+from ..metrics import improvement, within_limits
+from ..signals import METRICS, PERFORMANCE
 from ..roads import Bump, RandomRoad
 from ..sensors import SensorNoise
 from ..comfort import WK_MAX_DT
@@ -44,7 +45,6 @@ __all__ = [
     "analyze",
     "compare_controllers",
     "simulate_one",
-    "IMPROVED",
 ]
 
 class RequestError(SuspensionError):
@@ -84,7 +84,6 @@ def loc_of(exc: ValueError) -> tuple:
 
 
 #: Metrics whose improvement over passive Table 4 reports (the force has none).
-IMPROVED = tuple(k for k in METRICS if k != "force")
 #: Progress updates per controller: enough for a smooth bar, few enough to cost nothing.
 _PROGRESS_STEPS = 20
 
@@ -191,7 +190,7 @@ def analyze(req: AnalyzeRequest) -> dict:
         "controller": req.controller, "road_class": req.road_class,
         "speed_kmh": req.speed_kmh, "noise": noise.enabled,
         "rms": {k: stats[k] for k in METRICS},
-        "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in IMPROVED},
+        "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in PERFORMANCE},
         **ctrl.describe(),
         "closed_loop_poles": _poles(closed_loop_poles(ctrl, car=car, dt=req.dt)),
     })
@@ -258,7 +257,7 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
                                   progress=progress)
                for s, c in zip(specs, ctrls)}
     base = results["passive"]["rms"]
-    table = {name: {k: improvement(r["rms"][k], base[k]) for k in IMPROVED}
+    table = {name: {k: improvement(r["rms"][k], base[k]) for k in PERFORMANCE}
              for name, r in results.items()}
     return to_jsonable({"results": results, "improvement_over_passive": table,
                         "passive_baseline_added": added})

@@ -1,0 +1,143 @@
+"""Every signal by name, with its unit, the named groups of them, and the per-car status.
+
+One place names what the toolkit measures: the simulator's outputs, the statistics' keys,
+the frequency responses, the measurements a law reads, the columns of a CSV or a study
+table and the keys of every JSON payload all come from here. A model with several corners
+names its signals by suffix (:func:`corner_signal`: ``swsc_fl``, ``force_r``); the quarter
+car's are the bare names.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+__all__ = [
+    "Signal",
+    "SIGNALS",
+    "signal",
+    "corner_signal",
+    "CORNERS",
+    "STATES",
+    "SENSORS",
+    "MEASUREMENTS",
+    "IDEAL_SIGNALS",
+    "OUTPUTS",
+    "COMFORT_OUTPUTS",
+    "PERFORMANCE",
+    "METRICS",
+    "Status",
+]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named quantity with its SI unit ("1" for a ratio) and what it is."""
+
+    name: str
+    unit: str
+    description: str
+
+
+def _table(*signals: Signal) -> dict[str, Signal]:
+    return {s.name: s for s in signals}
+
+
+#: Every signal of the quarter car (a model with corners adds suffixed ones).
+SIGNALS: dict[str, Signal] = _table(
+    # performance outputs yr of eq. 5, the force, the sensors (eq. 6-7 plus noise), the road
+    Signal("swsc", "1", "suspension work stroke coefficient, (zs - zu) / z_max"),
+    Signal("dtlc", "1", "dynamic tyre load coefficient, kt (zu - zr) / ((ms + mu) g)"),
+    Signal("acc", "m/s^2", "sprung-mass (body) vertical acceleration"),
+    Signal("force", "N", "force acting on the car, up on the body, down on the wheel"),
+    Signal("travel_measured", "m", "suspension-travel sensor, with noise"),
+    Signal("acc_measured", "m/s^2", "body accelerometer, with noise"),
+    Signal("road_height", "m", "road height under the wheel, zr"),
+    Signal("acc_weighted", "m/s^2", "ISO 2631-1 Wk-weighted body acceleration a_w"),
+    # the plant state x of eq. 1 and what a law may read ideally
+    Signal("suspension_travel", "m", "zs - zu"),
+    Signal("tyre_deflection", "m", "zu - zr"),
+    Signal("sprung_velocity", "m/s", "zs', the body's absolute vertical velocity"),
+    Signal("unsprung_velocity", "m/s", "zu', the wheel's absolute vertical velocity"),
+    Signal("travel_rate", "m/s", "zs' - zu', the suspension's relative velocity"),
+    Signal("sprung_acceleration", "m/s^2", "zs'', what a body accelerometer measures"),
+)
+
+#: Corner suffixes of each model, in the order FL, FR, RL, RR (half car F, R).
+CORNERS: dict[str, tuple[str, ...]] = {
+    "quarter": ("",),
+    "half": ("f", "r"),
+    "full": ("fl", "fr", "rl", "rr"),
+}
+
+#: The plant state x of eq. 1, in order.
+STATES = ("suspension_travel", "tyre_deflection", "sprung_velocity", "unsprung_velocity")
+#: The sensor outputs ys of eq. 6-7, in order.
+SENSORS = ("suspension_travel", "sprung_acceleration")
+#: What a law reads, in order, for each kind of law (:data:`~suspensim.law.Measured`).
+MEASUREMENTS: dict[str, tuple[str, ...]] = {"state": STATES, "sensors": SENSORS}
+#: Ideal signals a static output-feedback law may read, as rows over the state x.
+IDEAL_SIGNALS: dict[str, tuple[float, float, float, float]] = {
+    "suspension_travel": (1.0, 0.0, 0.0, 0.0),
+    "tyre_deflection": (0.0, 1.0, 0.0, 0.0),
+    "sprung_velocity": (0.0, 0.0, 1.0, 0.0),
+    "unsprung_velocity": (0.0, 0.0, 0.0, 1.0),
+    "travel_rate": (0.0, 0.0, 1.0, -1.0),
+}
+
+#: The outputs of every quarter-car closed loop, in order.
+OUTPUTS = ("swsc", "dtlc", "acc", "force", "travel_measured", "acc_measured", "road_height")
+#: The outputs of a closed loop built with comfort: a_w after the others.
+COMFORT_OUTPUTS = OUTPUTS + ("acc_weighted",)
+#: The performance outputs yr of eq. 5: the metrics of the paper's Tables 3-4, the ones an
+#: improvement over passive is reported for, and the frequency responses.
+PERFORMANCE = ("swsc", "dtlc", "acc")
+#: The performance outputs and the force: the RMS and peaks every summary reports.
+METRICS = PERFORMANCE + ("force",)
+
+
+def signal(name: str) -> Signal:
+    """The signal called ``name``, a corner's included (``swsc_fl`` is a swsc).
+
+    Raises
+    ------
+    KeyError
+        For a name that is no signal.
+    """
+    if name in SIGNALS:
+        return SIGNALS[name]
+    base, _, corner = name.rpartition("_")
+    if base in SIGNALS and any(corner in c for c in CORNERS.values()):
+        s = SIGNALS[base]
+        return Signal(name, s.unit, f"{s.description}, corner {corner.upper()}")
+    raise KeyError(name)
+
+
+def corner_signal(name: str, corner: str) -> str:
+    """``name`` at ``corner`` (``"swsc", "fl"`` -> ``"swsc_fl"``; the quarter car's ``""``
+    leaves it bare)."""
+    return f"{name}_{corner}" if corner else name
+
+
+class Status(enum.StrEnum):
+    """What became of one car of a batch; each member carries its message.
+
+    A :class:`~enum.StrEnum`: a member equals its value (``Status.OK == "ok"``), so status
+    arrays, tables and JSON hold the plain strings.
+    """
+
+    OK = "ok"
+    DIVERGED = "diverged"
+    UNSTABLE = "unstable"
+
+    @property
+    def message(self) -> str:
+        return _STATUS_MESSAGES[self]
+
+
+_STATUS_MESSAGES = {
+    Status.OK: "finished with finite outputs",
+    Status.DIVERGED: "a value, an RMS or a peak became non-finite (the run blew up)",
+    Status.UNSTABLE: "the closed loop is unstable for this car (spectral radius >= 1), "
+                     "simulated because unstable designs were allowed",
+}
