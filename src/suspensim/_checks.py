@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
 __all__ = [
     "SuspensionError",
+    "SuspensimDeprecationWarning",
+    "warn_renamed",
     "UnstableDesignError",
     "check_positive",
     "check_nonnegative",
@@ -37,6 +40,20 @@ class SuspensionError(ValueError):
     def __init__(self, message: str, *, argument: str | None = None):
         super().__init__(message)
         self.argument = argument
+
+
+class SuspensimDeprecationWarning(FutureWarning):
+    """An old spelling that still works for one release; the message names the new one.
+
+    A :class:`FutureWarning`, so that a user sees it by default (a DeprecationWarning is
+    hidden outside ``__main__``).
+    """
+
+
+def warn_renamed(old: str, new: str, where: str, *, stacklevel: int = 3) -> None:
+    """Say that ``old`` (in ``where``) is now spelled ``new``."""
+    warnings.warn(f"{where}: {old!r} is deprecated and will be removed in the next release; "
+                  f"use {new!r}", SuspensimDeprecationWarning, stacklevel=stacklevel)
 
 
 class UnstableDesignError(SuspensionError):

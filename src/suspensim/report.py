@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._markdown import markdown_table
 from ._checks import SuspensionError, check_int, check_nonnegative, check_positive, to_jsonable
 from .analysis import stationary_stats
 from .controllers import FSLQR, fslqr_design, fslqr_objective
@@ -788,13 +789,6 @@ def _figures(study: Study, out_dir: Path) -> list[Path]:
         fig.savefig(path, dpi=120)
         paths.append(path)
     return paths
-
-
-def markdown_table(header, rows) -> str:
-    """A Markdown table from a header and rows of strings."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def _report_markdown(study: Study, t3, t4, bump_rows, found, figures) -> str:

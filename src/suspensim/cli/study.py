@@ -9,7 +9,7 @@ import click
 import numpy as np
 
 from .._checks import SuspensionError
-from ..report import markdown_table
+from .._markdown import markdown_table
 from . import cli
 from ._common import emit, stdout_is_terminal, to_jsonable
 

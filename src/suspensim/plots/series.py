@@ -9,8 +9,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ._checks import SuspensionError, check_choice
-from .signals import METRICS, OUTPUTS
+from .._checks import SuspensionError, check_choice
+from ..signals import METRICS, OUTPUTS
 
 __all__ = [
     "SIGNAL_LABELS",
