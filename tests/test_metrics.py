@@ -1,4 +1,4 @@
-"""Metrics: RMS, peak, improvement over passive (Table 4's sign) and the limit checks."""
+"""Metrics: improvement over passive (Table 4's sign) and the limit checks."""
 
 import math
 
@@ -6,18 +6,7 @@ import numpy as np
 import pytest
 
 from suspensim.signals import METRICS
-from suspensim.metrics import improvement, improvement_table, peak, rms, within_limits
-
-
-def test_rms_and_peak_by_hand():
-    t = np.arange(1000) / 1000
-    sine = 0.3 * np.sin(2 * np.pi * 5 * t)  # five whole periods
-    assert rms(sine) == pytest.approx(0.3 / math.sqrt(2), rel=1e-12)
-    assert peak(np.array([0.1, -0.7, 0.5])) == 0.7
-    x = np.array([[3.0, -4.0], [1.0, 1.0]])
-    np.testing.assert_allclose(rms(x), [math.sqrt(12.5), 1.0])
-    np.testing.assert_allclose(rms(x, axis=0), [math.sqrt(5), math.sqrt(8.5)])
-    np.testing.assert_array_equal(peak(x), [4.0, 1.0])
+from suspensim.metrics import improvement, improvement_table, within_limits
 
 
 def test_improvement_sign_convention_of_table4():

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -14,7 +15,7 @@ from .comfort import wk_state_space
 from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sensors import SensorNoise
-from .signals import COMFORT_OUTPUTS, OUTPUTS
+from .signals import COMFORT_OUTPUTS, OUTPUTS, PERFORMANCE, STATES
 from .vehicle import VehicleBatch
 
 __all__ = [
@@ -25,6 +26,8 @@ __all__ = [
     "vehicle_spectral_radius",
 ]
 
+#: The named blocks of the closed loop's state, in order.
+STATE_BLOCKS = ("plant", "road", "controller", "actuator", "filters")
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
@@ -52,9 +55,11 @@ class ClosedLoop:
     """``xi[k+1] = F xi[k] + G d[k]``, ``y[k] = H xi[k] + J d[k]`` for each car.
 
     ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag),
-    q (8 Wk filter states, with comfort)]``; ``d`` as :data:`N_INPUTS`; ``y`` as
-    ``outputs`` (:data:`OUTPUTS`, or :data:`COMFORT_OUTPUTS` with comfort). Arrays have a
-    leading batch axis.
+    q (8 Wk filter states, with comfort)]``, named by ``states`` (:data:`STATE_BLOCKS`:
+    "plant", "road", "controller", "actuator", "filters", each a slice of ``xi``);
+    ``d`` as :data:`N_INPUTS`; ``y`` as ``outputs`` (:data:`~suspensim.signals.OUTPUTS`,
+    or :data:`~suspensim.signals.COMFORT_OUTPUTS` with comfort). Arrays have a leading
+    batch axis.
 
     The command the law sends is ``u = K [xi; d]`` (``command``, (n, 1, ns+3)). A force
     limit replaces it by ``clip(u)``, which changes the next state by
@@ -74,17 +79,41 @@ class ClosedLoop:
     command_output: np.ndarray | None = None
     force_output: int = -1
     outputs: tuple[str, ...] = OUTPUTS
-    filter_states: int = 0
+    states: Mapping[str, slice] = field(default_factory=dict)
 
     @property
     def n_states(self) -> int:
         return self.F.shape[1]
 
-    def spectral_radius(self) -> np.ndarray:
-        return np.max(np.abs(np.linalg.eigvals(self.F)), axis=-1)
+    @property
+    def filter_states(self) -> int:
+        """How many states only listen (the Wk filter's): they feed nothing back."""
+        block = self.states.get("filters", slice(0, 0))
+        return block.stop - block.start
 
-    def poles(self) -> np.ndarray:
-        return np.linalg.eigvals(self.F)
+    @property
+    def car_states(self) -> np.ndarray:
+        """Indices of the states that close the loop: plant, controller and actuator.
+
+        The road's state feeds the car but is never fed back (for a deterministic road it
+        is an integrator by construction), and the filters only listen, so their poles
+        say nothing about whether the controller stabilises the car.
+        """
+        return np.concatenate([np.arange(self.n_states)[self.states[name]]
+                               for name in ("plant", "controller", "actuator")])
+
+    def output_index(self, name: str) -> int:
+        """Row of output ``name`` in ``H`` and ``J``."""
+        return self.outputs.index(name)
+
+    def car_poles(self) -> np.ndarray:
+        """Discrete poles of car, controller and actuator, per car, shape (n, states)."""
+        keep = self.car_states
+        return np.linalg.eigvals(self.F[:, keep][:, :, keep])
+
+    def spectral_radius(self) -> np.ndarray:
+        """Largest |pole| of car, controller and actuator, per car (< 1 is stable)."""
+        return np.max(np.abs(self.car_poles()), axis=-1)
 
 
 def _discretise_with_lag(batch: VehicleBatch, dt: float, bandwidth_hz: float):
@@ -140,9 +169,11 @@ def closed_loop(
     lag = actuator.bandwidth_hz is not None
     nc = law.n_states
     ns = 5 + nc + lag
-    sx, sr, sc = slice(0, 4), 4, slice(5, 5 + nc)
+    states = _blocks(4, nc, int(lag), 0)
+    sx, sc = states["plant"], states["controller"]
+    sr = states["road"].start
     # the states the car's discretisation updates: x, and the actual force with a lag
-    sp = [0, 1, 2, 3, ns - 1] if lag else sx
+    sp = np.r_[sx, states["actuator"]] if lag else sx
     std = np.array(noise.std)
     if lag:
         Phi, Gu, Gw = _discretise_with_lag(batch, dt, actuator.bandwidth_hz)
@@ -151,7 +182,7 @@ def closed_loop(
     # the force on the car as a function of xi: the lag's state (the command otherwise)
     Sf = np.zeros((n, 1, ns))
     if lag:
-        Sf[:, 0, ns - 1] = 1.0
+        Sf[:, 0, states["actuator"]] = 1.0
 
     # u = Ku xi + Kv d  (the controller's output, with the algebraic loop through Ds solved)
     Ku = np.zeros((n, 1, ns))
@@ -221,19 +252,24 @@ def closed_loop(
         F[:, sc, :] = Cx + law.Bc[None] @ Mx
         G[:, sc, :] = law.Bc[None] @ Md
 
+    # output rows by name; Cr and Dr have the rows of yr (eq. 5), the state x those of STATES
+    row = {k: slice(i, i + 1) for i, k in enumerate(OUTPUTS)}
+    measured = slice(row["travel_measured"].start, row["acc_measured"].stop)
+    yr_acc = slice(PERFORMANCE.index("acc"), PERFORMANCE.index("acc") + 1)
+    travel, tyre = STATES.index("suspension_travel"), STATES.index("tyre_deflection")
     ny = len(OUTPUTS)
     H = np.zeros((n, ny, ns))
     J = np.zeros((n, ny, N_INPUTS))
-    H[:, 0, 0] = 1.0 / batch.nominal.z_max
-    H[:, 1, 1] = batch.nominal.kt / ((batch.ms + batch.mu) * batch.nominal.g)
-    H[:, 2:3, sx] = m.Cr[:, 2:3, :]
-    H[:, 2:3, :] += m.Dr[:, 2:3, :] @ Fu
-    J[:, 2:3, :] = m.Dr[:, 2:3, :] @ Fd
-    H[:, 3:4, :] = Fu
-    J[:, 3:4, :] = Fd
-    H[:, 4:6, :] = Ys
-    J[:, 4:6, :] = Yd
-    H[:, 6, sr] = 1.0
+    H[:, row["swsc"], travel] = 1.0 / batch.nominal.z_max
+    H[:, row["dtlc"], tyre] = (batch.nominal.kt / ((batch.ms + batch.mu) * batch.nominal.g))[:, None]
+    H[:, row["acc"], sx] = m.Cr[:, yr_acc, :]
+    H[:, row["acc"], :] += m.Dr[:, yr_acc, :] @ Fu
+    J[:, row["acc"], :] = m.Dr[:, yr_acc, :] @ Fd
+    H[:, row["force"], :] = Fu
+    J[:, row["force"], :] = Fd
+    H[:, measured, :] = Ys
+    J[:, measured, :] = Yd
+    H[:, row["road_height"], sr] = 1.0
 
     # a force limit clips the command: where a change of the command enters
     Bo = np.zeros((n, ns, 1))
@@ -241,18 +277,29 @@ def closed_loop(
     Bo[:, sp, :] = Gu
     if not lag:
         # without a lag the clipped command is the force: the accelerometer sees it
-        Do[:, 2:3, :] = m.Dr[:, 2:3, :]
-        Do[:, 3, 0] = 1.0
-        Do[:, 4:6, :] = m.Ds
+        Do[:, row["acc"], :] = m.Dr[:, yr_acc, :]
+        Do[:, row["force"], 0] = 1.0
+        Do[:, measured, :] = m.Ds
         if nc and law.measures == "sensors":
             Bo[:, sc, :] = law.Bc[None] @ m.Ds
     K = np.concatenate([Ku, Kd], axis=2)
     if comfort:
         F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
+        states = _blocks(4, nc, int(lag), F.shape[1] - ns)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
-                      command_input=Bo, command_output=Do, force_output=-1 if lag else 3,
-                      outputs=COMFORT_OUTPUTS if comfort else OUTPUTS,
-                      filter_states=F.shape[1] - ns)
+                      command_input=Bo, command_output=Do,
+                      force_output=-1 if lag else OUTPUTS.index("force"),
+                      outputs=COMFORT_OUTPUTS if comfort else OUTPUTS, states=states)
+
+
+def _blocks(plant: int, controller: int, actuator: int, filters: int) -> dict[str, slice]:
+    """The slices of :data:`STATE_BLOCKS` for blocks of these sizes (one road state)."""
+    sizes = dict(zip(STATE_BLOCKS, (plant, 1, controller, actuator, filters)))
+    out, start = {}, 0
+    for name in STATE_BLOCKS:
+        out[name] = slice(start, start + sizes[name])
+        start += sizes[name]
+    return out
 
 
 def _append_wk(F, G, H, J, K, Bo, Do, dt):
@@ -301,12 +348,5 @@ def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None) -
 
 
 def vehicle_spectral_radius(loop: ClosedLoop) -> np.ndarray:
-    """Spectral radius of the car and controller, leaving out the road's own state.
-
-    The road state feeds the car but is never fed back (for a deterministic road it is
-    an integrator by construction), so its pole says nothing about the controller; nor
-    do the poles of the Wk filter, which only listens.
-    """
-    keep = [i for i in range(loop.n_states - loop.filter_states) if i != 4]
-    F = loop.F[:, keep][:, :, keep]
-    return np.max(np.abs(np.linalg.eigvals(F)), axis=-1)
+    """Spectral radius of car, controller and actuator (:meth:`ClosedLoop.spectral_radius`)."""
+    return loop.spectral_radius()

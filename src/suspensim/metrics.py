@@ -1,4 +1,4 @@
-"""RMS, peaks, improvement over passive (Table 4's sign) and the limit checks."""
+"""Improvement over passive (Table 4's sign) and the limit checks."""
 
 from __future__ import annotations
 
@@ -6,18 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["rms", "peak", "improvement", "within_limits", "improvement_table"]
-
-
-def rms(x, axis=-1):
-    """Root mean square along ``axis``."""
-    x = np.asarray(x, dtype=float)
-    return np.sqrt(np.mean(x * x, axis=axis))
-
-
-def peak(x, axis=-1):
-    """Largest |value| along ``axis``."""
-    return np.max(np.abs(np.asarray(x, dtype=float)), axis=axis)
+__all__ = ["improvement", "within_limits", "improvement_table"]
 
 
 def improvement(value, passive):
