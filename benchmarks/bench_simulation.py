@@ -218,7 +218,7 @@ def main(argv=None):
 
     ours = bench_suspensim(n, steps, rep)
     ours_series = bench_suspensim(n, steps, rep, record="series")
-    ours_limit = bench_suspensim(n, steps, rep, actuator=Actuator(force_limit_n=1500.0))
+    ours_limit = bench_suspensim(n, steps, rep, actuator=Actuator(force_limit=1500.0))
     ours_lag = bench_suspensim(n, steps, rep, actuator=Actuator(bandwidth_hz=10.0))
     ours_comfort = bench_suspensim(n, steps, rep, comfort=True)
     floor_draws, floor_gens = bench_rng_floor(n, steps, rep)

@@ -145,7 +145,7 @@ def reference_simulation(controller, road, *, nominal: QuarterCar, ms, mu, noise
         for k in range(steps):
             zr[k + 1] = phi * zr[k] + math.sqrt(var * (1 - phi * phi)) * e[k + 1]
     else:
-        zr = road.height(dt * np.arange(steps + 1))
+        zr = road.profile(dt * np.arange(steps + 1))
     std = np.array(noise.std)
     v = noise_rng.standard_normal((steps, 2)) * std if any(noise.std) else np.zeros((steps, 2))
     law = _HandLaw(controller, nominal, dt)

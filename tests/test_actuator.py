@@ -91,9 +91,9 @@ def _sim(name, actuator, steps, samples=1, seed=4, road=ROAD, **opts):
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
-@pytest.mark.parametrize("actuator", [IDEAL_ACTUATOR, Actuator(force_limit_n=400.0),
+@pytest.mark.parametrize("actuator", [IDEAL_ACTUATOR, Actuator(force_limit=400.0),
                                       Actuator(bandwidth_hz=10.0),
-                                      Actuator(force_limit_n=400.0, bandwidth_hz=10.0)],
+                                      Actuator(force_limit=400.0, bandwidth_hz=10.0)],
                          ids=["ideal", "limit", "lag", "both"])
 def test_simulation_equals_a_hand_written_loop(name, actuator):
     steps = 400
@@ -103,16 +103,16 @@ def test_simulation_equals_a_hand_written_loop(name, actuator):
     np.testing.assert_allclose(res.signals["force"][2], force, rtol=0, atol=1e-9 * scale_f)
     np.testing.assert_allclose(res.signals["acc"][2], acc, rtol=0,
                                atol=1e-9 * np.max(np.abs(acc)))
-    if name != "passive" and actuator.force_limit_n and not actuator.bandwidth_hz:
+    if name != "passive" and actuator.force_limit and not actuator.bandwidth_hz:
         assert np.max(np.abs(force)) == pytest.approx(400.0)  # the limit was reached
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
 @pytest.mark.parametrize("samples", [1, 11], ids=["narrow", "lanes"])
 def test_applied_force_never_exceeds_the_limit(name, samples):
-    res = _sim(name, Actuator(force_limit_n=500.0), 1500, samples=samples)
+    res = _sim(name, Actuator(force_limit=500.0), 1500, samples=samples)
     assert np.max(np.abs(res.signals["force"])) <= 500.0
-    lagged = _sim(name, Actuator(force_limit_n=500.0, bandwidth_hz=5.0), 1500,
+    lagged = _sim(name, Actuator(force_limit=500.0, bandwidth_hz=5.0), 1500,
                   samples=samples, record="stats")
     # a first-order lag of a clipped command stays within the clip (up to rounding)
     assert np.max(lagged.peak["force"]) <= 500.0 * (1 + 1e-12)
@@ -124,7 +124,7 @@ def test_no_actuator_and_an_unreachable_limit_change_nothing(name, samples):
     base = _sim(name, IDEAL_ACTUATOR, 800, samples=samples)
     default = simulate(make_controller(name, PAPER_VEHICLE), ROAD, duration=0.8,
                        samples=samples, seed=4)
-    huge = _sim(name, Actuator(force_limit_n=1e15), 800, samples=samples)
+    huge = _sim(name, Actuator(force_limit=1e15), 800, samples=samples)
     for k in OUTPUTS:
         np.testing.assert_array_equal(default.signals[k], base.signals[k])
         np.testing.assert_array_equal(huge.signals[k], base.signals[k])
@@ -165,7 +165,7 @@ def test_exact_statistics_with_a_lag_agree_with_a_long_simulation(name):
 def test_exact_statistics_refuse_a_force_limit():
     with pytest.raises(SuspensionError, match="force limit .* no longer linear"):
         stationary_stats(make_controller("fslqr", PAPER_VEHICLE), ROAD,
-                         actuator=Actuator(force_limit_n=1500.0))
+                         actuator=Actuator(force_limit=1500.0))
 
 
 def test_lag_pole_is_the_exact_discretisation():
@@ -179,7 +179,7 @@ def test_lag_pole_is_the_exact_discretisation():
     assert act.pole(DT) == pytest.approx(np.exp(-2 * np.pi * 10.0 * DT), rel=1e-15)
 
 
-@pytest.mark.parametrize("field", ["force_limit_n", "bandwidth_hz"])
+@pytest.mark.parametrize("field", ["force_limit", "bandwidth_hz"])
 @pytest.mark.parametrize("value", [-1.0, 0.0, float("nan"), float("inf"), "fast", True])
 def test_bad_values_are_refused(field, value):
     with pytest.raises(SuspensionError, match=f"{field} must be a finite number > 0 or None"
@@ -224,4 +224,4 @@ def test_cli_simulate_and_analyze_take_the_actuator(capsys):
     assert exact["rms"]["acc"] == pytest.approx(direct["acc"], rel=1e-12)
     code, _, err = _cli(base + ["--force-limit", "-5"], capsys)
     assert code == 2
-    assert "suspensim: error: force_limit_n must be a finite number > 0" in err
+    assert "suspensim: error: force_limit must be a finite number > 0" in err

@@ -146,7 +146,7 @@ BAD = [
     (["analyze", "--controller", "pid", "--gains", "0,-80000,0"],
      "controller 'pid' does not stabilise"),
     (["analyze", "--controller", "skyhook2"], "'--controller'"),
-    (["analyze", "--controller", "passive", "--acc-noise", "-1"], "acc_std must be >= 0"),
+    (["analyze", "--controller", "passive", "--acc-noise", "-1"], "acc_noise must be >= 0"),
     (["analyze", "--controller", "passive", "--dt", "nan"], "dt must be finite"),
     (["simulate", "--controller", "passive", "--duration", "1.0005"],
      "duration must be a whole number of time steps"),
@@ -156,7 +156,7 @@ BAD = [
     (["simulate", "--controller", "passive", "--ms-range", "974,950"],
      "ms range must have low <= high"),
     (["simulate", "--controller", "passive", "--road", "bump", "--bump-length", "0"],
-     "length_m must be > 0; got 0"),
+     "length must be > 0; got 0"),
     (["simulate", "--controller", "lqr", "--gains", "1,2,3"], "gains apply to pid, not to 'lqr'"),
 ]
 

@@ -29,7 +29,7 @@ from suspensim.closedloop import (
 from conftest import CONTROLLERS, eq1_model, reference_simulation
 
 ROADS = {
-    "bump": Bump(start_s=0.1),
+    "bump": Bump(start=0.1),
     "random": RandomRoad("C", 35.0),
     "profile": MeasuredProfile((0.0, 2.0, 2.5, 6.0), (0.0, 0.0, 0.03, -0.01), speed_kmh=50.0),
 }
@@ -41,7 +41,7 @@ def test_closed_loop_matches_hand_stepped_simulation(car, controllers, name, roa
     """simulate() vs a plain loop (cont2discrete ZOH, AR(1) road, the law's equations,
     noisy sensors) on two sampled cars, same random numbers: equal to 1e-9 relative."""
     ctrl, road = controllers[name], ROADS[road_name]
-    noise = SensorNoise(travel_std=2e-4, acc_std=0.05)
+    noise = SensorNoise(travel_noise=2e-4, acc_noise=0.05)
     dt, steps, seed = 1e-3, 1200, 21
     res = simulate(ctrl, road, car=car, duration=steps * dt, dt=dt, samples=2, seed=seed,
                    noise=noise)

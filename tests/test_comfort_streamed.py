@@ -59,8 +59,8 @@ def test_streamed_comfort_equals_the_series_computation(name, road):
     assert comfort(r) is not None and np.array_equal(comfort(r).aw, streamed.aw)
 
 
-@pytest.mark.parametrize("actuator", [Actuator(force_limit_n=300.0),
-                                      Actuator(force_limit_n=300.0, bandwidth_hz=15.0)],
+@pytest.mark.parametrize("actuator", [Actuator(force_limit=300.0),
+                                      Actuator(force_limit=300.0, bandwidth_hz=15.0)],
                          ids=["clipped", "clipped-lag"])
 def test_a_clipped_force_moves_the_wk_states_too(actuator):
     ctrl = FSLQR.from_weights(PAPER_VEHICLE)

@@ -56,7 +56,7 @@ def test_lqg_is_near_the_lqr_floor_and_below_fslqr(lqg):
 
 def test_singular_noise_covariance_is_refused():
     with pytest.raises(SuspensionError, match="positive-definite sensor noise covariance"):
-        kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_std=0.0), DT)
+        kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_noise=0.0), DT)
     with pytest.raises(SuspensionError, match="positive-definite"):
         LQG.from_weights(CAR, noise=DEFAULT_NOISE.off()).law(DT)
     with pytest.raises(SuspensionError, match="needs a RandomRoad"):

@@ -122,41 +122,41 @@ def test_gain_uses_the_square_root_over_speed():
 
 
 def test_bump_values_of_eq23():
-    bump = Bump(height_m=0.05, length_m=6.0, speed_kmh=35.0)
+    bump = Bump(height=0.05, length=6.0, speed_kmh=35.0)
     v = 35.0 / 3.6
-    assert bump.duration_s == pytest.approx(6.0 / v, rel=1e-15)
-    assert bump.duration_s == pytest.approx(0.6171428571428571)
-    t = np.array([-0.1, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0 + 1e-9, 2.0]) * bump.duration_s
+    assert bump.duration == pytest.approx(6.0 / v, rel=1e-15)
+    assert bump.duration == pytest.approx(0.6171428571428571)
+    t = np.array([-0.1, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0 + 1e-9, 2.0]) * bump.duration
     expected = [0.0, 0.0, 0.025, 0.05, 0.025, 0.0, 0.0, 0.0]
-    np.testing.assert_allclose(bump.height(t), expected, atol=1e-15)
-    tt = np.linspace(0, bump.duration_s, 101)
-    np.testing.assert_allclose(bump.height(tt),
+    np.testing.assert_allclose(bump.profile(t), expected, atol=1e-15)
+    tt = np.linspace(0, bump.duration, 101)
+    np.testing.assert_allclose(bump.profile(tt),
                                0.025 * (1 - np.cos(2 * np.pi * v / 6.0 * tt)), rtol=1e-14)
 
 
 def test_bump_start_and_velocity_input():
-    bump = Bump(height_m=0.05, length_m=6.0, speed_kmh=35.0, start_s=0.2)
+    bump = Bump(height=0.05, length=6.0, speed_kmh=35.0, start=0.2)
     dt = 1e-3
-    assert bump.height(np.array([0.19]))[0] == 0.0
-    assert bump.height(np.array([0.2 + bump.duration_s / 2]))[0] == pytest.approx(0.05)
+    assert bump.profile(np.array([0.19]))[0] == 0.0
+    assert bump.profile(np.array([0.2 + bump.duration / 2]))[0] == pytest.approx(0.05)
     w = bump.velocity_input(dt, 1500)
     # piecewise linear road: the integral of zr' over the steps is the sampled profile
     z = np.concatenate([[0.0], np.cumsum(w) * dt])
-    np.testing.assert_allclose(z, bump.height(dt * np.arange(1501)), atol=1e-15)
+    np.testing.assert_allclose(z, bump.profile(dt * np.arange(1501)), atol=1e-15)
     assert np.max(np.abs(w)) == pytest.approx(0.025 * 2 * np.pi * (35 / 3.6) / 6, rel=1e-3)
 
 
 def test_measured_profile_is_linear_between_points():
     prof = MeasuredProfile((0.0, 10.0, 20.0), (0.0, 0.1, -0.1), speed_kmh=36.0)
     t = np.array([-1.0, 0.0, 0.5, 1.0, 1.5, 2.0, 5.0])  # 10 m/s
-    np.testing.assert_allclose(prof.height(t), [0.0, 0.0, 0.05, 0.1, 0.0, -0.1, -0.1])
+    np.testing.assert_allclose(prof.profile(t), [0.0, 0.0, 0.05, 0.1, 0.0, -0.1, -0.1])
 
 
 @pytest.mark.parametrize("factory, message", [
-    (lambda: Bump(length_m=0.0), "length_m must be > 0; got 0"),
+    (lambda: Bump(length=0.0), "length must be > 0; got 0"),
     (lambda: Bump(speed_kmh=-35.0), "speed_kmh must be > 0; got -35"),
-    (lambda: Bump(height_m=math.nan), "height_m must be finite"),
-    (lambda: Bump(start_s=-1.0), "start_s must be >= 0; got -1"),
+    (lambda: Bump(height=math.nan), "height must be finite"),
+    (lambda: Bump(start=-1.0), "start must be >= 0; got -1"),
     (lambda: RandomRoad("Z"), "road_class must be one of A, B, C, D, E, F, G, H; got 'Z'"),
     (lambda: RandomRoad("C", -35.0), "speed_kmh must be > 0; got -35"),
     (lambda: RandomRoad("C", 0.0), "speed_kmh must be > 0; got 0"),
@@ -165,7 +165,7 @@ def test_measured_profile_is_linear_between_points():
     (lambda: RandomRoad("C", n0=-0.1), "n0 must be > 0"),
     (lambda: RandomRoad("C", gq=0.0), "gq must be > 0"),
     (lambda: MeasuredProfile((0.0, 1.0), (0.0,)), "must be 1-D of one length >= 2"),
-    (lambda: MeasuredProfile((0.0, 0.0), (0.0, 1.0)), "distance_m must be strictly increasing"),
+    (lambda: MeasuredProfile((0.0, 0.0), (0.0, 1.0)), "distance must be strictly increasing"),
     (lambda: MeasuredProfile((0.0, 1.0), (0.0, math.nan)), "must be finite"),
     (lambda: MeasuredProfile((0.0, 1.0), (0.0, 1.0), speed_kmh=0), "speed_kmh must be > 0"),
     (lambda: iso8608_psd(0.1, "X"), "road_class must be one of"),
@@ -173,3 +173,20 @@ def test_measured_profile_is_linear_between_points():
 def test_bad_road_input(factory, message):
     with pytest.raises(SuspensionError, match=message):
         factory()
+
+
+def test_old_field_names_still_work_for_one_release_and_say_so():
+    from suspensim._checks import SuspensimDeprecationWarning
+
+    with pytest.warns(SuspensimDeprecationWarning, match="'height_m' is deprecated.*'height'"):
+        old = Bump(height_m=0.08, length_m=5.0, start_s=0.1)
+    assert old == Bump(height=0.08, length=5.0, start=0.1)
+    with pytest.warns(SuspensimDeprecationWarning, match="'length_m'"):
+        assert old.length_m == 5.0
+    with pytest.warns(SuspensimDeprecationWarning, match="'duration_s'"):
+        assert old.duration_s == old.duration
+    with pytest.raises(SuspensionError, match="give height or its old name height_m, not both"):
+        Bump(height=0.1, height_m=0.1)
+    with pytest.warns(SuspensimDeprecationWarning, match="'distance_m'"):
+        prof = MeasuredProfile(distance_m=(0.0, 1.0), height_values_m=(0.0, 0.1))
+    assert prof.heights == (0.0, 0.1)

@@ -15,14 +15,14 @@ def test_settings():
     noise = SensorNoise(2e-4, 0.1)
     np.testing.assert_allclose(noise.covariance(), np.diag([4e-8, 0.01]), rtol=1e-15)
     off = noise.off()
-    assert off.std == (0.0, 0.0) and (off.travel_std, off.acc_std) == (2e-4, 0.1)
+    assert off.std == (0.0, 0.0) and (off.travel_noise, off.acc_noise) == (2e-4, 0.1)
     assert SensorNoise(0.0, 0.0).std == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(travel_std=-1e-4), "travel_std must be >= 0; got -0.0001"),
-    (dict(acc_std=math.nan), "acc_std must be finite"),
-    (dict(acc_std="loud"), "acc_std must be a number; got 'loud'"),
+    (dict(travel_noise=-1e-4), "travel_noise must be >= 0; got -0.0001"),
+    (dict(acc_noise=math.nan), "acc_noise must be finite"),
+    (dict(acc_noise="loud"), "acc_noise must be a number; got 'loud'"),
 ])
 def test_bad_noise(kwargs, message):
     with pytest.raises(SuspensionError, match=message):
@@ -31,7 +31,7 @@ def test_bad_noise(kwargs, message):
 
 def test_measured_outputs_carry_white_noise_of_the_given_std(car):
     """The passive car reads no sensor: measured - true is the noise alone."""
-    noise = SensorNoise(travel_std=3e-4, acc_std=0.05)
+    noise = SensorNoise(travel_noise=3e-4, acc_noise=0.05)
     road = RandomRoad("C", 35.0)
     n, steps = 4, 20_000
     noisy = simulate(Passive(), road, car=car, duration=steps * 1e-3, samples=n, seed=8,

@@ -92,13 +92,13 @@ def test_warmup_is_the_start_of_a_longer_run(controllers):
 
 
 def test_deterministic_road_is_followed_exactly():
-    bump = Bump(start_s=0.05)
+    bump = Bump(start=0.05)
     res = simulate(Passive(), bump, duration=1.0, samples=2, noise=NO_NOISE)
-    np.testing.assert_allclose(res.signals["road_height"][0], bump.height(res.time),
+    np.testing.assert_allclose(res.signals["road_height"][0], bump.profile(res.time),
                                atol=1e-15)
     profile = MeasuredProfile((0.0, 3.0, 4.0), (0.0, 0.02, 0.02), speed_kmh=36.0)
     res = simulate(Passive(), profile, duration=0.6, samples=1, noise=NO_NOISE)
-    np.testing.assert_allclose(res.signals["road_height"][0], profile.height(res.time),
+    np.testing.assert_allclose(res.signals["road_height"][0], profile.profile(res.time),
                                atol=1e-15)
     # before the bump nothing moves; the passive car leaves the limits unbroken
     quiet = simulate(Passive(), bump, duration=1.0, samples=1, noise=NO_NOISE)

@@ -64,7 +64,7 @@ def _reference(controller, road, noise, n, steps, seed):
             x0[4] = road.height_std * e[0]
             d0 = e[1:]
         else:
-            x0[4] = road.height(np.array([0.0]))[0]
+            x0[4] = road.profile(np.array([0.0]))[0]
             d0 = w
         nz = g_noise.standard_normal((steps, 2)) if any(noise.std) else np.zeros((steps, 2))
         d = np.vstack([d0, nz.T])
@@ -203,7 +203,7 @@ def _kernel_args(name, road, n, steps, seed=5):
     loop = closed_loop(batch, controller.law(DT), road, DEFAULT_NOISE, DT, comfort=True)
     random_road = isinstance(road, RandomRoad)
     w = np.zeros(0) if random_road else road.velocity_input(DT, steps)
-    zr0 = 0.0 if random_road else float(road.height(np.array([0.0]))[0])
+    zr0 = 0.0 if random_road else float(road.profile(np.array([0.0]))[0])
     std = road.height_std if random_road else 0.0
     return (loop.F, loop.G, loop.H, loop.J, _kernel.seed_words(seed), 0,
             np.array([1, 2], dtype=np.uint64), random_road, zr0, std, True, w, 0, steps)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Sequence
@@ -12,6 +13,7 @@ __all__ = [
     "SuspensionError",
     "SuspensimDeprecationWarning",
     "warn_renamed",
+    "renamed_fields",
     "UnstableDesignError",
     "check_positive",
     "check_nonnegative",
@@ -54,6 +56,40 @@ def warn_renamed(old: str, new: str, where: str, *, stacklevel: int = 3) -> None
     """Say that ``old`` (in ``where``) is now spelled ``new``."""
     warnings.warn(f"{where}: {old!r} is deprecated and will be removed in the next release; "
                   f"use {new!r}", SuspensimDeprecationWarning, stacklevel=stacklevel)
+
+
+def renamed_fields(**renames: str):
+    """Class decorator: a frozen dataclass still takes and gives its fields' old names.
+
+    ``renamed_fields(height_m="height")`` makes ``Bump(height_m=0.1)`` and ``bump.height_m``
+    work for one release, each with a :class:`SuspensimDeprecationWarning`; giving a field
+    under both names is refused.
+    """
+    def decorate(cls):
+        init = cls.__init__
+
+        @functools.wraps(init)
+        def __init__(self, *args, **kwargs):
+            for old, new in renames.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise SuspensionError(f"{cls.__name__}: give {new} or its old name "
+                                              f"{old}, not both", argument=new)
+                    warn_renamed(old, new, cls.__name__)
+                    kwargs[new] = kwargs.pop(old)
+            init(self, *args, **kwargs)
+
+        cls.__init__ = __init__
+        for old, new in renames.items():
+            setattr(cls, old, property(functools.partial(_old_field, old=old, new=new),
+                                       doc=f"Deprecated spelling of :attr:`{new}`."))
+        return cls
+    return decorate
+
+
+def _old_field(self, *, old: str, new: str):
+    warn_renamed(old, new, type(self).__name__, stacklevel=4)
+    return getattr(self, new)
 
 
 class UnstableDesignError(SuspensionError):

@@ -5,19 +5,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._checks import SuspensionError, check_positive
+from ._checks import SuspensionError, check_positive, renamed_fields
 
 __all__ = ["Actuator", "IDEAL_ACTUATOR"]
 
 
+@renamed_fields(force_limit_n="force_limit")
 @dataclass(frozen=True)
 class Actuator:
     """What happens to the commanded force before it reaches the car.
 
     Parameters
     ----------
-    force_limit_n : float or None
-        Saturation: the force applied to the car is clipped at +-force_limit_n, N, each
+    force_limit : float or None
+        Saturation: the force applied to the car is clipped at +-force_limit, N, each
         step (the command is held over the step). Nonlinear: simulation only.
     bandwidth_hz : float or None
         First-order lag ``F' = 2 pi f_b (u - F)`` between the command ``u`` and the actual
@@ -33,17 +34,17 @@ class Actuator:
 
     Examples
     --------
-    >>> Actuator(force_limit_n=1500.0, bandwidth_hz=10.0).linear
+    >>> Actuator(force_limit=1500.0, bandwidth_hz=10.0).linear
     False
     >>> round(Actuator(bandwidth_hz=10.0).pole(1e-3), 6)
     0.939101
     """
 
-    force_limit_n: float | None = None
+    force_limit: float | None = None
     bandwidth_hz: float | None = None
 
     def __post_init__(self):
-        for name in ("force_limit_n", "bandwidth_hz"):
+        for name in ("force_limit", "bandwidth_hz"):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -60,17 +61,17 @@ class Actuator:
     @property
     def ideal(self) -> bool:
         """Neither a limit nor a lag: the command is the force on the car."""
-        return self.force_limit_n is None and self.bandwidth_hz is None
+        return self.force_limit is None and self.bandwidth_hz is None
 
     @property
     def linear(self) -> bool:
         """No force limit, so the closed loop stays linear."""
-        return self.force_limit_n is None
+        return self.force_limit is None
 
     @property
     def limit(self) -> float:
         """The force limit, inf when there is none (the kernel's convention)."""
-        return math.inf if self.force_limit_n is None else self.force_limit_n
+        return math.inf if self.force_limit is None else self.force_limit
 
     def pole(self, dt: float) -> float:
         """The lag's discrete pole ``exp(-2 pi f_b dt)`` (0 for an ideal actuator)."""
@@ -80,7 +81,8 @@ class Actuator:
         return math.exp(-2.0 * math.pi * self.bandwidth_hz * dt)
 
     def describe(self) -> dict:
-        return {"force_limit_n": self.force_limit_n, "bandwidth_hz": self.bandwidth_hz}
+        # the JSON key keeps the unit it has always had in the CLI and web payloads
+        return {"force_limit_n": self.force_limit, "bandwidth_hz": self.bandwidth_hz}
 
 
 #: The paper's actuator: the commanded force acts on the car at once, unbounded.

@@ -130,7 +130,7 @@ class PaperCase:
 
     def bump(self) -> Bump:
         """The bump of eq. 23."""
-        return Bump(height_m=self.bump_height_m, length_m=self.bump_length_m,
+        return Bump(height=self.bump_height_m, length=self.bump_length_m,
                     speed_kmh=self.speed_kmh)
 
     def random_road(self, road_class: str) -> RandomRoad:

@@ -224,7 +224,7 @@ def drive(
         w = (zr[1:] - zr[:-1]) / dt
     else:
         w = road.velocity_input(dt, steps)
-        zr = road.height(np.array([0.0]))[0] + dt * np.concatenate([[0.0], np.cumsum(w)])
+        zr = road.profile(np.array([0.0]))[0] + dt * np.concatenate([[0.0], np.cumsum(w)])
     std = np.array(noise.std)
     v = noise_rng.standard_normal((steps, 2)) * std if any(noise.std) else np.zeros((steps, 2))
 

@@ -9,7 +9,15 @@ from typing import ClassVar
 import numpy as np
 from scipy.signal import lfilter
 
-from ._checks import SuspensionError, check_choice, check_finite, check_nonnegative, check_positive
+from ._checks import (
+    SuspensionError,
+    check_choice,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    renamed_fields,
+    warn_renamed,
+)
 
 __all__ = [
     "ROAD_CLASSES",
@@ -42,7 +50,8 @@ class _DeterministicRoad:
 
     kind: ClassVar[str]
 
-    def height(self, t: np.ndarray) -> np.ndarray:
+    def profile(self, t: np.ndarray) -> np.ndarray:
+        """The road height zr under the wheel at times ``t``, m."""
         raise NotImplementedError
 
     def velocity_input(self, dt: float, n_steps: int, start: float = 0.0) -> np.ndarray:
@@ -52,86 +61,94 @@ class _DeterministicRoad:
         w = zr' is exact, and the road is the sampled profile at every step.
         """
         t = start + dt * np.arange(n_steps + 1)
-        return np.diff(self.height(t)) / dt
+        return np.diff(self.profile(t)) / dt
 
 
+@renamed_fields(height_m="height", length_m="length", start_s="start")
 @dataclass(frozen=True)
 class Bump(_DeterministicRoad):
     """A single cosine bump (eq. 23).
 
     Parameters
     ----------
-    height_m : float
+    height : float
         A_b, the bump height, m (paper: 50 mm).
-    length_m : float
+    length : float
         L, the bump length, m. The paper prints 6 mm, which at 35 km/h lasts 0.6 ms,
         shorter than one 1 ms step; we read it as 6 m (see the report).
     speed_kmh : float
         Vehicle speed, km/h.
-    start_s : float
+    start : float
         When the wheel reaches the bump, s.
     """
 
-    height_m: float = 0.05
-    length_m: float = 6.0
+    height: float = 0.05
+    length: float = 6.0
     speed_kmh: float = 35.0
-    start_s: float = 0.0
+    start: float = 0.0
     kind: ClassVar[str] = "bump"
 
     def __post_init__(self):
-        object.__setattr__(self, "height_m", check_finite("height_m", self.height_m))
-        object.__setattr__(self, "length_m", check_positive("length_m", self.length_m))
+        object.__setattr__(self, "height", check_finite("height", self.height))
+        object.__setattr__(self, "length", check_positive("length", self.length))
         object.__setattr__(self, "speed_kmh", check_positive("speed_kmh", self.speed_kmh))
-        object.__setattr__(self, "start_s", check_nonnegative("start_s", self.start_s))
+        object.__setattr__(self, "start", check_nonnegative("start", self.start))
 
     @property
     def speed(self) -> float:
         return self.speed_kmh / 3.6
 
     @property
-    def duration_s(self) -> float:
-        """L / V, how long the wheel is on the bump."""
-        return self.length_m / self.speed
+    def duration(self) -> float:
+        """L / V, how long the wheel is on the bump, s."""
+        return self.length / self.speed
 
-    def height(self, t):
-        t = np.asarray(t, dtype=float) - self.start_s
-        on = (t >= 0) & (t <= self.duration_s)
-        z = 0.5 * self.height_m * (1.0 - np.cos(2.0 * np.pi * self.speed / self.length_m * t))
+    @property
+    def duration_s(self) -> float:
+        """Deprecated spelling of :attr:`duration`."""
+        warn_renamed("duration_s", "duration", "Bump")
+        return self.duration
+
+    def profile(self, t):
+        t = np.asarray(t, dtype=float) - self.start
+        on = (t >= 0) & (t <= self.duration)
+        z = 0.5 * self.height * (1.0 - np.cos(2.0 * np.pi * self.speed / self.length * t))
         return np.where(on, z, 0.0)  # eq. 23
 
 
+@renamed_fields(distance_m="distance", height_values_m="heights")
 @dataclass(frozen=True)
 class MeasuredProfile(_DeterministicRoad):
-    """A measured road: heights (m) at distances (m), driven at ``speed_kmh``.
+    """A measured road: ``heights`` (m) at ``distance`` (m), driven at ``speed_kmh``.
 
     Between the given points the road is linear; before the first and after the last
     it keeps the end heights.
     """
 
-    distance_m: tuple[float, ...]
-    height_values_m: tuple[float, ...]
+    distance: tuple[float, ...]
+    heights: tuple[float, ...]
     speed_kmh: float = 35.0
     kind: ClassVar[str] = "profile"
 
     def __post_init__(self):
-        d = np.asarray(self.distance_m, dtype=float)
-        z = np.asarray(self.height_values_m, dtype=float)
+        d = np.asarray(self.distance, dtype=float)
+        z = np.asarray(self.heights, dtype=float)
         if d.ndim != 1 or d.shape != z.shape or d.size < 2:
             raise SuspensionError(
-                "distance_m and height_values_m must be 1-D of one length >= 2; "
-                f"got shapes {d.shape} and {z.shape}"
+                "distance and heights must be 1-D of one length >= 2; "
+                f"got shapes {d.shape} and {z.shape}", argument="heights"
             )
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(z))):
-            raise SuspensionError("distance_m and height_values_m must be finite")
+            raise SuspensionError("distance and heights must be finite", argument="heights")
         if np.any(np.diff(d) <= 0):
-            raise SuspensionError("distance_m must be strictly increasing")
-        object.__setattr__(self, "distance_m", tuple(d))
-        object.__setattr__(self, "height_values_m", tuple(z))
+            raise SuspensionError("distance must be strictly increasing", argument="distance")
+        object.__setattr__(self, "distance", tuple(d))
+        object.__setattr__(self, "heights", tuple(z))
         object.__setattr__(self, "speed_kmh", check_positive("speed_kmh", self.speed_kmh))
 
-    def height(self, t):
+    def profile(self, t):
         x = np.asarray(t, dtype=float) * self.speed_kmh / 3.6
-        return np.interp(x, self.distance_m, self.height_values_m)
+        return np.interp(x, self.distance, self.heights)
 
 
 @dataclass(frozen=True)

@@ -262,7 +262,7 @@ def simulate(
         w, zr0 = np.zeros(0), 0.0
     else:
         w = road.velocity_input(dt, warm + steps, start=-warm * dt)
-        zr0 = float(road.height(np.array([-warm * dt]))[0])
+        zr0 = float(road.profile(np.array([-warm * dt]))[0])
     road_std = road.height_std if random_road else 0.0
     noisy = bool(any(noise.std))
     words = seed_words(seed)

@@ -37,9 +37,9 @@ def controller_options(func):
 
 
 def noise_options(func):
-    func = click.option("--acc-noise", type=float, default=DEFAULT_NOISE.acc_std,
+    func = click.option("--acc-noise", type=float, default=DEFAULT_NOISE.acc_noise,
                         show_default=True, help="Accelerometer noise std, m/s^2.")(func)
-    func = click.option("--travel-noise", type=float, default=DEFAULT_NOISE.travel_std,
+    func = click.option("--travel-noise", type=float, default=DEFAULT_NOISE.travel_noise,
                         show_default=True, help="Travel sensor noise std, m.")(func)
     func = click.option("--no-noise", is_flag=True, help="Ideal sensors.")(func)
     return func
@@ -54,7 +54,7 @@ def bandwidth_option(func):
 def _actuator(force_limit=None, bandwidth=None):
     from ..actuator import Actuator
 
-    return Actuator(force_limit_n=force_limit, bandwidth_hz=bandwidth)
+    return Actuator(force_limit=force_limit, bandwidth_hz=bandwidth)
 
 
 def _noise(opts):
@@ -159,7 +159,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
     actuator = _actuator(force_limit, actuator_bandwidth)
     if road == "bump":
-        road_obj = Bump(height_m=bump_height, length_m=bump_length, speed_kmh=speed_kmh)
+        road_obj = Bump(height=bump_height, length=bump_length, speed_kmh=speed_kmh)
     else:
         road_obj = RandomRoad(road_class, speed_kmh)
     if duration is None:

@@ -110,7 +110,7 @@ def noise_of(req: NoiseFields) -> SensorNoise:
 
 def road_of(req: Scenario):
     if req.road == "bump":
-        return Bump(height_m=req.bump_height, length_m=req.bump_length, speed_kmh=req.speed_kmh)
+        return Bump(height=req.bump_height, length=req.bump_length, speed_kmh=req.speed_kmh)
     return RandomRoad(req.road_class, req.speed_kmh)
 
 

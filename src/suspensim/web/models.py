@@ -78,9 +78,9 @@ class VehicleFields(_Request):
 class NoiseFields(_Request):
     """Sensor noise, as ``--travel-noise``, ``--acc-noise`` and ``--no-noise``."""
 
-    travel_noise: float = Field(DEFAULT_NOISE.travel_std, ge=0.0, le=1.0,
+    travel_noise: float = Field(DEFAULT_NOISE.travel_noise, ge=0.0, le=1.0,
                                 description="Travel sensor noise std, m.")
-    acc_noise: float = Field(DEFAULT_NOISE.acc_std, ge=0.0, le=100.0,
+    acc_noise: float = Field(DEFAULT_NOISE.acc_noise, ge=0.0, le=100.0,
                              description="Accelerometer noise std, m/s^2.")
     no_noise: bool = Field(False, description="Ideal sensors.")
 
