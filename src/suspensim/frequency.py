@@ -18,7 +18,7 @@ from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 __all__ = ["FrequencyResponse", "frequency_response", "continuous_response",
            "invariant_frequencies"]
 
-#: The outputs a frequency response reports.
+#: What the frequency response is taken from: the road height or its rate zr'.
 Input = Literal["height", "velocity"]
 
 
