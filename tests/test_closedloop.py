@@ -20,7 +20,10 @@ from suspensim import (
 )
 from suspensim.closedloop import (
     OUTPUTS,
+    ROAD_STATE,
+    car_state_indices,
     closed_loop,
+    continuous_poles,
     discretise_plant,
     require_stable,
     vehicle_spectral_radius,
@@ -141,3 +144,24 @@ def test_law_and_loop_time_steps_must_agree(car):
         closed_loop(VehicleBatch.repeat(car, 1), Passive().law(1e-3), Bump(), NO_NOISE, 2e-3)
     with pytest.raises(SuspensionError, match="dt must be > 0; got -0.001"):
         closed_loop(VehicleBatch.repeat(car, 1), Passive().law(1e-3), Bump(), NO_NOISE, -1e-3)
+
+
+def test_car_state_indices_leave_out_the_road_and_the_filter(car, controllers):
+    assert car_state_indices(6).tolist() == [0, 1, 2, 3, 5]
+    assert car_state_indices(14, filter_states=8).tolist() == [0, 1, 2, 3, 5]
+    loop = closed_loop(VehicleBatch.repeat(car, 1), controllers["fslqr"].law(1e-3),
+                       RandomRoad(), NO_NOISE, 1e-3, comfort=True)
+    keep = car_state_indices(loop.n_states, loop.filter_states)
+    # nothing feeds back into the road: its row has no entry of a car or controller state
+    assert np.all(loop.F[0, ROAD_STATE, keep] == 0.0)
+    rho = np.max(np.abs(np.linalg.eigvals(loop.F[0][np.ix_(keep, keep)])))
+    assert vehicle_spectral_radius(loop)[0] == rho
+
+
+def test_continuous_poles_are_the_log_over_dt_and_zero_is_minus_infinity():
+    dt = 1e-3
+    s = np.array([-2.0 + 30.0j, -0.5, -700.0 - 5.0j])
+    np.testing.assert_allclose(continuous_poles(np.exp(s * dt), dt), s, rtol=1e-12)
+    out = continuous_poles(np.array([0.0, 1.0]), dt)
+    assert out[0] == -np.inf and out[1] == 0.0
+    assert out.shape == (2,) and np.iscomplexobj(out)

@@ -11,7 +11,13 @@ import scipy.linalg
 
 from ._checks import SuspensionError, check_int, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
-from .closedloop import closed_loop, require_stable, vehicle_spectral_radius
+from .closedloop import (
+    car_state_indices,
+    closed_loop,
+    continuous_poles,
+    require_stable,
+    vehicle_spectral_radius,
+)
 from .comfort import wk_weighting
 from .controllers.base import Controller
 from .roads import RandomRoad
@@ -133,10 +139,8 @@ def closed_loop_poles(
     dt = check_positive("dt", dt)
     loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt),
                        RandomRoad(), DEFAULT_NOISE.off(), dt)
-    keep = [i for i in range(loop.n_states) if i != 4]
-    z = np.linalg.eigvals(loop.F[0][np.ix_(keep, keep)])
-    with np.errstate(divide="ignore", invalid="ignore"):  # a pole at z = 0 maps to -inf
-        s = np.log(z.astype(complex)) / dt
+    keep = car_state_indices(loop.n_states)
+    s = continuous_poles(np.linalg.eigvals(loop.F[0][np.ix_(keep, keep)]), dt)
     return s[np.argsort(-s.real)]
 
 

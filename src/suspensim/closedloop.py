@@ -23,11 +23,37 @@ __all__ = [
     "closed_loop",
     "require_stable",
     "vehicle_spectral_radius",
+    "ROAD_STATE",
+    "car_state_indices",
+    "continuous_poles",
 ]
 
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
+#: The road's own state zr in the quarter-car loop ``xi = [x (4), zr, ...]``: it feeds the
+#: car but nothing feeds back into it, so its pole says nothing about the controller.
+ROAD_STATE = 4
+
+
+def car_state_indices(n_states: int, filter_states: int = 0) -> np.ndarray:
+    """Indices of the car's and the controller's states in a loop of ``n_states`` states.
+
+    The road state :data:`ROAD_STATE` and the trailing ``filter_states`` (the Wk filter,
+    which only listens) are left out.
+    """
+    return np.array([i for i in range(n_states - filter_states) if i != ROAD_STATE])
+
+
+def continuous_poles(z, dt: float) -> np.ndarray:
+    """Equivalent continuous-time poles ``ln(z) / dt`` of discrete poles ``z``, 1/s.
+
+    A pole at z = 0 (a deadbeat state, infinitely fast) maps to -inf.
+    """
+    z = np.asarray(z)
+    zero = z == 0
+    s = np.log(np.where(zero, 1.0, z).astype(complex)) / dt
+    return np.where(zero, -np.inf, s)
 
 
 def discretise_plant(batch: VehicleBatch, dt: float):
@@ -307,6 +333,6 @@ def vehicle_spectral_radius(loop: ClosedLoop) -> np.ndarray:
     an integrator by construction), so its pole says nothing about the controller; nor
     do the poles of the Wk filter, which only listens.
     """
-    keep = [i for i in range(loop.n_states - loop.filter_states) if i != 4]
+    keep = car_state_indices(loop.n_states, loop.filter_states)
     F = loop.F[:, keep][:, :, keep]
     return np.max(np.abs(np.linalg.eigvals(F)), axis=-1)

@@ -14,7 +14,7 @@ from .._checks import SuspensionError, check_int, check_nonnegative, check_vecto
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
-from .lqr import LQRDesign, lqr_design
+from .lqr import LQRDesign, cost_matrices, lqr_design
 
 __all__ = [
     "FSLQRDesign",
@@ -97,10 +97,8 @@ class _FastGain:
         self.A, self.B, self.Cr, self.Dr = m.A, m.B, m.Cr, m.Dr
 
     def __call__(self, q: np.ndarray) -> np.ndarray | None:
-        Qr = np.diag(q[:3])
-        Q = self.Cr.T @ Qr @ self.Cr
-        N = self.Cr.T @ Qr @ self.Dr
-        R = float((self.Dr.T @ Qr @ self.Dr)[0, 0]) + q[3]
+        Q, N, R = cost_matrices(self.Cr, self.Dr, q)
+        R = float(R[0, 0])
         if not R > 0:
             return None
         A2 = self.A - self.B @ N.T / R

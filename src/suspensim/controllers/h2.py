@@ -12,7 +12,7 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from ..closedloop import closed_loop
+from ..closedloop import car_state_indices, closed_loop, continuous_poles
 from .._checks import SuspensionError, check_choice, check_int, check_positive, check_vector
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
@@ -153,10 +153,7 @@ class _Problem:
         """Equivalent continuous poles of car and controller, per car, 1/s."""
         F = self.at(phi)[0][:, self.keep][:, :, self.keep]
         lam = np.linalg.eigvals(F)
-        if not self.discrete:
-            return lam
-        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0 maps to -inf
-            return np.log(lam.astype(complex)) / self.dt
+        return continuous_poles(lam, self.dt) if self.discrete else lam
 
     def stable(self, phi) -> bool:
         F = self.at(phi)[0]
@@ -229,7 +226,7 @@ def _discrete_problem(family, batch, weights, road, noise, dt) -> _Problem:
             parts[k].append(x1 - x0)
     F, G, C, D = (np.array(x) if x else np.zeros((0,) + b.shape) for x, b in zip(parts, base))
     n = base[0].shape[1]
-    keep = np.array([i for i in range(n) if i != 4])
+    keep = car_state_indices(n)
     return _Problem(base[0], F, base[1], G, base[2], C, base[3], D, True, keep, dt)
 
 
@@ -264,10 +261,10 @@ def _continuous_problem(family, batch, weights, road) -> _Problem:
     zeros_g = np.zeros((p, nv, 5, 1))
     return _Problem(A0, np.array(Fs), G0, zeros_g, W * C0, W[None] * np.array(Cs),
                     np.zeros((nv, 4, 1)), np.zeros((p, nv, 4, 1)), False,
-                    np.arange(4), 0.0)
+                    car_state_indices(A0.shape[1]), 0.0)
 
 
-def _damping(poles: np.ndarray) -> float:
+def smallest_damping(poles: np.ndarray) -> float:
     """Smallest damping ratio -Re(s)/|s| over the poles (a deadbeat pole, s = -inf, is 1)."""
     s = poles[np.isfinite(poles)]
     mag = np.abs(s)
@@ -485,7 +482,7 @@ def optimise_family(
         prob = _continuous_problem(family, batch, q, road)
 
     def margin(phi):
-        return _damping(prob.poles(phi).ravel()) - min_damping
+        return smallest_damping(prob.poles(phi).ravel()) - min_damping
 
     starts = [np.zeros(family.size)]
     if initial is not None:
@@ -570,7 +567,7 @@ def optimise_family(
         structure=family.name, gain_names=family.names, gains=phi * family.scale,
         weights=q, model=model, cost=value, costs=costs, ms=batch.ms, mu=batch.mu,
         aggregate=aggregate, min_damping=min_damping,
-        damping=_damping(disc.poles(phi).ravel()), spectral_radius=rho,
+        damping=smallest_damping(disc.poles(phi).ravel()), spectral_radius=rho,
         iterations=iterations, converged=converged,
         gradient_norm=float(np.linalg.norm(g)), baselines=baselines,
         C=family.C if family.C is not None else np.zeros((family.size, 4)),

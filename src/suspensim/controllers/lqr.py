@@ -12,7 +12,7 @@ from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
 
-__all__ = ["LQRDesign", "lqr_weights", "lqr_design", "FullStateLQR", "PAPER_LQR_WEIGHTS"]
+__all__ = ["LQRDesign", "cost_matrices", "lqr_weights", "lqr_design", "FullStateLQR", "PAPER_LQR_WEIGHTS"]
 
 #: Table 2: q1..q4 of the full-state LQR.
 PAPER_LQR_WEIGHTS = (2.0, 1.0, 5.0, 0.0)
@@ -45,17 +45,27 @@ class LQRDesign:
     poles: np.ndarray = field(repr=False)
 
 
+def cost_matrices(Cr: np.ndarray, Dr: np.ndarray, q) -> tuple[np.ndarray, np.ndarray,
+                                                                np.ndarray]:
+    """Q, N, R of eq. 11 from the performance outputs ``yr = Cr x + Dr u`` (eq. 5).
+
+    ``yr' diag(q1, q2, q3) yr + q4 u^2 = x'Q x + 2 x'N u + u'R u``; ``q`` is not checked
+    (see :func:`lqr_weights`).
+    """
+    Qr = np.diag(q[:3])
+    Q = Cr.T @ Qr @ Cr
+    N = Cr.T @ Qr @ Dr
+    R = Dr.T @ Qr @ Dr + q[3]
+    return Q, N, R
+
+
 def lqr_weights(car: QuarterCar, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Q, N, R of eq. 11 from (q1, q2, q3, q4)."""
     q = check_vector("weights", weights, 4)
     for i, value in enumerate(q):
         check_nonnegative(f"weights[{i}]", value)
     m = car.matrices()
-    Qr = np.diag(q[:3])
-    Q = m.Cr.T @ Qr @ m.Cr
-    N = m.Cr.T @ Qr @ m.Dr
-    R = m.Dr.T @ Qr @ m.Dr + q[3]
-    return Q, N, R
+    return cost_matrices(m.Cr, m.Dr, q)
 
 
 def lqr_design(car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> LQRDesign:

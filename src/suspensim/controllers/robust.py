@@ -8,7 +8,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..closedloop import closed_loop
+from ..closedloop import car_state_indices, closed_loop, continuous_poles
 from .._checks import check_choice, check_int, check_positive
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
@@ -16,7 +16,14 @@ from ..sampling import sample_batch
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 from .base import Controller
 from .fslqr import FSLQR
-from .h2 import DEFAULT_ROAD, H2Design, fslqr_family, optimise_family, output_family
+from .h2 import (
+    DEFAULT_ROAD,
+    H2Design,
+    fslqr_family,
+    optimise_family,
+    output_family,
+    smallest_damping,
+)
 from .lqr import PAPER_LQR_WEIGHTS
 
 __all__ = ["vehicle_set", "robust_design", "RobustFSLQR", "StabilityMargin",
@@ -156,17 +163,13 @@ def worst_case_margin(
     ms, mu = np.meshgrid(np.linspace(*ms_r, grid), np.linspace(*mu_r, grid))
     batch = VehicleBatch(car, ms.ravel(), mu.ravel())
     loop = closed_loop(batch, controller.law(dt), RandomRoad(), NO_NOISE, dt)
-    keep = [i for i in range(loop.n_states) if i != 4]
+    keep = car_state_indices(loop.n_states)
     z = np.linalg.eigvals(loop.F[:, keep][:, :, keep])
     rho = np.max(np.abs(z), axis=1)
-    # a pole at z = 0 (a deadbeat state) is infinitely fast and fully damped: leave it out
-    fast = np.abs(z) < 1e-300
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(fast, -np.inf, np.log(np.where(fast, 1.0, z).astype(complex)) / dt)
-        zeta = np.where(fast | (np.abs(s) == 0), 1.0, -s.real / np.abs(s))
+    s = continuous_poles(z, dt)
     worst = int(np.argmax(rho))
     return StabilityMargin(controller.name, float(rho[worst]), float(np.min(-s.real)),
-                           float(np.min(zeta)), float(batch.ms[worst]),
+                           smallest_damping(s.ravel()), float(batch.ms[worst]),
                            float(batch.mu[worst]), len(batch))
 
 
