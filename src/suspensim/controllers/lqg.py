@@ -14,7 +14,7 @@ from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ..law import DiscreteLaw
 from .base import Controller
-from .h2 import DEFAULT_ROAD
+from ._h2problem import DEFAULT_ROAD
 from .lqr import PAPER_LQR_WEIGHTS, LQRDesign, lqr_design
 
 __all__ = ["KalmanFilter", "kalman_filter", "LQG"]

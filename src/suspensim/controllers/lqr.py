@@ -12,7 +12,8 @@ from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
 
-__all__ = ["LQRDesign", "cost_matrices", "lqr_weights", "lqr_design", "FullStateLQR", "PAPER_LQR_WEIGHTS"]
+__all__ = ["LQRDesign", "cost_matrices", "lqr_weights", "lqr_design", "FullStateLQR",
+           "PAPER_LQR_WEIGHTS"]
 
 #: Table 2: q1..q4 of the full-state LQR.
 PAPER_LQR_WEIGHTS = (2.0, 1.0, 5.0, 0.0)

@@ -16,14 +16,9 @@ from ..sampling import sample_batch
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 from .base import Controller
 from .fslqr import FSLQR
-from .h2 import (
-    DEFAULT_ROAD,
-    H2Design,
-    fslqr_family,
-    optimise_family,
-    output_family,
-    smallest_damping,
-)
+from ._h2problem import DEFAULT_ROAD
+from ._optimise import H2Design, optimise_family, smallest_damping
+from .h2 import fslqr_family, output_family
 from .lqr import PAPER_LQR_WEIGHTS
 
 __all__ = ["vehicle_set", "robust_design", "RobustFSLQR", "StabilityMargin",

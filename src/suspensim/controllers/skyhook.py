@@ -13,7 +13,8 @@ from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ..law import DiscreteLaw
 from .base import Controller
-from .h2 import DEFAULT_ROAD, H2Design, LawFamily, optimise_family
+from ._h2problem import DEFAULT_ROAD, LawFamily
+from ._optimise import H2Design, optimise_family
 from .lqr import PAPER_LQR_WEIGHTS
 
 __all__ = ["Skyhook", "skyhook_family", "skyhook_design"]
