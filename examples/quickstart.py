@@ -20,8 +20,8 @@ print(f"FSLQR weights {design.weights}, objective {design.objective:.4g}, "
 
 controllers = {
     "passive": Passive(),
-    "lqr": FullStateLQR.from_weights(car, (2, 1, 5, 0)),
-    "fslqr (Table 2)": FSLQR.from_weights(car, (1, 9990, 2197, 0)),
+    "lqr": FullStateLQR.designed(car, weights=(2, 1, 5, 0)),
+    "fslqr (Table 2)": FSLQR.designed(car, weights=(1, 9990, 2197, 0)),
     "fslqr (optimised)": FSLQR(design.gain, car, design),
     "pid": PID(ki=80_000),
 }

@@ -62,14 +62,14 @@ def test_categories_of_annex_c_overlap_as_the_standard_says():
     assert comfort_category(5.0) == ("extremely uncomfortable",)
 
 
-@pytest.mark.parametrize("ctrl", [Passive(), FSLQR.from_weights(CAR)], ids=lambda c: c.name)
+@pytest.mark.parametrize("ctrl", [Passive(), FSLQR.designed(CAR)], ids=lambda c: c.name)
 def test_unweighted_spectral_integral_equals_the_lyapunov_rms(ctrl):
     exact = stationary_stats(ctrl, ROAD).rms["acc"][0]
     assert exact_weighted_rms(ctrl, ROAD, weighted=False) == pytest.approx(exact, rel=1e-6)
 
 
 def test_exact_aw_agrees_with_a_long_simulation():
-    ctrl = FSLQR.from_weights(CAR)
+    ctrl = FSLQR.designed(CAR)
     exact = exact_weighted_rms(ctrl, ROAD)
     r = simulate(ctrl, ROAD, duration=60.0, samples=8, seed=5, ranges=None, warmup=5.0)
     aw = comfort(r).aw

@@ -63,7 +63,7 @@ def test_streamed_comfort_equals_the_series_computation(name, road):
                                       Actuator(force_limit_n=300.0, bandwidth_hz=15.0)],
                          ids=["clipped", "clipped-lag"])
 def test_a_clipped_force_moves_the_wk_states_too(actuator):
-    ctrl = FSLQR.from_weights(PAPER_VEHICLE)
+    ctrl = FSLQR.designed(PAPER_VEHICLE)
     r = simulate(ctrl, Bump(), duration=2.0, samples=9, seed=2, comfort=True,
                  actuator=actuator)
     assert np.max(np.abs(r.signals["force"])) == pytest.approx(300.0)  # the limit acts
@@ -72,7 +72,7 @@ def test_a_clipped_force_moves_the_wk_states_too(actuator):
 
 
 def test_stats_mode_and_chunks_are_bit_identical():
-    ctrl = FSLQR.from_weights(PAPER_VEHICLE)
+    ctrl = FSLQR.designed(PAPER_VEHICLE)
     kw = dict(duration=1.0, samples=19, seed=11, warmup=0.5, comfort=True)
     series = simulate(ctrl, ROAD, **kw)
     for chunk in (1, 3, 8, 19):
@@ -90,7 +90,7 @@ def test_stats_mode_and_chunks_are_bit_identical():
 
 
 def test_streamed_aw_agrees_with_the_exact_weighted_rms():
-    ctrl = FSLQR.from_weights(PAPER_VEHICLE)
+    ctrl = FSLQR.designed(PAPER_VEHICLE)
     exact = exact_weighted_rms(ctrl, ROAD)
     r = simulate(ctrl, ROAD, duration=60.0, samples=16, seed=9, ranges=None, warmup=5.0,
                  record="stats", comfort=True)
@@ -102,7 +102,7 @@ def test_streamed_aw_agrees_with_the_exact_weighted_rms():
     assert vdv4 == pytest.approx(3 * exact**4, rel=0.15)
 
 
-@pytest.mark.parametrize("ctrl", [Passive(), FSLQR.from_weights(PAPER_VEHICLE)],
+@pytest.mark.parametrize("ctrl", [Passive(), FSLQR.designed(PAPER_VEHICLE)],
                          ids=lambda c: c.name)
 def test_lyapunov_rms_of_the_weighted_output_is_the_exact_aw(ctrl):
     loop = closed_loop(VehicleBatch.repeat(PAPER_VEHICLE, 1), ctrl.law(DT), ROAD,

@@ -35,7 +35,7 @@ FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 CAR = PAPER_VEHICLE
 ROAD = RandomRoad("C", 35.0)
 LAWS = {
-    "fslqr": FSLQR.from_weights(CAR),
+    "fslqr": FSLQR.designed(CAR),
     "pid": PID(),
     "pid_feedthrough": PID(kp=150.0, ki=60_000.0, kd=40.0),
     "pid_static": PID(kp=300.0, ki=0.0),
@@ -182,7 +182,7 @@ def test_header_compiles_in_a_small_c_program_with_a_custom_prefix(tmp_path):
 def test_full_state_lqr_cannot_be_exported_as_c():
     with pytest.raises(SuspensionError, match=r"'lqr' cannot be exported as step\(travel, "
                        r"acceleration\): it reads the full plant state"):
-        c_sources(FullStateLQR.from_weights(CAR))
+        c_sources(FullStateLQR.designed(CAR))
 
 
 def test_unstable_design_is_refused():
@@ -235,9 +235,9 @@ def test_json_record_of_fslqr_and_lqr():
     rec = design_record(LAWS["fslqr"])
     assert rec["eq22"]["a_force"] == pytest.approx(-LAWS["fslqr"].gain[2] / CAR.cs, rel=1e-15)
     assert rec["design"]["weights"] == [1.0, 9990.0, 2197.0, 0.0]
-    lqr = design_record(FullStateLQR.from_weights(CAR))
+    lqr = design_record(FullStateLQR.designed(CAR))
     assert lqr["law"]["measures"] == "state"
-    assert lqr["law"]["Dc"][0] == pytest.approx((-FullStateLQR.from_weights(CAR).gain).tolist())
+    assert lqr["law"]["Dc"][0] == pytest.approx((-FullStateLQR.designed(CAR).gain).tolist())
     assert 0.9 < lqr["spectral_radius"] < 1.0
 
 

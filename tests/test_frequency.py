@@ -23,7 +23,7 @@ CAR0 = CAR.replace(ct=0.0)  # the invariant points are exact without tyre dampin
 
 def _laws(car):
     k = lqr_design(car).gain
-    return [Passive(), FullStateLQR(k), FSLQR.from_weights(car), PID(),
+    return [Passive(), FullStateLQR(k), FSLQR.designed(car), PID(),
             H2FSLQR(np.array([-42695.0, 0.0, -690.0, 690.0]), car), Skyhook(9e4),
             LQG(k, car), StaticOutputFeedback([1e4, 3e3], ("suspension_travel", "travel_rate"))]
 

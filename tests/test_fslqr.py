@@ -9,6 +9,7 @@ import scipy.optimize
 from suspensim import FSLQR, QuarterCar, SuspensionError, fslqr_design, fslqr_objective, lqr_design
 from suspensim.analysis import closed_loop_poles
 from suspensim.controllers import PAPER_FSLQR_WEIGHTS
+from suspensim._checks import SuspensimDeprecationWarning
 
 from conftest import eq1_model
 
@@ -86,7 +87,7 @@ def test_bad_bounds(car, kwargs, message):
 
 
 def test_coefficients_are_the_expansion_of_eq21(car):
-    ctrl = FSLQR.from_weights(car)
+    ctrl = FSLQR.designed(car)
     k1, _, k3, _ = ctrl.gain
     a_travel, a_acc, a_u = ctrl.coefficients
     # eq. 21: -(K1 x1 + K3 (u - ms x3' - ks x1) / cs), collected by x1, x3' and u
@@ -106,7 +107,7 @@ def test_law_reproduces_the_relative_velocity_feedback_one_step_late(car, optimi
     eq. 7 of the nominal car, which depends on the law's own output u[k].
     """
     ctrl = (FSLQR(optimised.gain, car) if source == "optimised"
-            else FSLQR.from_weights(car, PAPER_FSLQR_WEIGHTS))
+            else FSLQR.designed(car, weights=PAPER_FSLQR_WEIGHTS))
     law = ctrl.law(1e-3)
     _, _, _, _, _, Cs, Ds = eq1_model(car)
     k1, _, k3, _ = ctrl.gain
@@ -129,7 +130,7 @@ def test_law_reproduces_the_relative_velocity_feedback_one_step_late(car, optimi
 
 def test_law_on_a_different_car_keeps_the_nominal_model(car):
     """The law uses the nominal ms: on a heavier car eq. 22 no longer cancels u exactly."""
-    ctrl = FSLQR.from_weights(car)
+    ctrl = FSLQR.designed(car)
     law = ctrl.law(1e-3)
     _, _, _, _, _, Cs, Ds = eq1_model(car.replace(ms=974.0))
     x = np.array([0.01, 0.0, 0.1, -0.1])
@@ -148,7 +149,7 @@ def test_optimised_law_stabilises_the_car(car, optimised):
 
 
 def test_describe(car):
-    out = FSLQR.from_weights(car).describe()
+    out = FSLQR.designed(car).describe()
     assert out["controller"] == "fslqr"
     assert out["weights"] == list(PAPER_FSLQR_WEIGHTS)
     assert len(out["gain"]) == 4
@@ -161,3 +162,12 @@ def test_default_car_design_has_the_objective_in_the_doc():
     other = QuarterCar(ms=974.0, mu=118.0)
     d = fslqr_design(other, seed=1, **NARROW)
     assert d.objective <= fslqr_objective(lqr_design(other, PAPER_FSLQR_WEIGHTS).gain)
+
+
+def test_from_weights_is_a_deprecated_spelling_of_designed():
+    car = QuarterCar(ms=300.0, mu=40.0)
+    with pytest.warns(SuspensimDeprecationWarning, match="FSLQR: 'from_weights"):
+        old = FSLQR.from_weights(car)
+    new = FSLQR.designed(car)
+    assert old.gain.tobytes() == new.gain.tobytes()
+    assert new.design.weights == PAPER_FSLQR_WEIGHTS and new.car == car

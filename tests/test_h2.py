@@ -13,11 +13,12 @@ from suspensim.controllers import FSLQR
 from suspensim.controllers.h2 import (
     H2FSLQR,
     StaticOutputFeedback,
+    cached_h2,
     h2_cost,
     h2_design,
     output_family,
 )
-from suspensim._checks import SuspensionError
+from suspensim._checks import SuspensimDeprecationWarning, SuspensionError
 
 CAR = QuarterCar()
 
@@ -90,3 +91,21 @@ def test_cli_infeasible_damping_is_one_line_exit_2(capsys):
                            "suspension_travel", "--min-damping", "0.5"], capsys)
     assert code == 2 and err.startswith("suspensim: error: min_damping = 0.5 is infeasible")
     assert err.count("\n") == 1
+
+
+def test_designed_shares_the_default_design_and_cached_h2_is_deprecated():
+    first = H2FSLQR.designed(CAR)
+    assert H2FSLQR.designed(CAR, weights=[2, 1, 5, 0]) is first
+    with pytest.warns(SuspensimDeprecationWarning, match="'cached_h2.*H2FSLQR.designed"):
+        old = cached_h2(CAR, (2.0, 1.0, 5.0, 0.0))
+    assert old is first
+    # with options the design is made afresh: here the default max_iter, so the same gains
+    fresh = H2FSLQR.designed(CAR, max_iter=200)
+    assert fresh is not first and fresh.gain.tobytes() == first.gain.tobytes()
+
+
+def test_static_output_feedback_designed_is_the_output_structure(design):
+    outputs = ("suspension_travel", "sprung_velocity")
+    sof = StaticOutputFeedback.designed(CAR, outputs=outputs)
+    d = h2_design(CAR, structure="output", outputs=outputs)
+    assert sof.outputs == outputs and sof.gains.tobytes() == d.gains.tobytes()

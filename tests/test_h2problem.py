@@ -35,8 +35,8 @@ def test_cost_weights_are_the_q_n_r_of_eq_11():
         assert quad == pytest.approx(direct, rel=1e-10)
 
 
-@pytest.mark.parametrize("ctrl", [Passive(), FullStateLQR.from_weights(CAR),
-                                  FSLQR.from_weights(CAR)], ids=lambda c: c.name)
+@pytest.mark.parametrize("ctrl", [Passive(), FullStateLQR.designed(CAR),
+                                  FSLQR.designed(CAR)], ids=lambda c: c.name)
 def test_h2_cost_equals_weighted_stationary_variances(ctrl):
     rms = stationary_stats(ctrl, DEFAULT_ROAD).mean_rms()
     expected = sum(q * rms[k] ** 2 for q, k in zip(Q, ("swsc", "dtlc", "acc", "force")))

@@ -12,7 +12,7 @@ from suspensim.controllers import FSLQR, FullStateLQR, h2_cost
 from suspensim.controllers.h2 import DEFAULT_ROAD
 from suspensim.controllers.lqg import LQG, kalman_filter
 from suspensim.sensors import DEFAULT_NOISE, SensorNoise
-from suspensim._checks import SuspensionError
+from suspensim._checks import SuspensimDeprecationWarning, SuspensionError
 
 CAR = QuarterCar()
 DT = 1e-3
@@ -20,7 +20,7 @@ DT = 1e-3
 
 @pytest.fixture(scope="module")
 def lqg():
-    return LQG.from_weights(CAR)
+    return LQG.designed(CAR)
 
 
 def _loop(ctrl):
@@ -49,15 +49,24 @@ def test_estimation_error_covariance_is_the_riccati_solution(lqg):
 
 def test_lqg_is_near_the_lqr_floor_and_below_fslqr(lqg):
     c = h2_cost(lqg)[0]
-    floor = h2_cost(FullStateLQR.from_weights(CAR))[0]
+    floor = h2_cost(FullStateLQR.designed(CAR))[0]
     assert floor < c < 1.05 * floor
-    assert c < h2_cost(FSLQR.from_weights(CAR))[0]
+    assert c < h2_cost(FSLQR.designed(CAR))[0]
 
 
 def test_singular_noise_covariance_is_refused():
     with pytest.raises(SuspensionError, match="positive-definite sensor noise covariance"):
         kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_std=0.0), DT)
     with pytest.raises(SuspensionError, match="positive-definite"):
-        LQG.from_weights(CAR, noise=DEFAULT_NOISE.off()).law(DT)
+        LQG.designed(CAR, noise=DEFAULT_NOISE.off()).law(DT)
     with pytest.raises(SuspensionError, match="needs a RandomRoad"):
         kalman_filter(CAR, "bump", DEFAULT_NOISE, DT)
+
+
+def test_from_weights_is_a_deprecated_spelling_of_designed(lqg):
+    with pytest.warns(SuspensimDeprecationWarning, match="LQG: 'from_weights"):
+        old = LQG.from_weights(CAR, noise=SensorNoise(1e-3, 0.1))
+    assert old.gain.tobytes() == lqg.gain.tobytes()
+    assert old.noise == SensorNoise(1e-3, 0.1)
+    np.testing.assert_array_equal(old.law(DT).Ac,
+                                  LQG.designed(CAR, noise=SensorNoise(1e-3, 0.1)).law(DT).Ac)

@@ -9,6 +9,7 @@ import scipy.linalg
 
 from suspensim import FullStateLQR, QuarterCar, SuspensionError, lqr_design
 from suspensim.controllers import PAPER_FSLQR_WEIGHTS, PAPER_LQR_WEIGHTS, lqr_weights
+from suspensim._checks import SuspensimDeprecationWarning
 
 from conftest import eq1_model
 
@@ -71,7 +72,7 @@ def test_cost_matrices_of_eq11_expand_eq10(car):
 
 
 def test_full_state_law_is_minus_k_x(car):
-    ctrl = FullStateLQR.from_weights(car)
+    ctrl = FullStateLQR.designed(car)
     law = ctrl.law(1e-3)
     assert law.measures == "state" and law.n_states == 0
     np.testing.assert_array_equal(law.Dc, -ctrl.gain[None, :])
@@ -105,3 +106,12 @@ def test_bad_gain(car):
         FullStateLQR([1.0, 2.0, math.nan, 3.0])
     with pytest.raises(SuspensionError, match="gain must be 4 numbers; got 2"):
         FullStateLQR([1.0, 2.0])
+
+
+def test_from_weights_is_a_deprecated_spelling_of_designed():
+    car = QuarterCar(ms=300.0, mu=40.0)
+    with pytest.warns(SuspensimDeprecationWarning, match="'from_weights.*use 'designed"):
+        old = FullStateLQR.from_weights(car, (3.0, 1.0, 2.0, 0.0))
+    new = FullStateLQR.designed(car, weights=(3.0, 1.0, 2.0, 0.0))
+    assert old.gain.tobytes() == new.gain.tobytes()
+    assert old.design.weights == new.design.weights

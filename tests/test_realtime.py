@@ -20,7 +20,7 @@ from suspensim.realtime import RealTimeController, drive
 
 CAR = PAPER_VEHICLE
 SENSOR_LAWS = {
-    "fslqr": FSLQR.from_weights(CAR),
+    "fslqr": FSLQR.designed(CAR),
     "pid": PID(),
     "pid_feedthrough": PID(kp=150.0, ki=60_000.0, kd=40.0),
     "passive": Passive(),
@@ -66,7 +66,7 @@ def test_fslqr_step_is_eq22_written_from_the_gain():
 @pytest.mark.parametrize("road", sorted(ROADS))
 @pytest.mark.parametrize("name", ["fslqr", "pid", "passive", "lqr"])
 def test_real_time_law_driving_the_car_reproduces_the_simulator(name, road):
-    ctrl = FullStateLQR.from_weights(CAR) if name == "lqr" else SENSOR_LAWS[name]
+    ctrl = FullStateLQR.designed(CAR) if name == "lqr" else SENSOR_LAWS[name]
     res = simulate(ctrl, ROADS[road], duration=1.0, samples=2, seed=11)
     rt = RealTimeController(ctrl)
     out = drive(rt.step, ROADS[road], output=rt.output if rt.measures == "sensors" else None,
@@ -113,7 +113,7 @@ def test_output_refuses_a_law_with_feedthrough():
 
 
 def test_full_state_lqr_reads_the_four_states():
-    ctrl = FullStateLQR.from_weights(CAR)
+    ctrl = FullStateLQR.designed(CAR)
     rt = RealTimeController(ctrl)
     x = np.array([0.01, -0.002, 0.3, -0.5])
     assert rt.measurement_names[1] == "tyre_deflection"

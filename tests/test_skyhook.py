@@ -10,13 +10,13 @@ from suspensim.analysis import stationary_stats
 from suspensim.controllers import PID, h2_cost, make_controller
 from suspensim.controllers.h2 import DEFAULT_ROAD, StaticOutputFeedback
 from suspensim.controllers.skyhook import Skyhook, skyhook_design
-from suspensim._checks import SuspensionError
+from suspensim._checks import SuspensimDeprecationWarning, SuspensionError
 
 CAR = QuarterCar()
 
 
 def test_tuned_c_sky_is_a_minimum_of_the_cost():
-    sky = Skyhook.tuned(CAR)
+    sky = Skyhook.designed(CAR)
     cost = h2_cost(sky)[0]
     assert cost == pytest.approx(sky.design.cost, rel=1e-9)
     for factor in (0.9, 1.1):
@@ -50,3 +50,10 @@ def test_errors():
         Skyhook(1000.0, measures="gps")
     with pytest.raises(SuspensionError, match="c_sky must be finite"):
         Skyhook(float("nan"))
+
+
+def test_tuned_is_a_deprecated_spelling_of_designed():
+    with pytest.warns(SuspensimDeprecationWarning, match="Skyhook: 'tuned"):
+        old = Skyhook.tuned(CAR, measures="state")
+    new = Skyhook.designed(CAR, measures="state")
+    assert old.c_sky == new.c_sky and old.measures == "state"

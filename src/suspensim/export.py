@@ -220,7 +220,7 @@ def c_sources(
     Examples
     --------
     >>> from suspensim import FSLQR, PAPER_VEHICLE
-    >>> src = c_sources(FSLQR.from_weights(PAPER_VEHICLE), date="2024-01-01")
+    >>> src = c_sources(FSLQR.designed(PAPER_VEHICLE), date="2024-01-01")
     >>> sorted(src)
     ['controller.c', 'controller.h']
     >>> "controller_step" in src["controller.h"]
@@ -439,7 +439,7 @@ def design_record(
     Examples
     --------
     >>> from suspensim import FSLQR, PAPER_VEHICLE
-    >>> rec = design_record(FSLQR.from_weights(PAPER_VEHICLE), date="2024-01-01")
+    >>> rec = design_record(FSLQR.designed(PAPER_VEHICLE), date="2024-01-01")
     >>> rec["law"]["measurements"]
     ['suspension_travel', 'sprung_acceleration']
     """

@@ -46,7 +46,7 @@ class RealTimeController:
     Examples
     --------
     >>> from suspensim import FSLQR, PAPER_VEHICLE
-    >>> rt = RealTimeController(FSLQR.from_weights(PAPER_VEHICLE), dt=1e-3)
+    >>> rt = RealTimeController(FSLQR.designed(PAPER_VEHICLE), dt=1e-3)
     >>> rt.step([0.01, 0.0])
     0.0
     >>> round(rt.step([0.0, 0.0]), 3)

@@ -314,9 +314,9 @@ def _reach_damping(prob, phi, margin, family, min_damping):
 def _baselines(batch, weights, road, noise, dt, aggregate) -> dict[str, float]:
     agg = np.mean if aggregate == "mean" else np.max
     car = batch.nominal
-    ctrls = {"passive": Passive(), "lqr": FullStateLQR.from_weights(car, PAPER_LQR_WEIGHTS),
-             "fslqr": FSLQR.from_weights(car, PAPER_FSLQR_WEIGHTS)}
+    ctrls = {"passive": Passive(), "lqr": FullStateLQR.designed(car, weights=PAPER_LQR_WEIGHTS),
+             "fslqr": FSLQR.designed(car, weights=PAPER_FSLQR_WEIGHTS)}
     if weights[2] + weights[3] > 0 and tuple(weights) != PAPER_LQR_WEIGHTS:
-        ctrls["lqr"] = FullStateLQR.from_weights(car, weights)
+        ctrls["lqr"] = FullStateLQR.designed(car, weights=weights)
     return {k: float(agg(h2_cost(c, batch=batch, weights=weights, road=road, noise=noise,
                                  dt=dt))) for k, c in ctrls.items()}

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .._checks import SuspensionError, check_int, check_nonnegative, check_vector
+from .._checks import SuspensionError, check_int, check_nonnegative, check_vector, warn_renamed
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
@@ -300,9 +300,16 @@ class FSLQR(Controller):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))
 
     @classmethod
-    def from_weights(cls, car: QuarterCar, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+    def designed(cls, car: QuarterCar, *, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+        """The law of eq. 22 with the LQR gain of ``weights`` on ``car`` (Table 2's default)."""
         design = lqr_design(car, weights)
         return cls(design.gain, car, design)
+
+    @classmethod
+    def from_weights(cls, car: QuarterCar, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+        """Deprecated spelling of :meth:`designed`."""
+        warn_renamed("from_weights(car, weights)", "designed(car, weights=weights)", cls.__name__)
+        return cls.designed(car, weights=weights)
 
     @classmethod
     def optimised(cls, car: QuarterCar, **options) -> FSLQR:

@@ -9,7 +9,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._checks import SuspensionError, check_choice, check_vector
+from .._checks import SuspensionError, check_choice, check_vector, warn_renamed
 from ..law import DiscreteLaw
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
@@ -126,9 +126,24 @@ class H2FSLQR(FSLQR):
     name = "h2"
 
     @classmethod
-    def designed(cls, car: QuarterCar = PAPER_VEHICLE, **options) -> H2FSLQR:
-        d = h2_design(car, structure="fslqr", **options)
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,
+                 **options) -> H2FSLQR:
+        """K1, K3 that minimise eq. 10 for ``weights`` on ``car`` (see :func:`h2_design`).
+
+        Without further options the design is made once per car and weights and then
+        shared: the registry asks for it often, and the law is frozen.
+        """
+        q = check_vector("weights", weights, 4)
+        if not options:
+            return _shared_h2(cls, car, q)
+        d = h2_design(car, structure="fslqr", weights=q, **options)
         return cls(d.gain, car, d)
+
+
+@functools.lru_cache(maxsize=32)
+def _shared_h2(cls: type[H2FSLQR], car: QuarterCar, weights: tuple) -> H2FSLQR:
+    d = h2_design(car, structure="fslqr", weights=weights)
+    return cls(d.gain, car, d)
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +154,17 @@ class StaticOutputFeedback(Controller):
     outputs: tuple[str, ...]
     design: H2Design | None = None
     name = "sof"
+
+    @classmethod
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *,
+                 outputs: Sequence[str] = ("suspension_travel", "travel_rate"),
+                 weights=PAPER_LQR_WEIGHTS, **options) -> StaticOutputFeedback:
+        """The gains on ``outputs`` that minimise eq. 10 for ``weights`` on ``car``.
+
+        See :func:`h2_design` (``structure="output"``) for the options.
+        """
+        d = h2_design(car, structure="output", outputs=outputs, weights=weights, **options)
+        return cls(d.gains, d.gain_names, d)
 
     def __post_init__(self):
         fam = output_family(self.outputs)
@@ -163,7 +189,8 @@ class StaticOutputFeedback(Controller):
         return out
 
 
-@functools.lru_cache(maxsize=32)
 def cached_h2(car: QuarterCar, weights: tuple) -> H2FSLQR:
-    """The default H2 law for ``car`` and ``weights`` (the registry calls this often)."""
+    """Deprecated: :meth:`H2FSLQR.designed` shares the default design itself."""
+    warn_renamed("cached_h2(car, weights)", "H2FSLQR.designed(car, weights=weights)",
+                 "suspensim.controllers.h2")
     return H2FSLQR.designed(car, weights=weights)

@@ -8,7 +8,7 @@ import numpy as np
 import scipy.linalg
 
 from ..closedloop import discretise_plant
-from .._checks import SuspensionError, check_vector
+from .._checks import SuspensionError, check_vector, warn_renamed
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
@@ -113,10 +113,18 @@ class LQG(Controller):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))
 
     @classmethod
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,
+                 road: RandomRoad = DEFAULT_ROAD, noise: SensorNoise = DEFAULT_NOISE) -> LQG:
+        """The LQR gain of ``weights`` on ``car``, with the filter of ``road`` and ``noise``."""
+        design = lqr_design(car, weights)
+        return cls(design.gain, car, road, noise, design)
+
+    @classmethod
     def from_weights(cls, car: QuarterCar = PAPER_VEHICLE, weights=PAPER_LQR_WEIGHTS,
                      **options) -> LQG:
-        design = lqr_design(car, weights)
-        return cls(design.gain, car, design=design, **options)
+        """Deprecated spelling of :meth:`designed`."""
+        warn_renamed("from_weights(car, weights)", "designed(car, weights=weights)", cls.__name__)
+        return cls.designed(car, weights=weights, **options)
 
     def filter(self, dt: float) -> KalmanFilter:
         return kalman_filter(self.car, self.road, self.noise, dt)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .._checks import SuspensionError, check_nonnegative, check_vector
+from .._checks import SuspensionError, check_nonnegative, check_vector, warn_renamed
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
@@ -119,9 +119,16 @@ class FullStateLQR(Controller):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))
 
     @classmethod
-    def from_weights(cls, car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> FullStateLQR:
+    def designed(cls, car: QuarterCar, *, weights=PAPER_LQR_WEIGHTS) -> FullStateLQR:
+        """The gain of eq. 12 for ``weights`` (q1..q4) on ``car`` (see :func:`lqr_design`)."""
         design = lqr_design(car, weights)
         return cls(design.gain, design)
+
+    @classmethod
+    def from_weights(cls, car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> FullStateLQR:
+        """Deprecated spelling of :meth:`designed`."""
+        warn_renamed("from_weights(car, weights)", "designed(car, weights=weights)", cls.__name__)
+        return cls.designed(car, weights=weights)
 
     def law(self, dt: float) -> DiscreteLaw:
         return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)),

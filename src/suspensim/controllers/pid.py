@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import check_finite, check_nonnegative, check_positive
+from .._checks import check_finite, check_nonnegative, check_positive, check_vector
 from ..law import DiscreteLaw
+from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .base import Controller
 
 __all__ = ["PID", "PAPER_PID_GAINS"]
@@ -53,6 +54,12 @@ class PID(Controller):
         object.__setattr__(self, "leak_hz", check_nonnegative("leak_hz", self.leak_hz))
         object.__setattr__(self, "derivative_filter_hz",
                            check_positive("derivative_filter_hz", self.derivative_filter_hz))
+
+    @classmethod
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, gains=PAPER_PID_GAINS) -> PID:
+        """The PID of ``gains`` (Kp, Ki, Kd): chosen, not designed, so ``car`` is not read."""
+        kp, ki, kd = check_vector("gains", gains, 3)
+        return cls(kp=kp, ki=ki, kd=kd)
 
     @property
     def gains(self) -> tuple[float, float, float]:

@@ -6,7 +6,7 @@ from .._checks import SuspensionError, check_choice, check_vector
 from ..vehicle import QuarterCar
 from .base import Controller
 from .fslqr import FSLQR, PAPER_FSLQR_WEIGHTS
-from .h2 import cached_h2
+from .h2 import H2FSLQR
 from .lqg import LQG
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR
 from .passive import Passive
@@ -16,8 +16,11 @@ from .skyhook import Skyhook
 
 __all__ = ["CONTROLLER_NAMES", "make_controller"]
 
+#: The family of each name; every family designs itself on a car with ``designed``.
+_FAMILIES = {"passive": Passive, "lqr": FullStateLQR, "fslqr": FSLQR, "pid": PID,
+             "h2": H2FSLQR, "robust": RobustFSLQR, "skyhook": Skyhook, "lqg": LQG}
 #: The controller families reachable by name (CLI, studies, web app).
-CONTROLLER_NAMES = ("passive", "lqr", "fslqr", "pid", "h2", "robust", "skyhook", "lqg")
+CONTROLLER_NAMES = tuple(_FAMILIES)
 #: Those whose ``weights`` are LQR weights: of the gain (lqr, fslqr, lqg) or of the cost.
 _WEIGHTED = ("lqr", "fslqr", "h2", "robust", "skyhook", "lqg")
 
@@ -41,20 +44,11 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
         raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}")
     if gains is not None and name != "pid":
         raise SuspensionError(f"gains apply to pid, not to {name!r}")
+    family = _FAMILIES[name]
     if name == "passive":
-        return Passive()
-    if name == "lqr":
-        return FullStateLQR.from_weights(car, PAPER_LQR_WEIGHTS if weights is None else weights)
-    if name == "fslqr":
-        return FSLQR.from_weights(car, PAPER_FSLQR_WEIGHTS if weights is None else weights)
-    if name in ("h2", "robust", "skyhook", "lqg"):
-        q = tuple(check_vector("weights", PAPER_LQR_WEIGHTS if weights is None else weights, 4))
-        if name == "h2":
-            return cached_h2(car, q)
-        if name == "robust":
-            return RobustFSLQR.designed(car, weights=q)
-        if name == "skyhook":
-            return Skyhook.tuned(car, weights=q)
-        return LQG.from_weights(car, q)
-    kp, ki, kd = check_vector("gains", PAPER_PID_GAINS if gains is None else gains, 3)
-    return PID(kp=kp, ki=ki, kd=kd)
+        return family.designed(car)
+    if name == "pid":
+        return family.designed(car, gains=PAPER_PID_GAINS if gains is None else gains)
+    default = PAPER_FSLQR_WEIGHTS if name == "fslqr" else PAPER_LQR_WEIGHTS
+    q = tuple(check_vector("weights", default if weights is None else weights, 4))
+    return family.designed(car, weights=q)

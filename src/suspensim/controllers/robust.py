@@ -93,8 +93,10 @@ class RobustFSLQR(FSLQR):
     name = "robust"
 
     @classmethod
-    def designed(cls, car: QuarterCar = PAPER_VEHICLE, **options) -> RobustFSLQR:
-        d = robust_design(car, structure="fslqr", **options)
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,
+                 **options) -> RobustFSLQR:
+        """K1, K3 of the worst case over the corners of Table 1 (see :func:`robust_design`)."""
+        d = robust_design(car, structure="fslqr", weights=weights, **options)
         return cls(d.gain, car, d)
 
 

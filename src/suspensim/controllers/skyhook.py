@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import check_choice, check_finite, check_positive
+from .._checks import check_choice, check_finite, check_positive, warn_renamed
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
@@ -68,12 +68,17 @@ class Skyhook(Controller):
         check_choice("measures", self.measures, ("sensors", "state"))
 
     @classmethod
-    def tuned(cls, car: QuarterCar = PAPER_VEHICLE, **options) -> Skyhook:
+    def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,
+                 leak_hz: float = 0.05, measures: str = "sensors", **options) -> Skyhook:
         """The sky-hook whose c_sky minimises the H2 cost (see :func:`skyhook_design`)."""
-        leak_hz = options.pop("leak_hz", 0.05)
-        measures = options.pop("measures", "sensors")
-        d = skyhook_design(car, leak_hz=leak_hz, measures=measures, **options)
+        d = skyhook_design(car, weights=weights, leak_hz=leak_hz, measures=measures, **options)
         return cls(float(d.gains[0]), leak_hz, measures, d)
+
+    @classmethod
+    def tuned(cls, car: QuarterCar = PAPER_VEHICLE, **options) -> Skyhook:
+        """Deprecated spelling of :meth:`designed`."""
+        warn_renamed("tuned(car, ...)", "designed(car, ...)", cls.__name__)
+        return cls.designed(car, **options)
 
     def law(self, dt: float) -> DiscreteLaw:
         return _law(self.c_sky, self.leak_hz, self.measures, dt)
