@@ -24,6 +24,8 @@ __all__ = [
     "closed_loop",
     "require_stable",
     "vehicle_spectral_radius",
+    "continuous_poles",
+    "STATE_BLOCKS",
 ]
 
 #: The named blocks of the closed loop's state, in order.
@@ -31,6 +33,17 @@ STATE_BLOCKS = ("plant", "road", "controller", "actuator", "filters")
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
+
+
+def continuous_poles(z, dt: float) -> np.ndarray:
+    """Equivalent continuous-time poles ``ln(z) / dt`` of discrete poles ``z``, 1/s.
+
+    A pole at z = 0 (a deadbeat state, infinitely fast) maps to -inf.
+    """
+    z = np.asarray(z)
+    zero = z == 0
+    s = np.log(np.where(zero, 1.0, z).astype(complex)) / dt
+    return np.where(zero, -np.inf, s)
 
 
 def discretise_plant(batch: VehicleBatch, dt: float):

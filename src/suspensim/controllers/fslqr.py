@@ -10,11 +10,11 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .._checks import SuspensionError, check_int, check_nonnegative, check_vector
+from .._checks import SuspensionError, check_int, check_nonnegative, check_vector, warn_renamed
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
-from .lqr import LQRDesign, lqr_design
+from .lqr import LQRDesign, cost_matrices, lqr_design
 
 __all__ = [
     "FSLQRDesign",
@@ -97,10 +97,8 @@ class _FastGain:
         self.A, self.B, self.Cr, self.Dr = m.A, m.B, m.Cr, m.Dr
 
     def __call__(self, q: np.ndarray) -> np.ndarray | None:
-        Qr = np.diag(q[:3])
-        Q = self.Cr.T @ Qr @ self.Cr
-        N = self.Cr.T @ Qr @ self.Dr
-        R = float((self.Dr.T @ Qr @ self.Dr)[0, 0]) + q[3]
+        Q, N, R = cost_matrices(self.Cr, self.Dr, q)
+        R = float(R[0, 0])
         if not R > 0:
             return None
         A2 = self.A - self.B @ N.T / R
@@ -302,9 +300,16 @@ class FSLQR(Controller):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))
 
     @classmethod
-    def from_weights(cls, car: QuarterCar, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+    def designed(cls, car: QuarterCar, *, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+        """The law of eq. 22 with the LQR gain of ``weights`` on ``car`` (Table 2's default)."""
         design = lqr_design(car, weights)
         return cls(design.gain, car, design)
+
+    @classmethod
+    def from_weights(cls, car: QuarterCar, weights=PAPER_FSLQR_WEIGHTS) -> FSLQR:
+        """Deprecated spelling of :meth:`designed`."""
+        warn_renamed("from_weights(car, weights)", "designed(car, weights=weights)", cls.__name__)
+        return cls.designed(car, weights=weights)
 
     @classmethod
     def optimised(cls, car: QuarterCar, **options) -> FSLQR:
