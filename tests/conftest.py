@@ -10,10 +10,11 @@ import scipy.signal
 
 from suspensim import PAPER_VEHICLE, QuarterCar
 from suspensim.controllers import FSLQR, PID, FullStateLQR, Passive, make_controller
+from suspensim.reproduction import ReproductionSettings, reproduce, run_reproduction
 from suspensim.roads import RandomRoad
 from suspensim.sampling import vehicle_streams
 
-__all__ = ["eq1_model", "reference_simulation", "CONTROLLERS"]
+__all__ = ["eq1_model", "reference_simulation", "CONTROLLERS", "SHORT_REPRODUCTION"]
 
 #: The controller families, in the order the tests parametrise over them.
 CONTROLLERS = ("passive", "lqr", "fslqr", "pid")
@@ -179,3 +180,23 @@ def car() -> QuarterCar:
 def controllers(car):
     """Each family built from Table 2 on the nominal car."""
     return {name: make_controller(name, car) for name in CONTROLLERS}
+
+
+#: A short rerun of section 4: few cars, short records (the default run takes about a minute).
+SHORT_REPRODUCTION = {"samples": 3, "seed": 5, "random_duration_s": 2.0, "warmup_s": 1.0,
+                      "bump_duration_s": 1.5, "plot_duration_s": 1.0}
+
+
+@pytest.fixture(scope="session")
+def short_reproduction(tmp_path_factory):
+    """The files of one short ``reproduce`` run: (out_dir, paths written, log messages)."""
+    out = tmp_path_factory.mktemp("reproduction")
+    messages = []
+    paths = reproduce(out, log=messages.append, **SHORT_REPRODUCTION)
+    return out, paths, messages
+
+
+@pytest.fixture(scope="session")
+def short_run():
+    """The simulations of a short rerun (no files), with its settings."""
+    return run_reproduction(ReproductionSettings(**SHORT_REPRODUCTION))

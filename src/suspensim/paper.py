@@ -24,6 +24,8 @@ __all__ = [
     "TABLE_CLASSES",
     "TABLE3",
     "TABLE4",
+    "PRINTED_BUMP_LENGTH_M",
+    "ACC_CUT_ABOUT_PERCENT",
     "table_column",
 ]
 
@@ -63,6 +65,13 @@ TABLE4: dict[str, dict[str, float]] = _table({
     "Passive control": (0.00, 0.00, 0.00, 0.00, 0.00, 0.00),
     "PID": (-25.81, -25.37, -1.54, -1.58, 79.89, 79.92),
 })
+
+
+#: L of eq. 23 as the paper prints it, m (6 mm; :class:`PaperCase` reads it as 6 m).
+PRINTED_BUMP_LENGTH_M = 0.006
+
+#: Section 4.2: LQR, FSLQR and PID cut the sprung-mass acceleration "by around 80 %".
+ACC_CUT_ABOUT_PERCENT = 80.0
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ def reproduce_cmd(out_dir, samples, seed, as_json):
     Example:
       suspensim reproduce --out results
     """
-    from ..report import reproduce
+    from ..reproduction import reproduce
 
     say = None if as_json or not stdout_is_terminal() else (lambda msg: click.echo(msg, err=True))
     written = reproduce(Path(out_dir), samples=samples, seed=seed, log=say)
