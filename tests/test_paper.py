@@ -23,7 +23,7 @@ def test_published_table4_follows_table3_except_pid_class_c():
 
 def test_the_printed_bump_is_shorter_than_one_step():
     printed = PaperCase(bump_length_m=paper.PRINTED_BUMP_LENGTH_M).bump()
-    assert printed.duration_s < PAPER_CASE.dt < PAPER_CASE.bump().duration_s
+    assert printed.duration < PAPER_CASE.dt < PAPER_CASE.bump().duration
 
 
 def test_around_80_percent_is_what_table4_shows():
@@ -35,7 +35,7 @@ def test_paper_case_builds_the_table2_designs():
     gains = {m: PAPER_CASE.controller(m) for m in METHODS}
     np.testing.assert_allclose(gains["LQR"].gain, lqr_design(PAPER_VEHICLE, (2, 1, 5, 0)).gain)
     assert gains["PID"].gains == (0.0, 80_000.0, 0.0)
-    assert PAPER_CASE.bump().height_m == 0.05 and PAPER_CASE.bump().length_m == 6.0
+    assert PAPER_CASE.bump().height == 0.05 and PAPER_CASE.bump().length == 6.0
     assert PAPER_CASE.random_road("B").roughness == 64e-6
 
 

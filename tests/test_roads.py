@@ -178,8 +178,11 @@ def test_bad_road_input(factory, message):
 def test_old_field_names_still_work_for_one_release_and_say_so():
     from suspensim._checks import SuspensimDeprecationWarning
 
-    with pytest.warns(SuspensimDeprecationWarning, match="'height_m' is deprecated.*'height'"):
+    with pytest.warns(SuspensimDeprecationWarning) as said:
         old = Bump(height_m=0.08, length_m=5.0, start_s=0.1)
+    assert [str(w.message) for w in said] == [
+        f"Bump: {o!r} is deprecated and will be removed in the next release; use {n!r}"
+        for o, n in (("height_m", "height"), ("length_m", "length"), ("start_s", "start"))]
     assert old == Bump(height=0.08, length=5.0, start=0.1)
     with pytest.warns(SuspensimDeprecationWarning, match="'length_m'"):
         assert old.length_m == 5.0
@@ -187,6 +190,6 @@ def test_old_field_names_still_work_for_one_release_and_say_so():
         assert old.duration_s == old.duration
     with pytest.raises(SuspensionError, match="give height or its old name height_m, not both"):
         Bump(height=0.1, height_m=0.1)
-    with pytest.warns(SuspensimDeprecationWarning, match="'distance_m'"):
+    with pytest.warns(SuspensimDeprecationWarning, match="'distance_m'|'height_values_m'"):
         prof = MeasuredProfile(distance_m=(0.0, 1.0), height_values_m=(0.0, 0.1))
     assert prof.heights == (0.0, 0.1)

@@ -92,7 +92,7 @@ def stationary_stats(
         raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
     if not actuator.linear:
         raise SuspensionError(
-            f"a force limit (force_limit_n={actuator.force_limit_n!r}) makes the closed loop "
+            f"a force limit (force_limit={actuator.force_limit!r}) makes the closed loop "
             "no longer linear, so it has no exact stationary statistics; simulate it, or "
             "keep only bandwidth_hz here"
         )

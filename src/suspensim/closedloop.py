@@ -169,7 +169,7 @@ def closed_loop(
 
     With ``actuator.bandwidth_hz`` the law's command goes through a first-order lag; the
     "force" output is then the lag's output, the force that acts on the car, and the
-    accelerometer sees that force. ``actuator.force_limit_n`` is not part of the linear
+    accelerometer sees that force. ``actuator.force_limit`` is not part of the linear
     loop: it is applied by the simulator through ``command``.
     """
     dt = check_positive("dt", dt)

@@ -100,7 +100,7 @@ class PaperCase:
 
     Examples
     --------
-    >>> round(PAPER_CASE.bump().duration_s, 4)  # L / V
+    >>> round(PAPER_CASE.bump().duration, 4)  # L / V
     0.6171
     >>> PaperCase(dt=0)
     Traceback (most recent call last):

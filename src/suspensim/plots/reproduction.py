@@ -55,9 +55,9 @@ def plot_bump_response(results: Mapping[str, object], metric: str, bump: Bump, a
     """
     plot_comparison(results, metric, ax,
                     title=f"Figure {number}. The {PAPER_CAPTIONS[metric]} under the "
-                          f"impulse excitation\n({1000 * bump.height_m:g} mm x "
-                          f"{bump.length_m:g} m bump at {bump.speed_kmh:g} km/h; {who})")
-    ax.axvspan(bump.start_s, bump.start_s + bump.duration_s, color="0.9", zorder=0,
+                          f"impulse excitation\n({1000 * bump.height:g} mm x "
+                          f"{bump.length:g} m bump at {bump.speed_kmh:g} km/h; {who})")
+    ax.axvspan(bump.start, bump.start + bump.duration, color="0.9", zorder=0,
                label="wheel on the bump")
     ax.legend(loc="upper right", fontsize="small", ncols=3)
     return ax

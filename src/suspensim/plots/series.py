@@ -180,6 +180,6 @@ def _describe_road(road) -> str:
     if kind == "random":
         return f"a class {road.road_class} road at {road.speed_kmh:g} km/h"
     if kind == "bump":
-        return (f"a {1000 * road.height_m:g} mm x {road.length_m:g} m bump at "
+        return (f"a {1000 * road.height:g} mm x {road.length:g} m bump at "
                 f"{road.speed_kmh:g} km/h")
     return f"a measured profile at {road.speed_kmh:g} km/h"

@@ -315,7 +315,7 @@ def bump(run: ReproductionRun, tabs: ReproductionTables) -> Finding:
             f"{m} {rough[m]:.4f} m/s²" for m in _ACTIVE) + ".",
         _verdict(all(holds), any(holds)),
         "'At the beginning' is read as while the bump rises (the first L/2V = "
-        f"{0.5 * case.bump().duration_s:.2f} s), 'much smaller' acceleration as less than "
+        f"{0.5 * case.bump().duration:.2f} s), 'much smaller' acceleration as less than "
         f"half of passive's peak, 'similar' as mean peaks within a factor {_SIMILAR_FACTOR:g} "
         "of each other. Smoothness is the RMS difference between car 0's acceleration with "
         "and without sensor noise (full-state LQR reads the ideal state, so its curve has "
@@ -331,7 +331,7 @@ def bump(run: ReproductionRun, tabs: ReproductionTables) -> Finding:
         + ("" if alike else "The active laws' peaks are not alike. ")
         + ("" if fs_roughest else "FSLQR is not the roughest curve. ")
         + f"The paper's L = {1000 * PRINTED_BUMP_LENGTH_M:g} mm is read as "
-          f"{case.bump_length_m:g} m (a {1000 * printed.duration_s:.1f} ms bump is shorter "
+          f"{case.bump_length_m:g} m (a {1000 * printed.duration:.1f} ms bump is shorter "
           "than one time step).",
     )
 

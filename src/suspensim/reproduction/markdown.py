@@ -53,10 +53,10 @@ def _settings(run: ReproductionRun) -> list[str]:
             ["Time step", f"{1000 * case.dt:g} ms", "Table 2"],
             ["Speed", f"{case.speed_kmh:g} km/h", "section 4"],
             ["Bump", f"A_b {1000 * case.bump_height_m:g} mm, L {case.bump_length_m:g} m "
-                     f"({case.bump().duration_s:.3f} s on the bump), {s.bump_duration_s:g} s "
+                     f"({case.bump().duration:.3f} s on the bump), {s.bump_duration_s:g} s "
                      "recorded",
              f"eq. 23; L printed as {1000 * PRINTED_BUMP_LENGTH_M:g} mm, read as "
-             f"{case.bump_length_m:g} m ({1000 * printed.duration_s:.1f} ms is shorter than "
+             f"{case.bump_length_m:g} m ({1000 * printed.duration:.1f} ms is shorter than "
              "one step); duration ours"],
             ["Random roads", "ISO 8608 classes " + ", ".join(
                 f"{c} (Gq = {ROAD_CLASSES[c] * 1e6:g}e-6 m³)" for c in case.road_classes)

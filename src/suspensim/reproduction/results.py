@@ -36,7 +36,7 @@ def settings_record(settings: ReproductionSettings, run: ReproductionRun) -> dic
         "pid_gains": list(case.pid_gains),
         "pid_leak_hz": pid.leak_hz,
         "bump": {"height_m": case.bump_height_m, "length_m": case.bump_length_m,
-                 "duration_on_bump_s": case.bump().duration_s,
+                 "duration_on_bump_s": case.bump().duration,
                  "recorded_s": settings.bump_duration_s},
         "random_road": {"classes": list(case.road_classes),
                         "gq_m3": {c: ROAD_CLASSES[c] for c in case.road_classes},

@@ -137,8 +137,8 @@ def bump_phases(run: ReproductionRun) -> dict[str, dict[str, float]]:
     bump = run.settings.case.bump()
     out = {}
     for method, result in run.bump_series.items():
-        t = result.time - bump.start_s
-        phases = (("rise", t <= 0.5 * bump.duration_s), ("after", t > bump.duration_s))
+        t = result.time - bump.start
+        phases = (("rise", t <= 0.5 * bump.duration), ("after", t > bump.duration))
         out[method] = {
             f"{metric}_{phase}": float(np.max(np.abs(result.signals[metric][0][mask])))
             for metric in ("swsc", "dtlc") for phase, mask in phases
