@@ -48,12 +48,14 @@ class Actuator:
             if value is None:
                 continue
             if isinstance(value, bool):
-                raise SuspensionError(f"{name} must be a number > 0 or None; got {value!r}")
+                raise SuspensionError(f"{name} must be a number > 0 or None; got {value!r}",
+                                      argument=name)
             try:
                 number = check_positive(name, value)
             except SuspensionError:
                 raise SuspensionError(
-                    f"{name} must be a finite number > 0 or None (ideal); got {value!r}"
+                    f"{name} must be a finite number > 0 or None (ideal); got {value!r}",
+                    argument=name,
                 ) from None
             object.__setattr__(self, name, number)
 

@@ -80,16 +80,19 @@ def stationary_stats(
     """
     if not isinstance(road, RandomRoad):
         raise SuspensionError(
-            f"stationary statistics need a RandomRoad; got {type(road).__name__}"
+            f"stationary statistics need a RandomRoad; got {type(road).__name__}",
+            argument="road",
         )
     dt = check_positive("dt", dt)
     if not isinstance(actuator, Actuator):
-        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
+                              argument="actuator")
     if not actuator.linear:
         raise SuspensionError(
             f"a force limit (force_limit_n={actuator.force_limit_n!r}) makes the closed loop "
             "no longer linear, so it has no exact stationary statistics; simulate it, or "
-            "keep only bandwidth_hz here"
+            "keep only bandwidth_hz here",
+            argument="force_limit_n",
         )
     batch = VehicleBatch.repeat(car, 1) if batch is None else batch
     loop = closed_loop(batch, controller.law(dt), road, noise, dt, actuator,

@@ -132,9 +132,11 @@ def closed_loop(
     """
     dt = check_positive("dt", dt)
     if not isinstance(actuator, Actuator):
-        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
+                              argument="actuator")
     if abs(law.dt - dt) > 1e-15 * dt:
-        raise SuspensionError(f"the law runs at dt = {law.dt!r}, the simulation at {dt!r}")
+        raise SuspensionError(f"the law runs at dt = {law.dt!r}, the simulation at {dt!r}",
+                              argument="dt")
     n = len(batch)
     m = batch.matrices()
     lag = actuator.bandwidth_hz is not None
@@ -295,8 +297,8 @@ def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None) -
         worst = int(np.argmax(np.where(np.isnan(rho), np.inf, rho)))
         raise UnstableDesignError(
             f"controller {name!r} does not stabilise car {worst}: closed-loop spectral "
-            f"radius {rho[worst]:.6g} >= 1 (pass allow_unstable=True / --allow-unstable "
-            "to simulate it anyway)"
+            f"radius {rho[worst]:.6g} >= 1 (pass allow_unstable=True to simulate it anyway)",
+            argument="allow_unstable",
         )
 
 

@@ -64,7 +64,8 @@ def wk_weighting(frequency_hz) -> np.ndarray:
 def _check_wk_dt(dt) -> float:
     dt = check_positive("dt", dt)
     if dt > WK_MAX_DT:
-        raise SuspensionError(f"dt must be <= 2.5 ms to resolve the Wk band (100 Hz); got {dt!r}")
+        raise SuspensionError(f"dt must be <= 2.5 ms to resolve the Wk band (100 Hz); got {dt!r}",
+                              argument="dt")
     return dt
 
 
@@ -137,7 +138,7 @@ def comfort_category(aw) -> tuple[str, ...]:
     """Every category of ISO 2631-1 Annex C whose range holds ``aw`` (m/s^2)."""
     aw = float(aw)
     if not aw >= 0:
-        raise SuspensionError(f"aw must be >= 0; got {aw!r}")
+        raise SuspensionError(f"aw must be >= 0; got {aw!r}", argument="aw")
     return tuple(label for lo, hi, label in COMFORT_CATEGORIES if lo <= aw < hi
                  or (lo < aw <= hi and hi != math.inf))
 
@@ -185,7 +186,8 @@ def comfort_of_signal(acc, dt: float) -> Comfort:
     """ISO 2631-1 measures of acceleration series ``acc`` (shape (T,) or (n, T))."""
     a = np.atleast_2d(np.asarray(acc, dtype=float))
     if a.shape[-1] < 2 or not np.all(np.isfinite(a)):
-        raise SuspensionError("acc must be a finite series of at least 2 samples")
+        raise SuspensionError("acc must be a finite series of at least 2 samples",
+                              argument="acc")
     w = wk_filter(a, dt)
     aw = np.sqrt(np.mean(w * w, axis=-1))
     vdv = (np.sum(w**4, axis=-1) * dt) ** 0.25

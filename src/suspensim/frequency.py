@@ -73,11 +73,13 @@ class FrequencyResponse:
 def _frequencies(frequency_hz, dt):
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
-        raise SuspensionError(f"frequency_hz must be positive finite numbers; got {frequency_hz!r}")
+        raise SuspensionError(f"frequency_hz must be positive finite numbers; got {frequency_hz!r}",
+                              argument="frequency_hz")
     if dt is not None and np.any(f >= 0.5 / dt):
         raise SuspensionError(
             f"frequency_hz must be below the Nyquist frequency {0.5 / dt:g} Hz of dt = {dt!r}; "
-            f"got up to {f.max():g}"
+            f"got up to {f.max():g}",
+            argument="frequency_hz",
         )
     return f
 

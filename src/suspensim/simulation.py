@@ -168,7 +168,8 @@ def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record):
     steps = int(round(duration / dt))
     if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(duration, 1.0):
         raise SuspensionError(
-            f"duration must be a whole number of time steps dt = {dt!r}; got {duration!r}"
+            f"duration must be a whole number of time steps dt = {dt!r}; got {duration!r}",
+            argument="duration",
         )
     return duration, dt, samples, seed, warmup, chunk_size, steps, int(round(warmup / dt))
 
@@ -248,14 +249,18 @@ def simulate(
     )
     first_vehicle = check_int("first_vehicle", first_vehicle)
     if not isinstance(actuator, Actuator):
-        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}")
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
+                              argument="actuator")
     if not isinstance(controller, Controller):
-        raise SuspensionError(f"controller must be a Controller; got {controller!r}")
+        raise SuspensionError(f"controller must be a Controller; got {controller!r}",
+                              argument="controller")
     if not isinstance(comfort, bool):
-        raise SuspensionError(f"comfort must be True or False; got {comfort!r}")
+        raise SuspensionError(f"comfort must be True or False; got {comfort!r}",
+                              argument="comfort")
     if comfort and dt > WK_MAX_DT:
         raise SuspensionError(f"comfort needs dt <= 2.5 ms to resolve the Wk band (100 Hz); "
-                              f"got dt = {dt!r}; switch comfort off (comfort=False, --no-comfort)")
+                              f"got dt = {dt!r}; switch comfort off (comfort=False)",
+                              argument="comfort")
     law = controller.law(dt)
     random_road = isinstance(road, RandomRoad)
     if random_road:

@@ -92,7 +92,8 @@ class QuarterCar:
         if unknown:
             raise SuspensionError(
                 f"unknown vehicle parameter(s) {sorted(unknown)}; allowed: "
-                f"{', '.join(f.name for f in dataclasses.fields(self))}"
+                f"{', '.join(f.name for f in dataclasses.fields(self))}",
+                argument=sorted(unknown)[0],
             )
         return dataclasses.replace(self, **changes)
 
@@ -128,12 +129,18 @@ class ParameterRanges:
             try:
                 low, high = rng
             except (TypeError, ValueError):
-                raise SuspensionError(f"{name} range must be (low, high); got {rng!r}") from None
-            low = check_positive(f"{name} range low", low)
-            high = check_positive(f"{name} range high", high)
+                raise SuspensionError(f"{name} range must be (low, high); got {rng!r}",
+                                      argument=f"ranges.{name}") from None
+            try:
+                low = check_positive(f"{name} range low", low)
+                high = check_positive(f"{name} range high", high)
+            except SuspensionError as exc:
+                # the argument is the range, whichever of its ends is wrong
+                raise SuspensionError(str(exc), argument=f"ranges.{name}") from None
             if low > high:
                 raise SuspensionError(
-                    f"{name} range must have low <= high; got ({low!r}, {high!r})"
+                    f"{name} range must have low <= high; got ({low!r}, {high!r})",
+                    argument=f"ranges.{name}",
                 )
             object.__setattr__(self, name, (low, high))
 
@@ -174,7 +181,8 @@ class VehicleBatch:
         for name, arr in (("ms", ms), ("mu", mu)):
             if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
                 bad = float(arr[~(np.isfinite(arr) & (arr > 0))][0])
-                raise SuspensionError(f"{name} must be finite and > 0; got {bad!r}")
+                raise SuspensionError(f"{name} must be finite and > 0; got {bad!r}",
+                                      argument=name)
         object.__setattr__(self, "ms", ms)
         object.__setattr__(self, "mu", mu)
 
@@ -256,6 +264,7 @@ def load_vehicle_toml(path: str | Path, base: QuarterCar = PAPER_VEHICLE) -> Qua
     values = {}
     for key, value in table.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SuspensionError(f"vehicle.{key}: must be a number, got {value!r}")
+            raise SuspensionError(f"vehicle.{key}: must be a number, got {value!r}",
+                                  argument=key)
         values[key] = check_finite(f"vehicle.{key}", value)
     return base.replace(**values)

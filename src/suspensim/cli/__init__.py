@@ -9,6 +9,7 @@ import click
 
 from .. import __version__
 from .._checks import SuspensionError
+from ._errors import Group, one_line_warnings
 
 __all__ = ["cli", "main"]
 
@@ -16,7 +17,7 @@ __all__ = ["cli", "main"]
 _COMMAND_MODULES = ("design", "run", "reproduce", "export", "app", "study", "beyond")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="suspensim")
 def cli():
     """suspensim: design and evaluate active-suspension controllers.
@@ -36,10 +37,12 @@ def _register():
 
 
 def main(argv=None) -> None:
-    """Entry point of the ``suspensim`` script: errors are one line and exit status 2."""
+    """Entry point of the ``suspensim`` script: errors are one line and exit status 2,
+    deprecations one ``suspensim: warning:`` line each."""
     _register()
     try:
-        result = cli.main(args=argv, prog_name="suspensim", standalone_mode=False)
+        with one_line_warnings():
+            result = cli.main(args=argv, prog_name="suspensim", standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("suspensim: aborted", err=True)
         sys.exit(130)

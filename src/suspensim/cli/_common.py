@@ -8,7 +8,7 @@ import sys
 
 import click
 
-from .._checks import SuspensionError, to_jsonable
+from .._checks import to_jsonable
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
 
 __all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
@@ -89,10 +89,6 @@ def emit(payload: dict, as_json: bool, text: str) -> None:
         click.echo(json.dumps(to_jsonable(payload), indent=2))
     else:
         click.echo(text)
-
-
-def fail(message: str):
-    raise SuspensionError(message)
 
 
 def stdout_is_terminal() -> bool:

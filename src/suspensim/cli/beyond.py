@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import click
 
-from ..analysis import closed_loop_poles
-from ..controllers import CONTROLLER_NAMES, PAPER_LQR_WEIGHTS, make_controller
-from ..controllers.h2 import H2FSLQR, StaticOutputFeedback, h2_design
-from ..controllers.robust import RobustFSLQR, robust_design, worst_case_margin
+from .._checks import warn_renamed
+from ..controllers import CONTROLLER_NAMES, PAPER_LQR_WEIGHTS
+from ..controllers.h2 import h2_design
+from ..controllers.robust import robust_design
 from ..roads import ROAD_CLASSES, RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE
-from ..signals import IDEAL_SIGNALS, PERFORMANCE
+from ..signals import IDEAL_SIGNALS
+from ..summaries import (
+    frequency_responses,
+    frequency_summary,
+    h2_controller,
+    h2_design_summary,
+    robust_margins,
+)
 from . import cli
 from ._common import (
     FloatList,
@@ -19,7 +26,7 @@ from ._common import (
     vehicle_from_options,
     vehicle_options,
 )
-from .design import _poles, design
+from .design import design
 
 __all__ = ["design_h2", "design_robust", "frequency_cmd"]
 
@@ -49,19 +56,6 @@ def _h2_options(func):
     return vehicle_options(func)
 
 
-def _controller(d, car, robust=False):
-    if d.structure == "output":
-        return StaticOutputFeedback(d.gains, d.gain_names, d)
-    return (RobustFSLQR if robust else H2FSLQR)(d.gain, car, d)
-
-
-def _payload(name, d, ctrl):
-    return {"controller": name, "weights": list(d.weights), "gain": d.gain.tolist(),
-            "closed_loop_poles": _poles(closed_loop_poles(ctrl, car=ctrl.car)
-                                        if hasattr(ctrl, "car") else closed_loop_poles(ctrl)),
-            **d.to_dict()}
-
-
 def _text(title, d):
     lines = [title,
              f"gains {', '.join(f'{n} = {g:.6g}' for n, g in zip(d.gain_names, d.gains))}",
@@ -87,14 +81,16 @@ def design_h2(weights, structure, outputs, road_class, speed_kmh, min_damping, n
                   weights=weights, road=RandomRoad(road_class, speed_kmh),
                   noise=NO_NOISE if no_noise else DEFAULT_NOISE, dt=dt,
                   min_damping=min_damping)
-    ctrl = _controller(d, car)
-    emit(_payload("h2", d, ctrl), as_json, _text(f"H2 design, structure {structure}", d))
+    emit(h2_design_summary("h2", d, car), as_json, _text(f"H2 design, structure {structure}", d))
 
 
 @design.command("robust")
 @_h2_options
-@click.option("--vehicles", type=click.Choice(("corners", "sampled")), default="corners",
-              show_default=True, help="Design set: nominal + corners of the ranges, or samples.")
+@click.option("--design-set", type=click.Choice(("corners", "sampled")), default=None,
+              show_default="corners",
+              help="Design set: nominal + corners of the ranges, or samples.")
+@click.option("--vehicles", type=click.Choice(("corners", "sampled")), default=None,
+              hidden=True, help="Old spelling of --design-set.")
 @click.option("--samples", type=click.IntRange(min=1), default=16, show_default=True,
               help="Cars of a sampled design set.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
@@ -104,7 +100,7 @@ def design_h2(weights, structure, outputs, road_class, speed_kmh, min_damping, n
 @click.option("--grid", type=click.IntRange(min=2), default=5, show_default=True,
               help="Grid per mass range of the worst-case stability margin.")
 def design_robust(weights, structure, outputs, road_class, speed_kmh, min_damping, no_noise,
-                  dt, as_json, vehicles, samples, seed, aggregate, grid, **opts):
+                  dt, as_json, design_set, vehicles, samples, seed, aggregate, grid, **opts):
     """Gains that minimise the worst-case (or mean) cost over the mass uncertainty.
 
     Also prints the worst-case stability margin over the ranges of every controller.
@@ -112,24 +108,26 @@ def design_robust(weights, structure, outputs, road_class, speed_kmh, min_dampin
     \b
     Example:
       suspensim design robust --json
-      suspensim design robust --vehicles sampled --samples 32 --aggregate mean --min-damping 0.1
+      suspensim design robust --design-set sampled --samples 32 --aggregate mean --min-damping 0.1
     """
+    if vehicles is not None:
+        warn_renamed("--vehicles", "--design-set", "design robust")
+        if design_set not in (None, vehicles):
+            raise click.BadParameter(f"--design-set {design_set} and --vehicles {vehicles} "
+                                     "disagree; give --design-set only", param_hint="--design-set")
+    design_set = design_set or vehicles or "corners"
     car = vehicle_from_options(opts)
     ranges = ranges_from_options(opts)
-    d = robust_design(car, ranges, vehicles=vehicles, samples=samples, seed=seed,
+    d = robust_design(car, ranges, vehicles=design_set, samples=samples, seed=seed,
                       aggregate=aggregate, structure=structure,
                       outputs=[s.strip() for s in outputs.split(",")], weights=weights,
                       road=RandomRoad(road_class, speed_kmh),
                       noise=NO_NOISE if no_noise else DEFAULT_NOISE, dt=dt,
                       min_damping=min_damping)
-    ctrl = _controller(d, car, robust=True)
-    margins = {"robust": worst_case_margin(ctrl, car, ranges, grid=grid, dt=dt).to_dict()}
-    for name in CONTROLLER_NAMES:
-        if name != "robust":
-            margins[name] = worst_case_margin(make_controller(name, car), car, ranges,
-                                              grid=grid, dt=dt).to_dict()
-    payload = {**_payload("robust", d, ctrl), "margins": margins}
-    lines = [_text(f"robust H2 design ({aggregate} over {vehicles}), structure {structure}", d),
+    margins = robust_margins(h2_controller(d, car, robust=True), car, ranges, grid=grid, dt=dt)
+    payload = {**h2_design_summary("robust", d, car, robust=True), "margins": margins}
+    lines = [_text(f"robust H2 design ({aggregate} over {design_set}), structure {structure}",
+                   d),
              "worst case over the ranges: spectral radius, smallest damping ratio, decay 1/s"]
     lines += [f"  {k:8s} {m['spectral_radius']:.8f}  {m['damping']:.4f}  {m['decay_rate']:.4g}"
               for k, m in margins.items()]
@@ -162,39 +160,22 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, csv_path, plo
     """
     import numpy as np
 
-    from ..frequency import frequency_response, invariant_frequencies
-
     car = vehicle_from_options(opts)
     if not 0 < fmin < fmax:
         raise click.BadParameter(f"need 0 < fmin < fmax; got {fmin!r}, {fmax!r}")
     f = np.logspace(np.log10(fmin), np.log10(fmax), points)
-    names = controllers or ("passive", "lqr", "fslqr")
-    responses = {n: frequency_response(make_controller(n, car), f, car=car, dt=dt,
-                                       road_input=road_input) for n in names}
+    responses = frequency_responses(controllers or ("passive", "lqr", "fslqr"), f, car=car,
+                                    dt=dt, road_input=road_input)
     if csv_path:
         import pandas as pd
 
         frames = [r.to_pandas().assign(controller=n) for n, r in responses.items()]
         pd.concat(frames).to_csv(csv_path, index=False)
     if plot_path:
-        import matplotlib
+        from ..plots.frequency import save_frequency_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-        for ax, out in zip(axes, PERFORMANCE):
-            for r in responses.values():
-                r.plot(out, ax=ax)
-            ax.set_title(out)
-            ax.grid(True, which="both", alpha=0.3)
-        axes[0].legend()
-        fig.savefig(plot_path, dpi=120)
-        plt.close(fig)
-    payload = {"frequency_hz": f, "road_input": road_input,
-               "invariant_frequencies_hz": invariant_frequencies(car),
-               "magnitude": {n: {k: np.abs(v) for k, v in r.response.items()}
-                             for n, r in responses.items()}}
+        save_frequency_figure(responses, plot_path)
+    payload = frequency_summary(responses, car)
     peaks = [f"  {n:8s} peak |acc| {np.max(r.magnitude('acc')):.4g} at "
              f"{f[np.argmax(r.magnitude('acc'))]:.3g} Hz" for n, r in responses.items()]
     for path in (csv_path, plot_path):

@@ -4,21 +4,16 @@ from __future__ import annotations
 
 import click
 
-from ..analysis import closed_loop_poles
 from ..controllers import (
     DEFAULT_LOWER,
     DEFAULT_UPPER,
-    FSLQR,
     PAPER_LQR_WEIGHTS,
     fslqr_design,
     lqr_design,
 )
+from ..summaries import fslqr_design_summary, lqr_design_summary
 from . import cli
 from ._common import FloatList, emit, vehicle_from_options, vehicle_options
-
-
-def _poles(poles):
-    return [[float(p.real), float(p.imag)] for p in poles]
 
 
 @cli.group()
@@ -40,8 +35,7 @@ def design_lqr(weights, as_json, **opts):
     """
     car = vehicle_from_options(opts)
     d = lqr_design(car, weights)
-    payload = {"controller": "lqr", "weights": list(d.weights), "gain": d.gain.tolist(),
-               "closed_loop_poles": _poles(d.poles)}
+    payload = lqr_design_summary(d)
     text = (f"LQR weights {list(d.weights)}\n"
             f"gain K = [{', '.join(f'{k:.6g}' for k in d.gain)}]\n"
             f"closed-loop poles: {', '.join(f'{p:.4g}' for p in d.poles)}")
@@ -68,21 +62,14 @@ def design_fslqr(lower, upper, seed, starts, as_json, **opts):
     """
     car = vehicle_from_options(opts)
     d = fslqr_design(car, lower=lower, upper=upper, seed=seed, starts=starts)
-    law_poles = closed_loop_poles(FSLQR(d.gain, car))
-    payload = {
-        "controller": "fslqr", "weights": list(d.weights), "gain": d.gain.tolist(),
-        "closed_loop_poles": _poles(d.poles), "objective": d.objective,
-        "constraint_residual": d.constraint_residual,
-        "law_poles": _poles(law_poles),
-        "lower": list(d.lower), "upper": list(d.upper), "seed": d.seed,
-        "starts": d.starts, "feasible_starts": d.feasible_starts,
-    }
+    payload = fslqr_design_summary(d, car)
+    law_poles = ", ".join(f"{complex(re, im):.4g}" for re, im in payload["law_poles"])
     text = (f"FSLQR weights {[float(f'{w:.6g}') for w in d.weights]}\n"
             f"gain K = [{', '.join(f'{k:.6g}' for k in d.gain)}]\n"
             f"objective |K2|/min(|K1|,|K3|,|K4|) = {d.objective:.6g}\n"
             f"constraint K3 + K4 = {d.constraint_residual:.3g}\n"
             f"poles of the full-state design: {', '.join(f'{p:.4g}' for p in d.poles)}\n"
-            f"poles of the eq. 22 law at 1 ms: {', '.join(f'{p:.4g}' for p in law_poles)}")
+            f"poles of the eq. 22 law at 1 ms: {law_poles}")
     emit(payload, as_json, text)
 
 

@@ -6,13 +6,12 @@ from pathlib import Path
 
 import click
 
-from ..analysis import stationary_stats
 from ..controllers import CONTROLLER_NAMES, make_controller
-from ..metrics import improvement, within_limits
-from ..signals import METRICS, PERFORMANCE
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
+from ..signals import METRICS
 from ..simulation import simulate
+from ..summaries import analysis_summary, simulation_summary
 from . import cli
 from ._common import (
     FloatList,
@@ -84,23 +83,11 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
     """
     car = vehicle_from_options(opts)
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
-    road = RandomRoad(road_class, speed_kmh)
     noise = _noise(opts)
-    actuator = _actuator(bandwidth=actuator_bandwidth)
-    stats = stationary_stats(ctrl, road, car=car, noise=noise, dt=dt,
-                             actuator=actuator).mean_rms()
-    passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
-                               dt=dt).mean_rms()
-    rms = {k: stats[k] for k in METRICS}
-    payload = {
-        "controller": controller, "road_class": road_class, "speed_kmh": speed_kmh,
-        "noise": noise.enabled, "rms": rms,
-        "improvement_over_passive": {k: improvement(stats[k], passive[k])
-                                     for k in PERFORMANCE},
-        **ctrl.describe(),
-    }
-    if not actuator.ideal:  # the paper's ideal actuator keeps the payload as it was
-        payload["actuator"] = actuator.describe()
+    payload = analysis_summary(controller, ctrl, RandomRoad(road_class, speed_kmh), car=car,
+                               noise=noise, dt=dt,
+                               actuator=_actuator(bandwidth=actuator_bandwidth))
+    rms = payload["rms"]
     lines = [f"{controller} on class {road_class} at {speed_kmh:g} km/h "
              f"(sensor noise {'on' if noise.enabled else 'off'}): stationary RMS"]
     for k in METRICS:
@@ -186,22 +173,10 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
         from ..plots import save_time_series_figure
 
         save_time_series_figure(result, Path(plot_path))
-    rms, peak = result.mean_rms(), result.mean_peak()
-    payload = {
-        "controller": controller, "road": road, "samples": samples, "seed": seed,
-        "duration": duration, "dt": dt,
-        "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
-        "within_limits": within_limits(result.peak["swsc"][result.ok],
-                                       result.peak["dtlc"][result.ok]),
-        "diverged": int((~result.ok).sum()),
-        **ctrl.describe(),
-    }
-    if road == "random":
-        payload.update(road_class=road_class, speed_kmh=speed_kmh)
-    if not actuator.ideal:
-        payload["actuator"] = actuator.describe()
-    if comfort:
-        payload["comfort"] = result.comfort().summary(result.ok)
+    payload = simulation_summary(controller, ctrl, result, road=road_obj, samples=samples,
+                                 seed=seed, duration=duration, dt=dt, actuator=actuator,
+                                 comfort=comfort)
+    rms, peak = payload["rms"], payload["peak"]
     lines = [f"{controller} on {'the bump' if road == 'bump' else f'class {road_class}'} at "
              f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s:"]
     lines += [f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}" for k in METRICS]

@@ -125,12 +125,14 @@ def _check_bounds(lower, upper):
         if lo[i] > hi[i]:
             raise SuspensionError(
                 f"bounds must have lower <= upper; got lower[{i}] = {lo[i]:g} > "
-                f"upper[{i}] = {hi[i]:g}"
+                f"upper[{i}] = {hi[i]:g}",
+                argument=f"lower[{i}]",
             )
     for i in range(3):
         if lo[i] <= 0:
             raise SuspensionError(
-                f"lower[{i}] must be > 0 (q1..q3 are searched on a log scale); got {lo[i]:g}"
+                f"lower[{i}] must be > 0 (q1..q3 are searched on a log scale); got {lo[i]:g}",
+                argument=f"lower[{i}]",
             )
     return lo, hi
 
@@ -243,7 +245,8 @@ def fslqr_design(
     if not candidates:
         raise SuspensionError(
             f"no weights within lower={list(lo)}, upper={list(hi)} give K3 + K4 = 0 "
-            f"(tried {starts} starts); widen the bounds"
+            f"(tried {starts} starts); widen the bounds",
+            argument="upper",
         )
     candidates.sort(key=objective)
     # Local stage: SLSQP from the best few distinct candidates, then the constraint polished.

@@ -101,16 +101,20 @@ def output_family(signals: Sequence[str] = ("suspension_travel", "travel_rate"))
     signals = tuple(signals)
     if not signals:
         raise SuspensionError("outputs must name at least one signal; allowed: "
-                              f"{', '.join(IDEAL_SIGNALS)}")
+                              f"{', '.join(IDEAL_SIGNALS)}", argument="outputs")
     for s in signals:
-        check_choice("output", s, tuple(IDEAL_SIGNALS))
+        if s not in IDEAL_SIGNALS:
+            raise SuspensionError(f"output must be one of {', '.join(IDEAL_SIGNALS)}; got {s!r}",
+                                  argument="outputs")
     if len(set(signals)) != len(signals):
-        raise SuspensionError(f"outputs must not repeat a signal; got {list(signals)}")
+        raise SuspensionError(f"outputs must not repeat a signal; got {list(signals)}",
+                              argument="outputs")
     C = np.array([IDEAL_SIGNALS[s] for s in signals])
     if np.linalg.matrix_rank(C) < len(signals):
         raise SuspensionError(
             f"outputs {list(signals)} are linearly dependent (travel_rate is "
-            "sprung_velocity - unsprung_velocity); drop one"
+            "sprung_velocity - unsprung_velocity); drop one",
+            argument="outputs",
         )
     typical = {"suspension_travel": 1e4, "tyre_deflection": 1e4}
 
@@ -206,7 +210,8 @@ def _weight_root(weights) -> np.ndarray:
     q = np.array(check_vector("weights", weights, 4))
     if np.any(q < 0):
         bad = int(np.argmax(q < 0))
-        raise SuspensionError(f"weights[{bad}] must be >= 0; got {q[bad]!r}")
+        raise SuspensionError(f"weights[{bad}] must be >= 0; got {q[bad]!r}",
+                              argument=f"weights[{bad}]")
     return np.sqrt(q)
 
 
@@ -477,7 +482,8 @@ def optimise_family(
     if min_damping is not None:
         min_damping = float(min_damping)
         if not 0.0 <= min_damping < 1.0:
-            raise SuspensionError(f"min_damping must be in [0, 1); got {min_damping!r}")
+            raise SuspensionError(f"min_damping must be in [0, 1); got {min_damping!r}",
+                                  argument="min_damping")
     q = tuple(float(v) for v in check_vector("weights", weights, 4))
     if model == "discrete":
         prob = _discrete_problem(family, batch, q, road, noise, dt)

@@ -78,20 +78,23 @@ def lqr_design(car: QuarterCar, weights=PAPER_LQR_WEIGHTS) -> LQRDesign:
     if R[0, 0] <= 0:
         raise SuspensionError(
             f"weights {list(q)} make the Riccati equation unsolvable: R = q3/ms^2 + q4 "
-            "must be > 0 (give q3 > 0 or q4 > 0)"
+            "must be > 0 (give q3 > 0 or q4 > 0)",
+            argument="weights",
         )
     m = car.matrices()
     try:
         P = scipy.linalg.solve_continuous_are(m.A, m.B, Q, R, s=N)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise SuspensionError(
-            f"weights {list(q)} make the Riccati equation unsolvable: {exc}"
+            f"weights {list(q)} make the Riccati equation unsolvable: {exc}",
+            argument="weights",
         ) from None
     gain = np.linalg.solve(R, m.B.T @ P + N.T).ravel()  # eq. 12
     poles = np.linalg.eigvals(m.A - m.B @ gain[None, :])
     if not (np.all(np.isfinite(gain)) and np.all(poles.real < 0)):
         raise SuspensionError(
-            f"weights {list(q)} make the Riccati equation unsolvable: no stabilising solution"
+            f"weights {list(q)} make the Riccati equation unsolvable: no stabilising solution",
+            argument="weights",
         )
     return LQRDesign(q, Q, N, R, P, gain, poles)
 

@@ -38,9 +38,10 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     """
     check_choice("controller", name, CONTROLLER_NAMES)
     if weights is not None and name not in _WEIGHTED:
-        raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}")
+        raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}",
+                              argument="weights")
     if gains is not None and name != "pid":
-        raise SuspensionError(f"gains apply to pid, not to {name!r}")
+        raise SuspensionError(f"gains apply to pid, not to {name!r}", argument="gains")
     if name == "passive":
         return Passive()
     if name == "lqr":

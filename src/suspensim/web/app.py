@@ -174,7 +174,7 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     async def refuse(request: Request, exc: ValueError):
         # SuspensionError names the argument; other ValueErrors (e.g. LinAlgError) are
         # numerical failures of a request that the model bounds let through
-        return _error(engine.message_of(exc), engine.loc_of(exc))
+        return _error(*engine.refusal(exc))
 
     def check_work(req: CompareRequest | SimulateRequest) -> None:
         steps = engine.steps_of(req)

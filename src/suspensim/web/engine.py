@@ -3,19 +3,26 @@
 from __future__ import annotations
 
 import math
-import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
-from ..analysis import closed_loop_poles, stationary_stats
-from ..controllers import FSLQR, fslqr_design, lqr_design, make_controller
-from ..metrics import improvement, within_limits
-from ..signals import METRICS, PERFORMANCE
+from pydantic import BaseModel
+
+from .._checks import SuspensionError, to_jsonable
+from ..comfort import WK_MAX_DT
+from ..controllers import fslqr_design, lqr_design, make_controller
+from ..metrics import improvement
 from ..roads import Bump, RandomRoad
 from ..sensors import SensorNoise
-from ..comfort import WK_MAX_DT
+from ..signals import PERFORMANCE
 from ..simulation import simulate
+from ..summaries import (
+    analysis_summary,
+    fslqr_design_summary,
+    lqr_design_summary,
+    simulation_summary,
+)
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar
-from .._checks import SuspensionError, to_jsonable
 from .models import (
     AnalyzeRequest,
     CompareRequest,
@@ -30,8 +37,9 @@ from .models import (
 
 __all__ = [
     "RequestError",
-    "message_of",
-    "loc_of",
+    "FIELD_OF",
+    "field_of",
+    "refusal",
     "vehicle_of",
     "ranges_of",
     "noise_of",
@@ -46,6 +54,7 @@ __all__ = [
     "compare_controllers",
     "simulate_one",
 ]
+
 
 class RequestError(SuspensionError):
     """A refused request that knows which field of it is at fault.
@@ -62,28 +71,64 @@ class RequestError(SuspensionError):
         self.loc = tuple(loc)
 
 
-_FIELDS = (set(CompareRequest.model_fields) | set(ControllerSpec.model_fields)
-           | set(FSLQRDesignRequest.model_fields))
+#: The core's arguments that a request body names otherwise; every other argument is the
+#: field of its own name, an index its item (``weights[2]`` -> ``("weights", 2)``).
+FIELD_OF = {
+    "travel_std": "travel_noise",
+    "acc_std": "acc_noise",
+    "height_m": "bump_height",
+    "length_m": "bump_length",
+    "ranges.ms": "ms_range",
+    "ranges.mu": "mu_range",
+}
 
 
-def message_of(exc: ValueError) -> str:
-    """What to tell the client: the core's message, or what failed numerically."""
-    if isinstance(exc, SuspensionError):
-        return str(exc)
-    # e.g. LinAlgError: a request inside the model bounds that the numerics cannot take
-    return f"the request could not be computed: {exc}"
+def field_of(argument: str | None, model: type[BaseModel]) -> tuple:
+    """The path of the field of ``model`` that sets the core's ``argument``, or ``()``.
+
+    Examples
+    --------
+    >>> field_of("weights[2]", LQRDesignRequest)
+    ('weights', 2)
+    >>> field_of("acc_std", AnalyzeRequest), field_of("allow_unstable", AnalyzeRequest)
+    (('acc_noise',), ())
+    """
+    if argument is None:
+        return ()
+    name, _, index = argument.partition("[")
+    field = FIELD_OF.get(name, name)
+    if field not in model.model_fields:
+        return ()
+    return (field, int(index.rstrip("]"))) if index else (field,)
 
 
-def loc_of(exc: ValueError) -> tuple:
-    """The request field at fault: a RequestError's own, or the one its message starts
-    with ("speed_kmh must be > 0; ..."), else none."""
+@contextmanager
+def _fields_of(model: type[BaseModel], *, within: tuple = (), label: str = "",
+               default: tuple = ()) -> Iterator[None]:
+    """Restate the core's errors as RequestErrors at their field of ``model`` (under
+    ``within``, else ``default``), their message after ``label``."""
+    try:
+        yield
+    except RequestError:
+        raise
+    except SuspensionError as exc:
+        loc = field_of(exc.argument, model) or default
+        raise RequestError(f"{label}{exc}", (*within, *loc)) from None
+
+
+def refusal(exc: ValueError) -> tuple[str, tuple]:
+    """What to tell the client, and the request field at fault (``()`` for none).
+
+    A SuspensionError says it in the core's words; another ValueError (e.g. LinAlgError)
+    is a request inside the model bounds that the numerics cannot take.
+    """
     if isinstance(exc, RequestError):
-        return exc.loc
-    match = re.match(r"[A-Za-z_]+", str(exc))
-    return (match.group(0),) if match and match.group(0) in _FIELDS else ()
+        return str(exc), exc.loc
+    if isinstance(exc, SuspensionError):
+        return str(exc), ()
+    return f"the request could not be computed: {exc}", ()
 
 
-#: Metrics whose improvement over passive Table 4 reports (the force has none).
 #: Progress updates per controller: enough for a smooth bar, few enough to cost nothing.
 _PROGRESS_STEPS = 20
 
@@ -97,11 +142,8 @@ def ranges_of(req: Scenario) -> ParameterRanges | None:
     """The mass ranges of the Monte Carlo, or None with ``no_uncertainty``."""
     if req.no_uncertainty:
         return None
-    try:
+    with _fields_of(Scenario):
         return ParameterRanges(ms=tuple(req.ms_range), mu=tuple(req.mu_range))
-    except SuspensionError as exc:
-        field = "mu_range" if str(exc).startswith("mu") else "ms_range"
-        raise RequestError(f"{field}: {exc}", (field,)) from None
 
 
 def noise_of(req: NoiseFields) -> SensorNoise:
@@ -152,56 +194,36 @@ def work_of(req: CompareRequest | SimulateRequest) -> int:
     return cars_of(req) * steps_of(req)
 
 
-def _poles(poles) -> list[list[float]]:
-    return [[float(p.real), float(p.imag)] for p in poles]
-
-
 def design_lqr(req: LQRDesignRequest) -> dict:
     """``suspensim design lqr --json``."""
-    d = lqr_design(vehicle_of(req), req.weights)
-    return to_jsonable({"controller": "lqr", "weights": list(d.weights), "gain": d.gain,
-                        "closed_loop_poles": _poles(d.poles)})
+    with _fields_of(LQRDesignRequest):
+        return to_jsonable(lqr_design_summary(lqr_design(vehicle_of(req), req.weights)))
 
 
 def design_fslqr(req: FSLQRDesignRequest) -> dict:
     """``suspensim design fslqr --json``."""
-    car = vehicle_of(req)
-    d = fslqr_design(car, lower=req.lower, upper=req.upper, seed=req.seed, starts=req.starts)
-    return to_jsonable({
-        "controller": "fslqr", "weights": list(d.weights), "gain": d.gain,
-        "closed_loop_poles": _poles(d.poles), "objective": d.objective,
-        "constraint_residual": d.constraint_residual,
-        "law_poles": _poles(closed_loop_poles(FSLQR(d.gain, car), car=car)),
-        "lower": list(d.lower), "upper": list(d.upper), "seed": d.seed,
-        "starts": d.starts, "feasible_starts": d.feasible_starts,
-    })
+    with _fields_of(FSLQRDesignRequest):
+        car = vehicle_of(req)
+        d = fslqr_design(car, lower=req.lower, upper=req.upper, seed=req.seed,
+                         starts=req.starts)
+        return to_jsonable(fslqr_design_summary(d, car))
 
 
 def analyze(req: AnalyzeRequest) -> dict:
     """``suspensim analyze --json``, plus the closed-loop poles."""
-    car = vehicle_of(req)
-    ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
-    road = RandomRoad(req.road_class, req.speed_kmh)
-    noise = noise_of(req)
-    stats = stationary_stats(ctrl, road, car=car, noise=noise, dt=req.dt).mean_rms()
-    passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
-                               dt=req.dt).mean_rms()
-    return to_jsonable({
-        "controller": req.controller, "road_class": req.road_class,
-        "speed_kmh": req.speed_kmh, "noise": noise.enabled,
-        "rms": {k: stats[k] for k in METRICS},
-        "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in PERFORMANCE},
-        **ctrl.describe(),
-        "closed_loop_poles": _poles(closed_loop_poles(ctrl, car=car, dt=req.dt)),
-    })
+    with _fields_of(AnalyzeRequest):
+        car = vehicle_of(req)
+        ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
+        return to_jsonable(analysis_summary(req.controller, ctrl,
+                                            RandomRoad(req.road_class, req.speed_kmh),
+                                            car=car, noise=noise_of(req), dt=req.dt,
+                                            poles=True))
 
 
 def _controller(index: int, spec: ControllerSpec, car: QuarterCar):
-    try:
+    with _fields_of(ControllerSpec, within=("controllers", index), label=f"{spec.controller}: ",
+                    default=("controller",)):
         return make_controller(spec.controller, car, weights=spec.weights, gains=spec.gains)
-    except SuspensionError as exc:
-        field = next((f for f in ("weights", "gains") if str(exc).startswith(f)), "controller")
-        raise RequestError(f"{spec.controller}: {exc}", ("controllers", index, field)) from None
 
 
 def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
@@ -216,21 +238,10 @@ def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
     result = simulate(ctrl, road, samples=req.samples, record="series" if whole else "stats",
                       chunk_size=max(1, math.ceil(req.samples / _PROGRESS_STEPS)),
                       comfort=comfort, **options)
-    rms, peak = result.mean_rms(), result.mean_peak()
-    payload = {
-        "controller": spec.controller, "road": req.road, "samples": req.samples,
-        "seed": req.seed, "duration": duration_of(req), "dt": req.dt,
-        "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
-        "within_limits": within_limits(result.peak["swsc"][result.ok],
-                                       result.peak["dtlc"][result.ok]),
-        "diverged": int((~result.ok).sum()),
-        **ctrl.describe(),
-    }
-    if req.road == "random":
-        payload.update(road_class=req.road_class, speed_kmh=req.speed_kmh)
-    if comfort:
-        payload["comfort"] = result.comfort().summary(result.ok)
-    payload["closed_loop_poles"] = _poles(closed_loop_poles(ctrl, car=car, dt=req.dt))
+    payload = simulation_summary(spec.controller, ctrl, result, road=road,
+                                 samples=req.samples, seed=req.seed,
+                                 duration=duration_of(req), dt=req.dt, comfort=comfort,
+                                 car=car)
     if req.series:
         # car 0 of the batch: its masses, road and noise depend on (seed, 0) only
         first = result if whole else simulate(ctrl, road, samples=1, record="series", **options)
@@ -248,14 +259,15 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
     ``progress`` is called with the number of cars finished (the first car's time series
     counts as one more car per controller when ``samples > 1``).
     """
-    car = vehicle_of(req)
-    ranges_of(req)
-    specs, added = _specs(req)
-    # every design first, so that a bad one is refused before any simulation runs
-    ctrls = [_controller(i, s, car) for i, s in enumerate(specs)]
-    results = {s.controller: _run(s, req, car, c, max_series_points=max_series_points,
-                                  progress=progress)
-               for s, c in zip(specs, ctrls)}
+    with _fields_of(CompareRequest):
+        car = vehicle_of(req)
+        ranges_of(req)
+        specs, added = _specs(req)
+        # every design first, so that a bad one is refused before any simulation runs
+        ctrls = [_controller(i, s, car) for i, s in enumerate(specs)]
+        results = {s.controller: _run(s, req, car, c, max_series_points=max_series_points,
+                                      progress=progress)
+                   for s, c in zip(specs, ctrls)}
     base = results["passive"]["rms"]
     table = {name: {k: improvement(r["rms"][k], base[k]) for k in PERFORMANCE}
              for name, r in results.items()}
@@ -265,7 +277,8 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
 
 def simulate_one(req: SimulateRequest, *, max_series_points: int = 20_000) -> dict:
     """``suspensim simulate --json`` plus the first car's time series."""
-    car = vehicle_of(req)
-    ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
-    return to_jsonable(_run(req, req, car, ctrl, max_series_points=max_series_points,
-                            progress=None))
+    with _fields_of(SimulateRequest):
+        car = vehicle_of(req)
+        ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
+        return to_jsonable(_run(req, req, car, ctrl, max_series_points=max_series_points,
+                                progress=None))

@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from .._checks import SuspensionError
-from .engine import cars_of, compare_controllers, loc_of, message_of
+from .engine import cars_of, compare_controllers, refusal
 from .models import CompareRequest
 
 __all__ = ["Job", "JobManager", "JobCancelled", "TooManyJobs"]
@@ -123,8 +123,7 @@ class JobManager:
         except JobCancelled:
             job.status = "cancelled"
         except ValueError as exc:  # SuspensionError and numerical failures of the core
-            job.error = message_of(exc)
-            job.error_loc = loc_of(exc)
+            job.error, job.error_loc = refusal(exc)
             job.status = "failed"
         except Exception as exc:  # a bug: report it on the job rather than hang the page
             _log.exception("job %s failed", job.id)

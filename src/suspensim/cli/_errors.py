@@ -1,0 +1,93 @@
+"""The core's errors and deprecations as the command line says them: one line, naming the option."""
+
+from __future__ import annotations
+
+import warnings
+from contextlib import contextmanager
+
+import click
+
+from .._checks import SuspensimDeprecationWarning, SuspensionError
+
+__all__ = ["OPTION_OF", "option_of", "option_hint", "OptionError", "Group", "one_line_warnings"]
+
+#: The core's arguments that the command line spells otherwise. Every other argument is
+#: its option in kebab-case (``speed_kmh`` -> ``--speed-kmh``); an index is dropped
+#: (``weights[2]`` -> ``--weights``).
+OPTION_OF = {
+    "travel_std": "--travel-noise",
+    "acc_std": "--acc-noise",
+    "height_m": "--bump-height",
+    "length_m": "--bump-length",
+    "force_limit_n": "--force-limit",
+    "bandwidth_hz": "--actuator-bandwidth",
+    "comfort": "--no-comfort",
+    "ranges.ms": "--ms-range",
+    "ranges.mu": "--mu-range",
+    "vehicles": "--design-set",
+    "design_set": "--design-set",
+}
+
+
+def _name(argument: str) -> str:
+    return argument.split("[", 1)[0]
+
+
+def option_of(argument: str) -> str:
+    """The option that sets the core's ``argument``, e.g. ``"speed_kmh"`` -> ``"--speed-kmh"``."""
+    name = _name(argument)
+    return OPTION_OF.get(name, "--" + name.replace("_", "-"))
+
+
+def option_hint(exc: SuspensionError, command: click.Command) -> str:
+    """`` (--option)`` for an error about an option of ``command`` that the message spells
+    otherwise; empty when the message already names it (``ms``) or the command has none."""
+    if exc.argument is None:
+        return ""
+    option = option_of(exc.argument)
+    offered = {o for p in command.params if isinstance(p, click.Option)
+               for o in (*p.opts, *p.secondary_opts)}
+    if option not in offered or option == "--" + _name(exc.argument):
+        return ""
+    return f" ({option})"
+
+
+class OptionError(SuspensionError):
+    """A core error restated with the option of the command that it is about."""
+
+
+class _Command(click.Command):
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except OptionError:
+            raise
+        except SuspensionError as exc:
+            raise OptionError(f"{exc}{option_hint(exc, self)}",
+                              argument=exc.argument) from exc
+
+
+class Group(click.Group):
+    """A group whose commands, and whose sub-groups' commands, restate the core's errors
+    with their options (:func:`option_hint`)."""
+
+    command_class = _Command
+    group_class = type
+
+
+@contextmanager
+def one_line_warnings():
+    """Print each :class:`SuspensimDeprecationWarning` as one ``suspensim: warning:`` line
+    on stderr (once per place that warns); leave other warnings to Python."""
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SuspensimDeprecationWarning):
+                click.echo(f"suspensim: warning: {message}", err=True)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.simplefilter("default", SuspensimDeprecationWarning)
+        warnings.showwarning = show
+        yield

@@ -1,0 +1,153 @@
+"""The shared summaries: what they hold, and that the CLI and the web app return the same."""
+
+import json
+
+import numpy as np
+import pytest
+
+from suspensim import RandomRoad, SensorNoise, simulate
+from suspensim._checks import to_jsonable
+from suspensim.analysis import closed_loop_poles, stationary_stats
+from suspensim.cli import main
+from suspensim.controllers import FSLQR, fslqr_design, make_controller
+from suspensim.controllers.h2 import h2_design
+from suspensim.roads import Bump
+from suspensim.summaries import (
+    analysis_summary,
+    fslqr_design_summary,
+    frequency_responses,
+    frequency_summary,
+    h2_design_summary,
+    pole_pairs,
+    simulation_summary,
+)
+from suspensim.vehicle import PAPER_RANGES
+
+#: A box with q1 and q4 fixed at their optimal faces: the same optimum, found fast.
+FAST_BOX = {"lower": [1, 1, 1, 0], "upper": [1, 1e4, 1e4, 0]}
+
+
+def cli_json(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv + ["--json"])
+    out, err = capsys.readouterr()
+    assert exc.value.code == 0, err
+    return json.loads(out)
+
+
+@pytest.fixture(scope="module")
+def client():
+    pytest.importorskip("fastapi")
+    from fastapi.testclient import TestClient
+
+    from suspensim.web import create_app
+
+    with TestClient(create_app()) as c:
+        yield c
+
+
+def web_json(client, path, body):
+    response = client.post(path, json=body)
+    assert response.status_code == 200, response.text
+    return response.json()
+
+
+# ---- the summaries themselves ---------------------------------------------------------
+
+def test_pole_pairs_are_real_and_imaginary_parts():
+    assert pole_pairs(np.array([-1 + 2j, -3.0])) == [[-1.0, 2.0], [-3.0, 0.0]]
+
+
+def test_fslqr_law_poles_are_of_the_car_designed_for(car):
+    heavy = car.replace(ms=1400.0)
+    d = fslqr_design(heavy, **FAST_BOX)
+    got = fslqr_design_summary(d, heavy)
+    assert got["law_poles"] == pole_pairs(closed_loop_poles(FSLQR(d.gain, heavy), car=heavy))
+    assert got["law_poles"] != pole_pairs(closed_loop_poles(FSLQR(d.gain, heavy), car=car))
+
+
+def test_h2_output_feedback_poles_are_of_the_car_designed_for(car):
+    light = car.replace(ms=700.0)
+    d = h2_design(light, structure="output", outputs=["suspension_travel", "travel_rate"])
+    got = h2_design_summary("h2", d, light)
+    assert got["controller"] == "h2" and got["gain"] == d.gain.tolist()
+    assert got["cost"] == d.cost and got["structure"] == "output"
+    from suspensim.summaries import h2_controller
+
+    want = closed_loop_poles(h2_controller(d, light), car=light)
+    assert got["closed_loop_poles"] == pole_pairs(want)
+
+
+def test_analysis_summary_is_the_exact_statistics(car):
+    ctrl = make_controller("fslqr", car)
+    road = RandomRoad("D", 50.0)
+    got = analysis_summary("fslqr", ctrl, road, car=car, noise=SensorNoise(), dt=1e-3,
+                           poles=True)
+    exact = stationary_stats(ctrl, road, car=car).mean_rms()
+    assert got["rms"] == {k: exact[k] for k in ("swsc", "dtlc", "acc", "force")}
+    assert got["road_class"] == "D" and got["speed_kmh"] == 50.0 and got["noise"] is True
+    assert set(got["improvement_over_passive"]) == {"swsc", "dtlc", "acc"}
+    assert "actuator" not in got and len(got["closed_loop_poles"]) == 5
+
+
+def test_simulation_summary_counts_diverged_cars(car):
+    ctrl = make_controller("pid", car, gains=(0, -8e5, 0))
+    road = Bump()
+    result = simulate(ctrl, road, car=car, duration=1.0, samples=2, ranges=PAPER_RANGES,
+                      allow_unstable=True, record="stats")
+    got = simulation_summary("pid", ctrl, result, road=road, samples=2, seed=0,
+                             duration=1.0, dt=1e-3, comfort=False)
+    assert got["road"] == "bump" and got["diverged"] == 2
+    assert "road_class" not in got and "comfort" not in got and "closed_loop_poles" not in got
+    assert to_jsonable(got)["rms"]["acc"] is None
+
+
+def test_frequency_summary_holds_every_magnitude(car):
+    f = np.array([0.5, 1.0, 10.0])
+    responses = frequency_responses(("passive", "lqr"), f, car=car, dt=1e-3,
+                                    road_input="velocity")
+    got = frequency_summary(responses, car)
+    assert got["road_input"] == "velocity" and np.array_equal(got["frequency_hz"], f)
+    assert set(got["magnitude"]) == {"passive", "lqr"}
+    np.testing.assert_array_equal(got["magnitude"]["lqr"]["acc"],
+                                  responses["lqr"].magnitude("acc"))
+    assert got["invariant_frequencies_hz"]["acc"] == pytest.approx(
+        np.sqrt(car.kt / car.mu) / (2 * np.pi))
+
+
+# ---- one payload, two faces -----------------------------------------------------------
+
+def test_design_lqr_is_the_same_from_cli_and_web(capsys, client):
+    cli = cli_json(["design", "lqr", "--weights", "2,1,5,0.001", "--ms", "900"], capsys)
+    web = web_json(client, "/api/design/lqr", {"weights": [2, 1, 5, 0.001], "ms": 900.0})
+    assert cli == web
+
+
+def test_design_fslqr_is_the_same_from_cli_and_web(capsys, client):
+    cli = cli_json(["design", "fslqr", "--lower", "1,1,1,0", "--upper", "1,1e4,1e4,0",
+                    "--starts", "2", "--ms", "1000"], capsys)
+    web = web_json(client, "/api/design/fslqr", {**FAST_BOX, "starts": 2, "ms": 1000.0})
+    assert cli == web
+
+
+@pytest.mark.parametrize("name", ["fslqr", "pid"])
+def test_analyze_is_the_same_from_cli_and_web(capsys, client, name):
+    cli = cli_json(["analyze", "--controller", name, "--road-class", "B", "--speed-kmh", "60",
+                    "--acc-noise", "0.02", "--mu", "120"], capsys)
+    web = web_json(client, "/api/analyze", {"controller": name, "road_class": "B",
+                                            "speed_kmh": 60.0, "acc_noise": 0.02,
+                                            "mu": 120.0})
+    poles = web.pop("closed_loop_poles")
+    assert cli == web and len(poles) >= 4
+
+
+@pytest.mark.parametrize("road", ["bump", "random"])
+def test_simulate_is_the_same_from_cli_and_web(capsys, client, road):
+    cli = cli_json(["simulate", "--controller", "lqr", "--road", road, "--duration", "0.5",
+                    "--samples", "3", "--seed", "5", "--weights", "2,1,5,0"], capsys)
+    web = web_json(client, "/api/simulate", {"controller": "lqr", "road": road,
+                                             "duration": 0.5, "samples": 3, "seed": 5,
+                                             "weights": [2, 1, 5, 0], "series": False})
+    assert web.pop("series_stride") == 1 and web.pop("time") is None
+    assert web.pop("series") is None and web.pop("closed_loop_poles")
+    assert cli == web
