@@ -22,12 +22,12 @@ CAR = QuarterCar()
 
 @pytest.fixture(scope="module")
 def worst():
-    return robust_design(CAR, vehicles="corners", aggregate="max")
+    return robust_design(CAR, design_set="corners", aggregate="max")
 
 
 @pytest.fixture(scope="module")
 def damped():
-    return robust_design(CAR, vehicles="corners", aggregate="max", min_damping=0.12)
+    return robust_design(CAR, design_set="corners", aggregate="max", min_damping=0.12)
 
 
 def _damping(ctrl, ms, mu):
@@ -65,7 +65,7 @@ def test_every_design_car_is_damped_which_the_nominal_design_does_not_ensure(dam
 
 
 def test_mean_design_over_sampled_cars():
-    d = robust_design(CAR, vehicles="sampled", samples=6, seed=3, aggregate="mean")
+    d = robust_design(CAR, design_set="sampled", samples=6, seed=3, aggregate="mean")
     assert len(d.costs) == 6 and d.cost == pytest.approx(np.mean(d.costs))
     assert d.spectral_radius < 1 and d.cost < d.baselines["fslqr"]
 
@@ -99,3 +99,12 @@ def test_errors():
     with pytest.raises(SuspensionError, match="infeasible"):
         robust_design(CAR, structure="output", outputs=("suspension_travel",),
                       min_damping=0.5)
+
+
+def test_the_old_name_of_the_design_set_still_works_and_says_so():
+    from suspensim._checks import SuspensimDeprecationWarning
+
+    with pytest.warns(SuspensimDeprecationWarning, match="'vehicles' is deprecated.*'design_set'"):
+        old = robust_design(CAR, vehicles="sampled", samples=3, seed=1, max_iter=3)
+    new = robust_design(CAR, design_set="sampled", samples=3, seed=1, max_iter=3)
+    np.testing.assert_array_equal(old.gains, new.gains)

@@ -144,7 +144,8 @@ def _weight_root(weights) -> np.ndarray:
     q = np.array(check_vector("weights", weights, 4))
     if np.any(q < 0):
         bad = int(np.argmax(q < 0))
-        raise SuspensionError(f"weights[{bad}] must be >= 0; got {q[bad]!r}")
+        raise SuspensionError(f"weights[{bad}] must be >= 0; got {q[bad]!r}",
+                              argument=f"weights[{bad}]")
     return np.sqrt(q)
 
 

@@ -195,7 +195,8 @@ def optimise_family(
     if min_damping is not None:
         min_damping = float(min_damping)
         if not 0.0 <= min_damping < 1.0:
-            raise SuspensionError(f"min_damping must be in [0, 1); got {min_damping!r}")
+            raise SuspensionError(f"min_damping must be in [0, 1); got {min_damping!r}",
+                                  argument="min_damping")
     q = tuple(float(v) for v in check_vector("weights", weights, 4))
     if model == "discrete":
         prob = discrete_problem(family, batch, q, road, noise, dt)

@@ -62,16 +62,20 @@ def output_family(signals: Sequence[str] = ("suspension_travel", "travel_rate"))
     signals = tuple(signals)
     if not signals:
         raise SuspensionError("outputs must name at least one signal; allowed: "
-                              f"{', '.join(IDEAL_SIGNALS)}")
+                              f"{', '.join(IDEAL_SIGNALS)}", argument="outputs")
     for s in signals:
-        check_choice("output", s, tuple(IDEAL_SIGNALS))
+        if s not in IDEAL_SIGNALS:
+            raise SuspensionError(f"output must be one of {', '.join(IDEAL_SIGNALS)}; got {s!r}",
+                                  argument="outputs")
     if len(set(signals)) != len(signals):
-        raise SuspensionError(f"outputs must not repeat a signal; got {list(signals)}")
+        raise SuspensionError(f"outputs must not repeat a signal; got {list(signals)}",
+                              argument="outputs")
     C = np.array([IDEAL_SIGNALS[s] for s in signals])
     if np.linalg.matrix_rank(C) < len(signals):
         raise SuspensionError(
             f"outputs {list(signals)} are linearly dependent (travel_rate is "
-            "sprung_velocity - unsprung_velocity); drop one"
+            "sprung_velocity - unsprung_velocity); drop one",
+            argument="outputs",
         )
     typical = {"suspension_travel": 1e4, "tyre_deflection": 1e4}
 

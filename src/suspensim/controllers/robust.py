@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 
 from ..closedloop import closed_loop, continuous_poles
-from .._checks import check_choice, check_int, check_positive
+from .._checks import check_choice, check_int, check_positive, warn_renamed
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
 from ..sampling import sample_batch
@@ -50,7 +50,7 @@ def robust_design(
     car: QuarterCar = PAPER_VEHICLE,
     ranges: ParameterRanges = PAPER_RANGES,
     *,
-    vehicles: Literal["corners", "sampled"] = "corners",
+    design_set: Literal["corners", "sampled"] = "corners",
     samples: int = 16,
     seed: int = 0,
     aggregate: Literal["mean", "max"] = "max",
@@ -63,8 +63,12 @@ def robust_design(
     min_damping: float | None = None,
     initial=None,
     max_iter: int = 200,
+    vehicles: Literal["corners", "sampled"] | None = None,
 ) -> H2Design:
     """Gains that minimise the average or worst-case H2 cost over a set of cars.
+
+    ``design_set`` is the set: the nominal car and the corners of ``ranges``, or
+    ``samples`` cars of a seeded Monte Carlo (``vehicles`` is its old name).
 
     Every car of the set is stabilised by every iterate (and, with ``min_damping``,
     has all poles of car and controller damped at least that much); the result's
@@ -74,12 +78,15 @@ def robust_design(
 
     Examples
     --------
-    >>> d = robust_design(vehicles="corners")
+    >>> d = robust_design(design_set="corners")
     >>> len(d.costs), d.spectral_radius < 1
     (5, True)
     """
     check_choice("structure", structure, ("fslqr", "output"))
-    batch = vehicle_set(car, ranges, kind=vehicles, samples=samples, seed=seed)
+    if vehicles is not None:
+        warn_renamed("vehicles", "design_set", "robust_design")
+        design_set = vehicles
+    batch = vehicle_set(car, ranges, kind=design_set, samples=samples, seed=seed)
     family = fslqr_family(car) if structure == "fslqr" else output_family(outputs)
     return optimise_family(family, batch, weights=weights, road=road, noise=noise, dt=dt,
                            aggregate=aggregate, min_damping=min_damping, initial=initial,
