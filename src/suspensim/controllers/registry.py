@@ -14,12 +14,43 @@ from .pid import PAPER_PID_GAINS, PID
 from .robust import RobustFSLQR
 from .skyhook import Skyhook
 
-__all__ = ["CONTROLLER_NAMES", "make_controller"]
+__all__ = ["CONTROLLER_NAMES", "check_settings", "make_controller"]
 
 #: The controller families reachable by name (CLI, studies, web app).
 CONTROLLER_NAMES = ("passive", "lqr", "fslqr", "pid", "h2", "robust", "skyhook", "lqg")
 #: Those whose ``weights`` are LQR weights: of the gain (lqr, fslqr, lqg) or of the cost.
 _WEIGHTED = ("lqr", "fslqr", "h2", "robust", "skyhook", "lqg")
+
+
+def check_settings(name: str, *, weights=None, gains=None):
+    """Check a controller's name and settings without designing it.
+
+    Returns
+    -------
+    weights, gains : tuple of float or None
+        As given, checked: 4 weights for the weighted families, 3 gains for "pid".
+
+    Raises
+    ------
+    SuspensionError
+        An unknown name, a setting the family does not take, or one of the wrong length.
+
+    Examples
+    --------
+    >>> check_settings("pid", gains=[0, 8e4, 0])
+    (None, (0.0, 80000.0, 0.0))
+    """
+    check_choice("controller", name, CONTROLLER_NAMES)
+    if weights is not None:
+        if name not in _WEIGHTED:
+            raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}",
+                                  argument="weights")
+        weights = check_vector("weights", weights, 4)
+    if gains is not None:
+        if name != "pid":
+            raise SuspensionError(f"gains apply to pid, not to {name!r}", argument="gains")
+        gains = check_vector("gains", gains, 3)
+    return weights, gains
 
 
 def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> Controller:
@@ -36,11 +67,7 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     gains : sequence of 3 floats, optional
         (Kp, Ki, Kd) for "pid"; default Table 2's.
     """
-    check_choice("controller", name, CONTROLLER_NAMES)
-    if weights is not None and name not in _WEIGHTED:
-        raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}")
-    if gains is not None and name != "pid":
-        raise SuspensionError(f"gains apply to pid, not to {name!r}")
+    weights, gains = check_settings(name, weights=weights, gains=gains)
     if name == "passive":
         return Passive()
     if name == "lqr":
