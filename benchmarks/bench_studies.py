@@ -32,7 +32,7 @@ def bench_study(vehicles: int, duration: float, chunk_size: int) -> Study:
         "name": "bench",
         "controllers": [{"name": "fslqr"}],
         "roads": [{"kind": "random", "road_class": "C", "speed_kmh": 35.0}],
-        "simulation": {"vehicles": vehicles, "duration_s": duration,
+        "simulation": {"samples": vehicles, "duration": duration,
                        "chunk_size": chunk_size, "seed": 1},
         "outputs": {"figures": False},
     })

@@ -159,8 +159,8 @@ road_class = "C"
 speed_kmh = 35
 
 [simulation]
-vehicles = 6
-duration_s = 0.5
+samples = 6
+duration = 0.5
 seed = 3
 chunk_size = 4
 """
@@ -173,10 +173,10 @@ def test_study_table_has_aw_and_vdv_per_car_and_the_summary_their_stats(tmp_path
 
     (tmp_path / "s.toml").write_text(STUDY)
     study = load_study(tmp_path / "s.toml")
-    assert study.spec["outputs"]["comfort"] is True
+    assert study.spec.outputs.comfort is True
     run_study(study, tmp_path / "run")
     table = read_results(tmp_path / "run")
-    sc = [s for s in study.scenarios if s.controller == "fslqr"][0]
+    sc = [s for s in study.scenarios if s.controller.label == "fslqr"][0]
     ref = simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=0.5, samples=6,
                    seed=sc.seed, noise=SensorNoise(), ranges=PAPER_RANGES, record="stats",
                    comfort=True)
@@ -191,18 +191,19 @@ def test_study_table_has_aw_and_vdv_per_car_and_the_summary_their_stats(tmp_path
 
 
 def test_study_comfort_switch_and_its_errors():
-    from suspensim.study_schema import normalise_study
+    from suspensim.studies import normalise_study
 
     base = {"schema_version": 1, "controllers": [{"name": "passive"}],
             "roads": [{"kind": "random", "road_class": "C", "speed_kmh": 35}],
-            "simulation": {"vehicles": 2, "duration_s": 1.0}}
-    coarse = {"vehicles": 2, "duration_s": 1.0, "dt_s": 0.005}
+            "simulation": {"samples": 2, "duration": 1.0}}
+    coarse = {"samples": 2, "duration": 1.0, "dt": 0.005}
     off = normalise_study({**base, "outputs": {"comfort": False}, "simulation": coarse})
     assert off["outputs"]["comfort"] is False
-    with pytest.raises(SuspensionError, match=r"outputs.comfort: must be true or false, got 1"):
+    with pytest.raises(SuspensionError, match=r"outputs.comfort: comfort must be true or false; "
+                                              r"got 1"):
         normalise_study({**base, "outputs": {"comfort": 1}})
-    with pytest.raises(SuspensionError, match=r"outputs.comfort: needs simulation.dt_s <= "
-                                              r"0.0025.*dt_s is 0.005"):
+    with pytest.raises(SuspensionError, match=r"outputs.comfort: needs a finer simulation.dt: "
+                                              r"dt must be <= 2.5 ms.*got 0.005"):
         normalise_study({**base, "simulation": coarse})
 
 

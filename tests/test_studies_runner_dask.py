@@ -37,7 +37,7 @@ speed_kmh = 60
 [[roads]]
 kind = "bump"
 speed_kmh = 35
-duration_s = 1.0
+duration = 1.0
 
 [[sensors]]
 label = "noisy"
@@ -47,9 +47,9 @@ label = "ideal"
 enabled = false
 
 [simulation]
-vehicles = 40
-duration_s = 1.0
-warmup_s = 0.2
+samples = 40
+duration = 1.0
+warmup = 0.2
 seed = 99
 chunk_size = 10
 

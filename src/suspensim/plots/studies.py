@@ -1,0 +1,121 @@
+"""Figures of a study run: mean metric against speed, and the spread over the sampled cars."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..signals import Status
+
+__all__ = ["plot_vs_speed", "plot_boxes", "speed_figure", "boxplot_figure",
+           "write_study_figures"]
+
+#: What may vary between the lines of one road's panel, in the order they are named.
+_LEVELS = ("controller", "sensors", "uncertainty")
+#: The condition of the boxplots: the study's first road, class, speed and sensor grade.
+_REFERENCE = ("road", "road_class", "speed_kmh", "sensors")
+
+
+def plot_vs_speed(summary, quantity: str, *, road: str, road_class: str, ax):
+    """Mean of ``quantity`` against speed, one line per controller (x sensors x uncertainty).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        From :func:`suspensim.studies.summarise`.
+    quantity : str
+        E.g. ``"rms_acc"``.
+    road, road_class : str
+        The road group drawn (``road_class`` is ``""`` for a bump).
+    ax : matplotlib Axes
+
+    Returns
+    -------
+    ax
+    """
+    rows = summary[(summary["quantity"] == quantity) & (summary["road"] == road)
+                   & (summary["road_class"] == road_class)]
+    varying = [k for k in _LEVELS if summary[k].nunique() > 1] or ["controller"]
+    for key, group in rows.groupby(varying, sort=False):
+        group = group.sort_values("speed_kmh")
+        label = " / ".join(map(str, key if isinstance(key, tuple) else (key,)))
+        ax.plot(group["speed_kmh"], group["mean"], marker="o", label=label)
+    title = road if not road_class else f"{road}, class {road_class}"
+    ax.set_title(title)
+    ax.set_xlabel("speed, km/h")
+    ax.set_ylabel(f"mean {quantity}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_boxes(table, quantity: str, *, uncertainty: str, ax):
+    """Spread over the sampled cars of ``quantity``, one box per controller.
+
+    ``table`` holds the rows of one condition (road, speed, sensors) of
+    :func:`suspensim.studies.read_results`; ``uncertainty`` selects the mass-uncertainty
+    level drawn.
+    """
+    rows = table[(table["uncertainty"] == uncertainty) & (table["status"] == Status.OK)]
+    labels, data = [], []
+    for name, group in rows.groupby("controller", sort=False):
+        labels.append(name)
+        data.append(group[quantity].to_numpy())
+    ax.boxplot(data, tick_labels=labels)
+    ax.set_title(f"uncertainty {uncertainty}")
+    ax.set_ylabel(quantity)
+    ax.grid(True, axis="y", alpha=0.3)
+    return ax
+
+
+def speed_figure(summary, quantity: str):
+    """:func:`plot_vs_speed` of ``quantity``, one panel per road (and class)."""
+    from matplotlib.figure import Figure
+
+    groups = list(summary[["road", "road_class"]].drop_duplicates().itertuples(index=False))
+    fig = Figure(figsize=(5.0 * len(groups), 3.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(groups)))
+    for ax, (road, road_class) in zip(axes, groups):
+        plot_vs_speed(summary, quantity, road=road, road_class=road_class, ax=ax)
+    return fig
+
+
+def boxplot_figure(table, quantity: str):
+    """:func:`plot_boxes` of ``quantity`` on the table's first road, class, speed and
+    sensor grade, one panel per uncertainty level."""
+    from matplotlib.figure import Figure
+
+    first = table.iloc[0]
+    mask = np.ones(len(table), dtype=bool)
+    for k in _REFERENCE:
+        mask &= (table[k] == first[k]).to_numpy()
+    ref = table[mask]
+    levels = list(dict.fromkeys(table["uncertainty"]))
+    fig = Figure(figsize=(max(7.0, 4.5 * len(levels)), 4.0), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(levels)))
+    for ax, level in zip(axes, levels):
+        plot_boxes(ref, quantity, uncertainty=level, ax=ax)
+    where = f"{first['road']} {first['road_class']} {first['speed_kmh']:g} km/h, " \
+            f"sensors {first['sensors']}".replace("  ", " ")
+    fig.suptitle(f"{quantity} over the sampled cars ({where})", fontsize="medium")
+    return fig
+
+
+def write_study_figures(out: Path, table, summary, metrics: Sequence[str]) -> list[Path]:
+    """Metric-vs-speed and boxplot PNGs in ``out/figures`` for every RMS metric of a study.
+
+    Fits :data:`suspensim.studies.FigureWriter`: pass it to ``run_study(figures=...)``.
+    """
+    figdir = Path(out) / "figures"
+    figdir.mkdir(exist_ok=True)
+    written = []
+    for m in metrics:
+        q = f"rms_{m}"
+        for fig, kind in ((speed_figure(summary, q), "vs_speed"),
+                          (boxplot_figure(table, q), "boxplot")):
+            path = figdir / f"{q}_{kind}.png"
+            fig.savefig(path, dpi=110)
+            written.append(path)
+    return written

@@ -1,0 +1,233 @@
+"""Running a study: each chunk of cars in this process or on a Dask cluster, then the tables."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .._blas import one_blas_thread
+from .._checks import SuspensionError, check_int
+from ..signals import Status
+from ..simulation import simulate
+from ..vehicle import QuarterCar
+from .scenarios import Chunk, Study
+from .schema import ControllerSpec
+from .store import atomic_write, prepare, read_results, write_chunk
+from .summary import summarise, write_study_md
+
+__all__ = ["StudyRun", "FigureWriter", "run_chunk", "run_study", "dask_client"]
+
+#: Draws a run's figures: ``(out, table, summary, metrics) -> paths written``, e.g.
+#: :func:`suspensim.plots.studies.write_study_figures` (the core draws nothing itself).
+FigureWriter = Callable[[Path, object, object, Sequence[str]], list[Path]]
+
+
+@functools.lru_cache(maxsize=64)
+def _design(controller: ControllerSpec, car: QuarterCar):
+    """Designs are cached per process: every chunk of a scenario reuses one."""
+    return controller.make(car)
+
+
+def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
+    """Simulate one chunk and return its columns of the results table.
+
+    A pure function of ``chunk``: the cars are ``vehicle_streams(seed, i)`` for the
+    chunk's indices ``i``, so it gives the same numbers on any process or machine.
+    A car whose closed loop is unstable is kept, with status ``Status.UNSTABLE``.
+    """
+    sc = chunk.scenario
+    with one_blas_thread():
+        result = simulate(
+            _design(sc.controller, chunk.car), sc.road, car=chunk.car, duration=sc.duration,
+            dt=chunk.dt, samples=chunk.vehicles, seed=sc.seed, noise=sc.sensors.noise,
+            ranges=sc.uncertainty.ranges, warmup=sc.warmup, record="stats",
+            allow_unstable=True, first_vehicle=chunk.first_vehicle,
+            chunk_size=chunk.vehicles, comfort=chunk.comfort,
+        )
+    status = np.where(result.spectral_radius >= 1.0, Status.UNSTABLE.value, result.status)
+    n = chunk.vehicles
+    cols = {
+        "scenario": np.full(n, sc.index, dtype=np.int64),
+        "vehicle": np.arange(chunk.first_vehicle, chunk.first_vehicle + n, dtype=np.int64),
+        "ms": result.ms,
+        "mu": result.mu,
+        "status": status.astype(str),
+        "spectral_radius": result.spectral_radius,
+        # travel inside z_max and the tyre on the road, over the whole record
+        "within_limits": (result.peak["swsc"] < 1.0) & (result.peak["dtlc"] < 1.0),
+    }
+    for m in chunk.metrics:
+        cols[f"rms_{m}"] = result.rms[m]
+    for m in chunk.metrics:
+        cols[f"peak_{m}"] = result.peak[m]
+    if chunk.comfort:
+        # ISO 2631-1: Wk-weighted RMS, m/s^2, and vibration dose value, m/s^1.75
+        cols["aw"] = result.rms["acc_weighted"]
+        cols["vdv"] = result.vdv
+    return cols
+
+
+def _run_chunk_on_worker(chunk: Chunk) -> dict[str, np.ndarray]:
+    """:func:`run_chunk` on one compiled-kernel thread: a Dask worker is one core's share.
+
+    The simulator's kernel is parallel over cars; a cluster already runs one worker per
+    core, so more threads per worker would only oversubscribe the cores. The numbers are
+    the same on any number of threads (each car is computed alone).
+    """
+    import numba
+
+    numba.set_num_threads(1)  # per calling thread: only this worker thread is affected
+    return run_chunk(chunk)
+
+
+@contextlib.contextmanager
+def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> Iterator:
+    """A Dask client: a local cluster of ``workers`` processes, or the one at ``scheduler``.
+
+    Imports Dask only when called. The local cluster binds 127.0.0.1, one thread per
+    worker (the simulator is single-threaded), and is shut down on exit.
+    """
+    if (workers is None) == (scheduler is None):
+        raise SuspensionError("give exactly one of workers (a local cluster) or scheduler "
+                              "(an existing one)")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ImportError("running a study on Dask needs distributed: "
+                          "pip install 'suspensim[dask]'") from None
+    if workers is not None:
+        workers = check_int("workers", workers, minimum=1)
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          host="127.0.0.1", dashboard_address=None) as cluster, \
+                Client(cluster) as client:
+            yield client
+    else:
+        with Client(scheduler, timeout="30s") as client:
+            yield client
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """What :func:`run_study` did.
+
+    Attributes
+    ----------
+    out : Path
+        The run directory.
+    chunks, skipped, computed : int
+        Chunks of the study, found on disk (resume) and computed now.
+    vehicles : int
+        Cars in the final table.
+    computed_vehicles : int
+        Cars simulated now.
+    seconds : float
+        Wall time of the computation (not of assembling the tables).
+    files : tuple of Path
+        The files written: ``results.parquet``, ``summary.csv``, ``study.md`` and the
+        figures.
+    """
+
+    out: Path
+    chunks: int
+    skipped: int
+    computed: int
+    vehicles: int
+    computed_vehicles: int
+    seconds: float
+    files: tuple
+
+    @property
+    def vehicles_per_second(self) -> float:
+        """Cars simulated per second of wall time by this invocation."""
+        return self.computed_vehicles / self.seconds if self.seconds > 0 else float("nan")
+
+
+def run_study(
+    study: Study,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    client=None,
+    progress: Callable[[int], None] | None = None,
+    figures: FigureWriter | None = None,
+) -> StudyRun:
+    """Run every chunk of ``study`` not yet on disk, then write the tables and study.md.
+
+    Parameters
+    ----------
+    study : Study
+    out : path
+        The run directory: ``manifest.json``, ``chunks/`` (one Parquet file per finished
+        chunk, written atomically), then ``results.parquet``, ``summary.csv`` and
+        ``study.md``.
+    resume : bool
+        Continue a run in ``out`` of the same study, computing only the missing chunks.
+    client : distributed.Client, optional
+        Run the chunks on this Dask cluster (see :func:`dask_client`); in-process if None.
+    progress : callable, optional
+        Called with the number of cars of each chunk as it finishes.
+    figures : callable, optional
+        Draws the figures when the study's ``outputs.figures`` asks for them (a
+        :data:`FigureWriter`); study.md shows what it wrote.
+
+    Raises
+    ------
+    SuspensionError
+        ``out`` cannot take this run (:func:`~suspensim.studies.store.prepare` says why).
+    """
+    out = Path(out)
+    done = prepare(study, out, resume)
+    chunks = study.chunks()
+    todo = [c for c in chunks if c.name not in done]
+    start = time.perf_counter()
+    if client is None:
+        for chunk in todo:
+            write_chunk(out, chunk, run_chunk(chunk))
+            if progress is not None:
+                progress(chunk.vehicles)
+    else:
+        _run_on_dask(client, study, out, todo, progress)
+    seconds = time.perf_counter() - start
+    table = read_results(out)
+    results, summary_path = out / "results.parquet", out / "summary.csv"
+    atomic_write(results, lambda tmp: table.to_parquet(tmp, index=False))
+    summary = summarise(table, study)
+    atomic_write(summary_path, lambda tmp: summary.to_csv(tmp, index=False))
+    drawn = []
+    if figures is not None and study.spec.outputs.figures:
+        drawn = list(figures(out, table, summary, study.spec.outputs.metrics))
+    run = StudyRun(out=out, chunks=len(chunks), skipped=len(chunks) - len(todo),
+                   computed=len(todo), vehicles=len(table),
+                   computed_vehicles=sum(c.vehicles for c in todo), seconds=seconds,
+                   files=(results, summary_path))
+    md = write_study_md(out, study, run, summary, drawn)
+    return dataclasses.replace(run, files=(results, summary_path, md, *drawn))
+
+
+def _run_on_dask(client, study: Study, out: Path, todo: list[Chunk], progress) -> None:
+    from distributed import as_completed
+
+    by_key = {}
+    futures = []
+    for chunk in todo:
+        # pure keys: a chunk lost with a killed worker is recomputed, never duplicated
+        key = f"suspensim-{study.hash[:16]}-{chunk.name}"
+        fut = client.submit(_run_chunk_on_worker, chunk, key=key, pure=True, retries=2)
+        by_key[fut.key] = chunk
+        futures.append(fut)
+    try:
+        for fut, cols in as_completed(futures, with_results=True):
+            chunk = by_key[fut.key]
+            write_chunk(out, chunk, cols)
+            fut.release()
+            if progress is not None:
+                progress(chunk.vehicles)
+    finally:
+        client.cancel([f for f in futures if not f.done()])

@@ -1,0 +1,208 @@
+"""A study's scenario grid (roads x classes x speeds x sensors x uncertainty x controllers)
+and its chunks of cars, the units of work."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._checks import SuspensionError
+from ..roads import Bump, RandomRoad
+from ..vehicle import QuarterCar
+from .schema import (
+    ControllerSpec,
+    SensorGrade,
+    StudySpec,
+    UncertaintyLevel,
+    read_study,
+    read_study_file,
+    road_content,
+)
+
+__all__ = ["SCENARIO_COLUMNS", "Scenario", "Chunk", "Study", "load_study", "road_seed"]
+
+#: Columns that describe a scenario in the results table (one value per scenario).
+SCENARIO_COLUMNS = ("scenario", "controller", "controller_name", "road", "road_kind",
+                    "road_class", "speed_kmh", "sensors", "travel_std", "acc_std",
+                    "noise", "uncertainty", "seed")
+
+
+def road_seed(study_seed: int, road: RandomRoad | Bump) -> int:
+    """The seed shared by every scenario on one road (kind, class, speed, parameters).
+
+    A spawned child of ``SeedSequence(study_seed)`` whose spawn key is a digest of the
+    road's content, so a road gets the same cars, profiles and noise whatever else the
+    study holds, and different roads or speeds get independent streams. Controllers,
+    sensor grades and uncertainty levels on that road share the streams (common random
+    numbers), so their differences are not blurred by sampling different cars.
+    """
+    text = json.dumps(road_content(road), sort_keys=True, separators=(",", ":"))
+    key = int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "little")
+    child = np.random.SeedSequence(study_seed, spawn_key=(key,))
+    # 63 bits, so that the seed fits the int64 column of the results table
+    return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One combination: a controller on one road at one speed, a sensor grade, a level of
+    uncertainty.
+
+    Attributes
+    ----------
+    index : int
+        Position in the study's scenario list (the ``scenario`` column).
+    controller : ControllerSpec
+    road_label : str
+        The label of the study's road this one comes from.
+    road : RandomRoad or Bump
+        One class (random roads) and one speed.
+    sensors : SensorGrade
+    uncertainty : UncertaintyLevel
+    seed : int
+        The road's seed: car ``i`` of this scenario uses the streams
+        ``SeedSequence(seed, spawn_key=(i, j))`` of :func:`~suspensim.sampling.vehicle_streams`.
+    duration, warmup : float
+        Recorded and warm-up time of this scenario, s.
+    """
+
+    index: int
+    controller: ControllerSpec
+    road_label: str
+    road: RandomRoad | Bump
+    sensors: SensorGrade
+    uncertainty: UncertaintyLevel
+    seed: int
+    duration: float
+    warmup: float
+
+    def columns(self) -> dict:
+        """This scenario's values of :data:`SCENARIO_COLUMNS`."""
+        noise = self.sensors.noise
+        return {
+            "scenario": self.index, "controller": self.controller.label,
+            "controller_name": self.controller.name, "road": self.road_label,
+            "road_kind": self.road.kind, "road_class": getattr(self.road, "road_class", ""),
+            "speed_kmh": self.road.speed_kmh, "sensors": self.sensors.label,
+            "travel_std": noise.travel_std, "acc_std": noise.acc_std,
+            "noise": noise.enabled, "uncertainty": self.uncertainty.label,
+            "seed": self.seed,
+        }
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Cars ``[first_vehicle, first_vehicle + vehicles)`` of one scenario: a unit of work.
+
+    Everything a worker needs travels with it, so it runs the same anywhere.
+    """
+
+    scenario: Scenario
+    first_vehicle: int
+    vehicles: int
+    car: QuarterCar
+    dt: float
+    metrics: tuple[str, ...]
+    comfort: bool = False
+
+    @property
+    def name(self) -> str:
+        return f"s{self.scenario.index:05d}-v{self.first_vehicle:09d}"
+
+
+def _expand(spec: StudySpec) -> list[Scenario]:
+    sim = spec.simulation
+    out = []
+    for road_spec in spec.roads:
+        for road in road_spec.roads():
+            seed = road_seed(sim.seed, road)
+            for sensors in spec.sensors:
+                for level in spec.uncertainty:
+                    for controller in spec.controllers:
+                        out.append(Scenario(
+                            index=len(out), controller=controller, road_label=road_spec.label,
+                            road=road, sensors=sensors, uncertainty=level, seed=seed,
+                            duration=sim.duration if road_spec.duration is None
+                            else road_spec.duration,
+                            warmup=sim.warmup if road_spec.warmup is None else road_spec.warmup,
+                        ))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Study:
+    """A checked study and its scenario grid.
+
+    Build it with :func:`load_study` (a TOML file) or :meth:`from_dict` (a parsed one).
+
+    Attributes
+    ----------
+    spec : StudySpec
+        The study's parts, each a checked core object.
+    """
+
+    spec: StudySpec
+    _scenarios: tuple = field(init=False, repr=False)
+
+    def __post_init__(self):
+        if not isinstance(self.spec, StudySpec):
+            raise SuspensionError("Study needs a normalised study (a StudySpec); build it with "
+                                  "load_study or Study.from_dict")
+        object.__setattr__(self, "_scenarios", tuple(_expand(self.spec)))
+
+    @classmethod
+    def from_dict(cls, raw: dict) -> Study:
+        """Check a parsed study file (see the keys in docs/studies.md)."""
+        return cls(read_study(raw))
+
+    @property
+    def normalised(self) -> dict:
+        """The normalised study (plain values): what the hash and the manifest hold."""
+        return self.spec.normalised
+
+    @property
+    def hash(self) -> str:
+        return self.spec.hash
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def car(self) -> QuarterCar:
+        return self.spec.vehicle
+
+    @property
+    def samples(self) -> int:
+        """Sampled cars per scenario."""
+        return self.spec.simulation.samples
+
+    @property
+    def scenarios(self) -> list[Scenario]:
+        return list(self._scenarios)
+
+    @property
+    def total_vehicles(self) -> int:
+        return self.samples * len(self._scenarios)
+
+    def chunks(self) -> list[Chunk]:
+        """The work, scenario by scenario, in blocks of ``simulation.chunk_size`` cars."""
+        sim, outputs = self.spec.simulation, self.spec.outputs
+        return [Chunk(sc, lo, min(sim.chunk_size, sim.samples - lo), self.car, sim.dt,
+                      outputs.metrics, outputs.comfort)
+                for sc in self._scenarios for lo in range(0, sim.samples, sim.chunk_size)]
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and check a study file (TOML).
+
+    Raises
+    ------
+    SuspensionError
+        ``FILE: key.path: the core's message`` for the first problem found.
+    """
+    return Study(read_study_file(path))

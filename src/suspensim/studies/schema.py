@@ -1,0 +1,626 @@
+"""The study file (TOML, schema version 1), read into the core's own checked, frozen objects."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import hashlib
+import json
+import tomllib
+from collections.abc import Collection, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._checks import (
+    SuspensionError,
+    check_choice,
+    check_finite,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    warn_renamed,
+)
+from ..comfort import wk_sections
+from ..controllers.registry import check_settings, make_controller
+from ..roads import Bump, RandomRoad
+from ..sensors import DEFAULT_NOISE, SensorNoise
+from ..signals import METRICS
+from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "RENAMED",
+    "ControllerSpec",
+    "UncertaintyLevel",
+    "SensorGrade",
+    "RoadSpec",
+    "SimulationSpec",
+    "OutputsSpec",
+    "StudySpec",
+    "road_content",
+    "read_study",
+    "read_study_file",
+    "normalise_study",
+    "study_hash",
+]
+
+#: The version of the study-file format this module reads.
+SCHEMA_VERSION = 1
+
+#: Keys renamed to the common vocabulary, per table: ``{new: old}``. The old spelling still
+#: reads (with a deprecation warning) and stays the normalised study's, so that a study's
+#: hash, which ``--resume`` compares, is the same in either spelling and as before.
+RENAMED = {
+    "simulation": {"samples": "vehicles", "duration": "duration_s", "dt": "dt_s",
+                   "warmup": "warmup_s"},
+    "roads": {"height": "height_m", "length": "length_m", "start": "start_s",
+              "duration": "duration_s", "warmup": "warmup_s"},
+    "sensors": {"travel_noise": "travel_std", "acc_noise": "acc_std"},
+}
+
+#: The study-file key of a core argument: old Python field names, and make_controller's.
+_KEY_OF_ARGUMENT = {old: new for table in RENAMED.values() for new, old in table.items()}
+_KEY_OF_ARGUMENT["controller"] = "name"
+
+_TOP = {"schema_version", "name", "description", "vehicle", "uncertainty", "controllers",
+        "roads", "sensors", "simulation", "outputs"}
+_UNCERTAINTY = {"label", "ms", "mu", "ms_percent", "mu_percent"}
+_CONTROLLER = {"name", "label", "weights", "gains"}
+_ROAD = {"kind", "label", "speed_kmh", "duration", "warmup"}
+_RANDOM = _ROAD | {"road_class", "f0", "n0"}
+_BUMP = _ROAD | {"height", "length", "start"}
+_SENSORS = {"label", "travel_noise", "acc_noise", "enabled"}
+_SIMULATION = {"samples", "duration", "dt", "warmup", "seed", "chunk_size"}
+_OUTPUTS = {"metrics", "percentiles", "figures", "comfort"}
+
+
+def _fail(path: str, message: str) -> SuspensionError:
+    return SuspensionError(f"{path}: {message}", argument=path)
+
+
+@contextlib.contextmanager
+def _at(path: str, keys: Collection[str] = ()) -> Iterator[None]:
+    """Re-raise a core error with its study-file key path prefixed.
+
+    An error whose argument is one of the table's ``keys`` (in the core's spelling or the
+    file's) points at that key, ``roads[1].speed_kmh: ...``; any other at ``path`` itself.
+    """
+    try:
+        yield
+    except SuspensionError as exc:
+        where = path
+        if exc.argument:
+            base, bracket, rest = exc.argument.partition("[")
+            key = _KEY_OF_ARGUMENT.get(base, base)
+            if key in keys:
+                where = f"{path}.{key}{bracket}{rest}"
+        raise _fail(where, str(exc)) from None
+
+
+def _canonical(table: str, values: dict) -> dict:
+    """``values`` under the normalised study's spelling of ``table``'s keys (the old one)."""
+    renamed = RENAMED.get(table, {})
+    return {renamed.get(k, k): v for k, v in values.items()}
+
+
+def _whole_steps(name: str, value: float, dt: float) -> float:
+    """``value`` (s), refused unless it is a whole number of time steps ``dt``."""
+    steps = round(value / dt)
+    if abs(steps * dt - value) > 1e-9 * max(value, 1.0):
+        raise SuspensionError(f"{name} must be a whole number of time steps dt = {dt:g}; "
+                              f"got {value!r}", argument=name)
+    return value
+
+
+def _setting(name: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise SuspensionError(f"{name} must be true or false; got {value!r}", argument=name)
+    return value
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller of a study: its registry name, label and design settings.
+
+    Checking it designs nothing (an H2 or robust design is an optimisation); :meth:`make`
+    designs it through :func:`~suspensim.controllers.make_controller`.
+
+    Examples
+    --------
+    >>> ControllerSpec("pid", gains=(0, 8e4, 0)).label
+    'pid'
+    >>> try:
+    ...     ControllerSpec("passive", weights=(1, 2, 3, 4))
+    ... except SuspensionError as exc:
+    ...     print(exc.argument)
+    weights
+    """
+
+    name: str
+    label: str | None = None
+    weights: tuple[float, ...] | None = None
+    gains: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        weights, gains = check_settings(self.name, weights=self.weights, gains=self.gains)
+        object.__setattr__(self, "weights", weights)
+        object.__setattr__(self, "gains", gains)
+        if self.label is None:
+            object.__setattr__(self, "label", self.name)
+
+    @property
+    def settings(self) -> dict:
+        """The settings given, as keywords of ``make_controller``."""
+        return {k: v for k, v in (("gains", self.gains), ("weights", self.weights))
+                if v is not None}
+
+    def make(self, car: QuarterCar):
+        """The controller designed on ``car``."""
+        return make_controller(self.name, car, **self.settings)
+
+
+@dataclass(frozen=True)
+class UncertaintyLevel:
+    """A level of mass uncertainty: ``ranges`` None keeps every car at the nominal masses."""
+
+    label: str
+    ranges: ParameterRanges | None
+
+
+@dataclass(frozen=True)
+class SensorGrade:
+    """A grade of the two sensors: the noise every car of its scenarios reads."""
+
+    label: str
+    noise: SensorNoise
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    """A road of a study: one core road per class and speed, and its own durations.
+
+    Attributes
+    ----------
+    label : str
+    road : RandomRoad or Bump
+        The road at the first class and speed; :meth:`roads` varies those.
+    speeds : tuple of float
+        km/h, each a scenario.
+    road_classes : tuple of str
+        ISO 8608 classes, each a scenario (random roads; empty for a bump).
+    duration, warmup : float or None
+        This road's recorded and warm-up time, s (None: the simulation's).
+    """
+
+    label: str
+    road: RandomRoad | Bump
+    speeds: tuple[float, ...]
+    road_classes: tuple[str, ...] = ()
+    duration: float | None = None
+    warmup: float | None = None
+
+    def roads(self) -> list[RandomRoad | Bump]:
+        """Every class x speed of this road, classes slowest."""
+        if not self.road_classes:
+            return [dataclasses.replace(self.road, speed_kmh=v) for v in self.speeds]
+        return [dataclasses.replace(self.road, road_class=c, speed_kmh=v)
+                for c in self.road_classes for v in self.speeds]
+
+    def normalised(self) -> dict:
+        entry = dict(road_content(self.road), label=self.label, speed_kmh=list(self.speeds))
+        if self.road_classes:
+            entry["road_class"] = list(self.road_classes)
+        timing = {k: v for k, v in (("duration", self.duration), ("warmup", self.warmup))
+                  if v is not None}
+        return entry | _canonical("roads", timing)
+
+
+def road_content(road: RandomRoad | Bump) -> dict:
+    """What one core road is, in the normalised study's keys (its seed digests this)."""
+    if road.kind == "random":
+        return {"kind": road.kind, "road_class": road.road_class, "speed_kmh": road.speed_kmh,
+                "f0": road.f0, "n0": road.n0}
+    return {"kind": road.kind, "speed_kmh": road.speed_kmh} | _canonical("roads", {
+        "height": road.height_m, "length": road.length_m, "start": road.start_s})
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """How each scenario is simulated: cars, durations and step (s), seed, chunking."""
+
+    samples: int
+    duration: float = 10.0
+    dt: float = 1e-3
+    warmup: float = 0.0
+    seed: int = 0
+    chunk_size: int = 500
+
+    def __post_init__(self):
+        dt = check_positive("dt", self.dt)
+        checked = {
+            "samples": check_int("samples", self.samples, minimum=1),
+            "duration": _whole_steps("duration", check_positive("duration", self.duration), dt),
+            "dt": dt,
+            "warmup": _whole_steps("warmup", check_nonnegative("warmup", self.warmup), dt),
+            "seed": check_int("seed", self.seed),
+            "chunk_size": check_int("chunk_size", self.chunk_size, minimum=1),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class OutputsSpec:
+    """What a run reports: metrics (in :data:`~suspensim.signals.METRICS` order),
+    summary percentiles, figures, and ISO 2631-1 comfort columns."""
+
+    metrics: tuple[str, ...] = METRICS
+    percentiles: tuple[float, ...] = (5.0, 50.0, 95.0)
+    figures: bool = True
+    comfort: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.metrics, (list, tuple)) or not self.metrics:
+            raise SuspensionError(f"metrics must be a non-empty list of {', '.join(METRICS)}; "
+                                  f"got {self.metrics!r}", argument="metrics")
+        if not isinstance(self.percentiles, (list, tuple)):
+            raise SuspensionError("percentiles must be a list of numbers in [0, 100]; "
+                                  f"got {self.percentiles!r}", argument="percentiles")
+        chosen = {check_choice(f"metrics[{i}]", m, METRICS) for i, m in enumerate(self.metrics)}
+        percentiles = set()
+        for i, p in enumerate(self.percentiles):
+            name = f"percentiles[{i}]"
+            if not 0.0 <= check_finite(name, p) <= 100.0:
+                raise SuspensionError(f"{name} must be in [0, 100]; got {p!r}", argument=name)
+            percentiles.add(float(p))
+        object.__setattr__(self, "metrics", tuple(m for m in METRICS if m in chosen))
+        object.__setattr__(self, "percentiles", tuple(sorted(percentiles)))
+        _setting("figures", self.figures)
+        _setting("comfort", self.comfort)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A checked study file: every part a frozen core object, every default explicit.
+
+    Build it with :func:`read_study` (a parsed file) or :func:`read_study_file`.
+    """
+
+    name: str
+    description: str
+    vehicle: QuarterCar
+    uncertainty: tuple[UncertaintyLevel, ...]
+    controllers: tuple[ControllerSpec, ...]
+    roads: tuple[RoadSpec, ...]
+    sensors: tuple[SensorGrade, ...]
+    simulation: SimulationSpec
+    outputs: OutputsSpec
+
+    @functools.cached_property
+    def normalised(self) -> dict:
+        """The normalised study: plain values, the key spelling of schema version 1 as it
+        was first written (``vehicles``, ``duration_s``, ``travel_std``, ...)."""
+        return {
+            "schema_version": SCHEMA_VERSION,
+            "name": self.name,
+            "description": self.description,
+            "vehicle": self.vehicle.to_dict(),
+            "uncertainty": [
+                {"label": u.label} | {
+                    m: None if u.ranges is None or getattr(u.ranges, m) is None
+                    else list(getattr(u.ranges, m)) for m in ("ms", "mu")}
+                for u in self.uncertainty],
+            "controllers": [{"label": c.label, "name": c.name,
+                             "settings": {k: list(v) for k, v in c.settings.items()}}
+                            for c in self.controllers],
+            "roads": [r.normalised() for r in self.roads],
+            "sensors": [_canonical("sensors", {
+                "label": s.label, "travel_noise": s.noise.travel_std,
+                "acc_noise": s.noise.acc_std, "enabled": s.noise.enabled})
+                for s in self.sensors],
+            "simulation": _canonical("simulation", dataclasses.asdict(self.simulation)),
+            "outputs": {"metrics": list(self.outputs.metrics),
+                        "percentiles": list(self.outputs.percentiles),
+                        "figures": self.outputs.figures, "comfort": self.outputs.comfort},
+        }
+
+    @property
+    def hash(self) -> str:
+        return study_hash(self.normalised)
+
+    @classmethod
+    def from_normalised(cls, normalised: dict) -> StudySpec:
+        """Read back a :attr:`normalised` study (a run's manifest), without warnings."""
+        raw = dict(normalised)
+        raw["controllers"] = [{"name": c["name"], "label": c["label"], **c["settings"]}
+                              for c in normalised["controllers"]]
+        raw["uncertainty"] = [{k: v for k, v in u.items() if v is not None}
+                              for u in normalised["uncertainty"]]
+        return _Reader(warn=False).study(raw)
+
+
+@dataclass(frozen=True)
+class _Table:
+    """One table of the file: its key path and its values, keyed in the new spelling."""
+
+    path: str
+    values: dict
+
+    def key(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def label(self, default: str) -> str:
+        value = self.values.get("label", default)
+        if not isinstance(value, str) or not value.strip():
+            raise _fail(self.key("label"), f"must be a non-empty string; got {value!r}")
+        return value
+
+    def require(self, key: str, what: str):
+        if key not in self.values:
+            raise _fail(self.key(key), f"is required ({what})")
+        return self.values[key]
+
+    def given(self, *keys: str) -> dict:
+        """The values given of ``keys`` (those left out take the core's defaults)."""
+        return {k: self.values[k] for k in keys if k in self.values}
+
+
+@dataclass(frozen=True)
+class _Reader:
+    """Reads a parsed study file; ``warn`` says whether old spellings warn."""
+
+    warn: bool = True
+
+    def table(self, path: str, raw, allowed: set[str], renamed: dict | None = None) -> _Table:
+        if not isinstance(raw, dict):
+            raise _fail(path, f"must be a table; got {raw!r}")
+        values = dict(raw)
+        for new, old in (renamed or {}).items():
+            if old not in values:
+                continue
+            if new in values:
+                raise _fail(f"{path}.{new}", f"give {new} or its old spelling {old}, not both")
+            if self.warn:
+                warn_renamed(old, new, path)
+            values[new] = values.pop(old)
+        unknown = sorted(set(values) - allowed)
+        if unknown:
+            where = f"{path}.{unknown[0]}" if path else unknown[0]
+            raise _fail(where, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+        return _Table(path, values)
+
+    def tables(self, path: str, raw, *, required: bool) -> list:
+        if raw is None:
+            if required:
+                raise _fail(path, f"is required (an array of tables, [[{path}]])")
+            return []
+        if not isinstance(raw, list) or not all(isinstance(v, dict) for v in raw):
+            raise _fail(path, f"must be an array of tables ([[{path}]]); got {raw!r}")
+        if not raw:
+            hint = " (leave it out for Table 1's ranges)" if path == "uncertainty" else ""
+            raise _fail(path, f"must not be empty{hint}")
+        return raw
+
+    def study(self, raw: dict) -> StudySpec:
+        top = self.table("", raw, _TOP)
+        version = top.require("schema_version",
+                              f"this suspensim reads version {SCHEMA_VERSION}")
+        if isinstance(version, bool) or version != SCHEMA_VERSION:
+            raise _fail("schema_version", f"must be {SCHEMA_VERSION} (the version this "
+                        f"suspensim reads); got {version!r}")
+        description = top.values.get("description", "")
+        if not isinstance(description, str):
+            raise _fail("description", f"must be a string; got {description!r}")
+        vehicle = self.vehicle(top.values.get("vehicle", {}))
+        simulation = self.simulation(top.values.get("simulation"))
+        outputs = self.outputs(top.values.get("outputs", {}), simulation.dt)
+        return StudySpec(
+            name=_string("name", top.values.get("name", "study")),
+            description=description,
+            vehicle=vehicle,
+            uncertainty=self.uncertainty(top.values.get("uncertainty"), vehicle),
+            controllers=self.controllers(top.values.get("controllers")),
+            roads=self.roads(top.values.get("roads"), simulation.dt),
+            sensors=self.sensors(top.values.get("sensors")),
+            simulation=simulation,
+            outputs=outputs,
+        )
+
+    def vehicle(self, raw) -> QuarterCar:
+        fields = set(QuarterCar.__dataclass_fields__)
+        table = self.table("vehicle", raw, fields)
+        with _at("vehicle", fields):
+            return PAPER_VEHICLE.replace(**table.values)
+
+    def uncertainty(self, raw, car: QuarterCar) -> tuple[UncertaintyLevel, ...]:
+        if raw is None:
+            return (UncertaintyLevel("table1", PAPER_RANGES),)
+        levels = []
+        for i, entry in enumerate(self.tables("uncertainty", raw, required=False)):
+            table = self.table(f"uncertainty[{i}]", entry, _UNCERTAINTY)
+            ranges = {}
+            for mass in ("ms", "mu"):
+                pct = f"{mass}_percent"
+                if mass in table.values and pct in table.values:
+                    raise _fail(table.key(pct), f"give {mass} or {pct}, not both")
+                ranges[mass] = table.values.get(mass)
+                if pct in table.values:
+                    with _at(table.path, _UNCERTAINTY):
+                        half = check_nonnegative(pct, table.values[pct]) / 100
+                    centre = getattr(car, mass)
+                    ranges[mass] = [centre * (1 - half), centre * (1 + half)]
+            with _at(table.path, _UNCERTAINTY):
+                levels.append(UncertaintyLevel(
+                    table.label(f"u{i}"),
+                    None if ranges["ms"] is None and ranges["mu"] is None
+                    else ParameterRanges(**ranges)))
+        return _unique("uncertainty", levels)
+
+    def controllers(self, raw) -> tuple[ControllerSpec, ...]:
+        specs = []
+        for i, entry in enumerate(self.tables("controllers", raw, required=True)):
+            table = self.table(f"controllers[{i}]", entry, _CONTROLLER)
+            name = table.require("name", "a registry name, e.g. fslqr")
+            with _at(table.path, _CONTROLLER):
+                specs.append(ControllerSpec(name, table.label(str(name)),
+                                            **table.given("weights", "gains")))
+        return _unique("controllers", specs)
+
+    def roads(self, raw, dt: float) -> tuple[RoadSpec, ...]:
+        specs = []
+        for i, entry in enumerate(self.tables("roads", raw, required=True)):
+            path = f"roads[{i}]"
+            kind = entry.get("kind")
+            if kind not in ("random", "bump"):
+                raise _fail(f"{path}.kind", f"must be one of random, bump; got {kind!r}")
+            allowed = _RANDOM if kind == "random" else _BUMP
+            table = self.table(path, entry, allowed, RENAMED["roads"])
+            get = table.values.get
+            with _at(path, allowed):
+                if kind == "random":
+                    road = RandomRoad(**table.given("f0", "n0"))
+                else:
+                    shape = Bump()
+                    road = Bump(height_m=get("height", shape.height_m),
+                                length_m=get("length", shape.length_m),
+                                start_s=get("start", shape.start_s))
+                timing = {k: _whole_steps(k, check(k, table.values[k]), dt)
+                          for k, check in (("duration", check_positive),
+                                           ("warmup", check_nonnegative))
+                          if k in table.values}
+            classes = () if kind != "random" else tuple(_each(
+                _one_or_many(table, "road_class", "one or more ISO 8608 classes, A-H"),
+                lambda c: dataclasses.replace(road, road_class=c).road_class))
+            speeds = tuple(_each(
+                _one_or_many(table, "speed_kmh", "a number or a list of numbers, km/h"),
+                lambda v: dataclasses.replace(road, speed_kmh=v).speed_kmh))
+            first = dataclasses.replace(road, speed_kmh=speeds[0],
+                                        **({"road_class": classes[0]} if classes else {}))
+            specs.append(RoadSpec(table.label(kind), first, speeds, classes, **timing))
+        return tuple(specs)
+
+    def sensors(self, raw) -> tuple[SensorGrade, ...]:
+        if raw is None:
+            return (SensorGrade("default", DEFAULT_NOISE),)
+        grades = []
+        for i, entry in enumerate(self.tables("sensors", raw, required=True)):
+            table = self.table(f"sensors[{i}]", entry, _SENSORS, RENAMED["sensors"])
+            get = table.values.get
+            with _at(table.path, _SENSORS):
+                noise = SensorNoise(travel_std=get("travel_noise", DEFAULT_NOISE.travel_std),
+                                    acc_std=get("acc_noise", DEFAULT_NOISE.acc_std),
+                                    enabled=_setting("enabled", get("enabled", True)))
+            grades.append(SensorGrade(table.label(f"s{i}"), noise))
+        return _unique("sensors", grades)
+
+    def simulation(self, raw) -> SimulationSpec:
+        if raw is None:
+            raise _fail("simulation", "is required (a table with at least samples = N)")
+        table = self.table("simulation", raw, _SIMULATION, RENAMED["simulation"])
+        table.require("samples", "sampled cars per scenario")
+        with _at("simulation", _SIMULATION):
+            return SimulationSpec(**table.values)
+
+    def outputs(self, raw, dt: float) -> OutputsSpec:
+        table = self.table("outputs", raw, _OUTPUTS)
+        with _at("outputs", _OUTPUTS):
+            outputs = OutputsSpec(**table.values)
+        if outputs.comfort:
+            try:
+                wk_sections(dt)
+            except SuspensionError as exc:
+                raise _fail("outputs.comfort", f"needs a finer simulation.dt: {exc}; "
+                            "or set it to false") from None
+        return outputs
+
+
+def _string(path: str, value) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise _fail(path, f"must be a non-empty string; got {value!r}")
+    return value
+
+
+def _one_or_many(table: _Table, key: str, what: str) -> list[tuple[str, object]]:
+    """A value that may be a list, as (key path, value) pairs."""
+    value = table.require(key, what)
+    if not isinstance(value, list):
+        return [(table.key(key), value)]
+    if not value:
+        raise _fail(table.key(key), f"must not be empty ({what})")
+    return [(f"{table.key(key)}[{j}]", v) for j, v in enumerate(value)]
+
+
+def _each(pairs: list[tuple[str, object]], check) -> list:
+    """``check(value)`` of each pair, a core error prefixed with the pair's key path."""
+    out = []
+    for where, value in pairs:
+        with _at(where):
+            out.append(check(value))
+    return out
+
+
+def _unique(path: str, entries: list) -> tuple:
+    seen = set()
+    for i, entry in enumerate(entries):
+        if entry.label in seen:
+            raise _fail(f"{path}[{i}].label", f"must be unique; got {entry.label!r} twice")
+        seen.add(entry.label)
+    return tuple(entries)
+
+
+def read_study(raw: dict) -> StudySpec:
+    """Check a parsed study file and build its parts; old key spellings warn.
+
+    Raises
+    ------
+    SuspensionError
+        The first problem found, as ``key.path: the core's message``.
+
+    Examples
+    --------
+    >>> read_study({"schema_version": 1, "controllers": [{"name": "passive"}],
+    ...             "roads": [{"kind": "random", "road_class": "C", "speed_kmh": -20}],
+    ...             "simulation": {"samples": 10}})
+    Traceback (most recent call last):
+    ...
+    suspensim._checks.SuspensionError: roads[0].speed_kmh: speed_kmh must be > 0; got -20
+    """
+    return _Reader().study(raw)
+
+
+def normalise_study(raw: dict) -> dict:
+    """The normalised study of a parsed file: plain values, every default explicit.
+
+    Two files that mean the same study, in either spelling of the keys, normalise alike.
+    """
+    return read_study(raw).normalised
+
+
+def study_hash(normalised: dict) -> str:
+    """SHA-256 of a normalised study's canonical JSON: equal for equal studies."""
+    text = json.dumps(normalised, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def read_study_file(path: str | Path) -> StudySpec:
+    """Read and check a study file (TOML).
+
+    Raises
+    ------
+    SuspensionError
+        A missing file, bad TOML, or a bad value (``FILE: key.path: ...``).
+    """
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SuspensionError(f"study file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise SuspensionError(f"study file {str(path)!r} is a directory") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SuspensionError(f"study file {str(path)!r} is not valid TOML: {exc}") from None
+    try:
+        return read_study(raw)
+    except SuspensionError as exc:
+        raise SuspensionError(f"{path.name}: {exc}", argument=exc.argument) from None

@@ -1,0 +1,146 @@
+"""A study's summary: statistics per scenario and quantity, the overview table, study.md."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .._checks import SuspensionError
+from .._markdown import markdown_table
+from ..signals import Status
+from .scenarios import Study
+from .store import need_pandas, read_results, study_status
+
+__all__ = ["summarise", "run_summary", "overview", "write_study_md"]
+
+
+def _quantities(study: Study) -> list[str]:
+    outputs = study.spec.outputs
+    return ([f"rms_{m}" for m in outputs.metrics] + [f"peak_{m}" for m in outputs.metrics]
+            + (["aw", "vdv"] if outputs.comfort else []))
+
+
+def summarise(table, study: Study):
+    """Per scenario and metric: cars, mean, std and the study's percentiles.
+
+    Statistics are over the cars with status ``ok``; ``unstable`` and ``diverged`` count
+    them apart. ``improvement_pct`` compares the mean RMS with the first passive
+    controller's on the same road, sensors and uncertainty (Table 4's sign: positive is better).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ..., and ISO 2631-1
+        ``aw`` and ``vdv`` with ``outputs.comfort``).
+    """
+    pd = need_pandas()
+    pct = study.spec.outputs.percentiles
+    scen = pd.DataFrame([s.columns() for s in study.scenarios])
+    rows = []
+    for index, group in table.groupby("scenario", sort=True):
+        ok = group[group["status"] == Status.OK]
+        base = {"scenario": index, "vehicles": len(group), Status.OK.value: len(ok)}
+        for status in (Status.UNSTABLE, Status.DIVERGED):
+            base[status.value] = int((group["status"] == status).sum())
+        base["within_limits_pct"] = (100.0 * float(ok["within_limits"].mean()) if len(ok)
+                                     else np.nan)
+        for q in _quantities(study):
+            values = ok[q].to_numpy()
+            row = dict(base, quantity=q)
+            row["mean"] = float(values.mean()) if values.size else np.nan
+            row["std"] = float(values.std(ddof=1)) if values.size > 1 else np.nan
+            for p in pct:
+                row[f"p{p:g}"] = float(np.percentile(values, p)) if values.size else np.nan
+            rows.append(row)
+    summary = scen.merge(pd.DataFrame(rows), on="scenario", how="inner")
+    summary["road_class"] = summary["road_class"].astype(str)
+    summary["improvement_pct"] = np.nan
+    passive = [c.label for c in study.spec.controllers if c.name == "passive"]
+    if passive:
+        env = ["road", "road_class", "speed_kmh", "sensors", "uncertainty", "quantity"]
+        ref = summary[summary["controller"] == passive[0]][env + ["mean"]]
+        merged = summary.merge(ref, on=env, how="left", suffixes=("", "_passive"))
+        # aw is an RMS too (of the weighted acceleration); lower VDV is better as well
+        rms = ((merged["quantity"].str.startswith("rms_") & (merged["quantity"] != "rms_force"))
+               | merged["quantity"].isin(["aw", "vdv"]))
+        imp = 100.0 * (merged["mean_passive"] - merged["mean"]) / merged["mean_passive"]
+        summary["improvement_pct"] = np.where(rms, imp, np.nan)
+    return summary
+
+
+def run_summary(out: str | Path):
+    """The progress and the summary of the finished chunks of the run in ``out``.
+
+    Returns
+    -------
+    status : dict
+        :func:`~suspensim.studies.study_status`.
+    summary : pandas.DataFrame
+        :func:`summarise` of the cars computed so far.
+
+    Raises
+    ------
+    SuspensionError
+        No run in ``out``, or no chunk of it finished yet.
+    """
+    status = study_status(out)
+    table = read_results(out, partial=True)
+    if table.empty:
+        raise SuspensionError(f"{out}: no chunk finished yet (0 of {status['chunks']})")
+    return status, summarise(table, status["study"])
+
+
+def overview(summary, metrics: Sequence[str]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of mean RMS (and improvement over passive) per scenario, for people."""
+    header = ["#", "controller", "road", "class", "km/h", "sensors", "uncertainty", "cars"]
+    header += [f"RMS {m}" for m in metrics]
+    rows = []
+    for index, group in summary.groupby("scenario", sort=True):
+        first = group.iloc[0]
+        row = [str(index), first["controller"], first["road"], first["road_class"] or "-",
+               f"{first['speed_kmh']:g}", first["sensors"], first["uncertainty"],
+               f"{first['ok']}/{first['vehicles']}"]
+        for m in metrics:
+            r = group[group["quantity"] == f"rms_{m}"].iloc[0]
+            cell = f"{r['mean']:.4g} ± {r['std']:.2g}"
+            if np.isfinite(r["improvement_pct"]) and first["controller_name"] != "passive":
+                cell += f" ({r['improvement_pct']:+.1f} %)"
+            row.append(cell)
+        rows.append(row)
+    return header, rows
+
+
+def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path]) -> Path:
+    """``study.md``: what was run, how to reproduce it, the results and the figures.
+
+    ``run`` is the :class:`~suspensim.studies.StudyRun` that computed the chunks.
+    """
+    sim = study.spec.simulation
+    header, rows = overview(summary, study.spec.outputs.metrics)
+    lines = [
+        f"# Study: {study.name}", "",
+        study.spec.description or "", "",
+        f"- study hash (normalised file): `{study.hash}`",
+        f"- scenarios: {len(study.scenarios)}; sampled cars per scenario: {sim.samples} "
+        f"(seed {sim.seed}); chunks of {sim.chunk_size} cars",
+        f"- duration {sim.duration:g} s after {sim.warmup:g} s warm-up, "
+        f"time step {sim.dt:g} s (roads may override the durations)",
+        f"- this invocation computed {run.computed} of {run.chunks} chunks "
+        f"({run.skipped} found on disk) in {run.seconds:.1f} s",
+        "",
+        "Each cell: mean ± standard deviation over the cars that stayed stable and finite; "
+        "in brackets the improvement over the passive car under the same conditions "
+        "(positive is better, Table 4's sign). All percentiles are in `summary.csv`; every "
+        "car is a row of `results.parquet`.", "",
+        markdown_table(header, rows), "",
+        "On each road and speed, every controller, sensor grade and uncertainty level meets "
+        "the same sampled cars, road profile and unit noise draws (common random numbers); "
+        "roads and speeds get independent streams spawned from the study seed.", "",
+        "## Figures", "",
+    ]
+    lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
+    path = out / "study.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
