@@ -185,6 +185,7 @@ def test_bad_vehicle_file(capsys, tmp_path, text, message):
     assert code == 2 and "does not exist" in err
 
 
+@pytest.mark.slow
 def test_installed_script(car):
     assert SCRIPT.exists(), SCRIPT
     good = subprocess.run([str(SCRIPT), "design", "lqr", "--weights", "2,1,5,0", "--json"],

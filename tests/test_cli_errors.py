@@ -129,7 +129,6 @@ _MESSAGE_CALLS = re.compile(r"(Error|Warning|warn|warn_renamed|_refuse|_fail)$")
 _FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*")
 #: Modules that another change of issue 10 is moving (studies -> studies/); their
 #: messages about --resume/--out move to the CLI there. Empty this once it is merged.
-_MOVING = {"studies.py"}
 
 
 def _messages(path: Path):
@@ -150,7 +149,7 @@ def test_no_core_message_names_a_cli_flag():
     found = []
     for path in sorted(SRC.rglob("*.py")):
         rel = path.relative_to(SRC)
-        if rel.parts[0] == "cli" or str(rel) in _MOVING:
+        if rel.parts[0] == "cli":
             continue
         found += [f"{rel}:{line}: {text!r}" for line, text in _messages(path)
                   if _FLAG.search(text)]

@@ -296,6 +296,7 @@ def test_cli_errors_are_one_line_with_exit_2(argv, match, tmp_path, capsys):
     assert re.search(match, err)
 
 
+@pytest.mark.slow
 def test_installed_script_exports(tmp_path):
     script = Path(sys.executable).with_name("suspensim")
     if not script.exists():

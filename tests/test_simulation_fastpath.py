@@ -263,6 +263,7 @@ np.save(sys.argv[1], np.concatenate([r.rms[k] for k in r.rms] + [r.peak[k] for k
 """
 
 
+@pytest.mark.slow
 def test_vectorised_kernel_is_bit_identical_to_the_scalar_build(tmp_path):
     """The SLP-vectorised lanes against a fresh build of the same kernel without SLP."""
     import os

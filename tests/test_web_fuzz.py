@@ -9,6 +9,8 @@ from hypothesis import HealthCheck, settings  # noqa: E402
 
 from suspensim.web import WebConfig, create_app  # noqa: E402
 
+pytestmark = pytest.mark.slow
+
 # Small limits keep every accepted simulation to a few milliseconds, so that the fuzzer
 # spends its time on inputs, not on numerics.
 APP = create_app(WebConfig(max_work=20_000, max_series_points=200, max_jobs=8,

@@ -1,34 +1,59 @@
-"""suspensim: active-suspension controllers for cars with few sensors (FSLQR and friends)."""
+"""suspensim: active-suspension controllers for cars with few sensors (FSLQR and friends).
 
-from ._checks import SuspensionError, UnstableDesignError
+The curated public API: everything an example, a notebook or another tool needs is
+importable from here; the modules behind it may move between releases.
+"""
+
+from ._checks import SuspensimDeprecationWarning, SuspensionError, UnstableDesignError
 from .actuator import Actuator
-from .analysis import StationaryStats, closed_loop_poles, stationary_stats
-from .signals import OUTPUTS
+from .analysis import StationaryStats, closed_loop_poles, exact_weighted_rms, stationary_stats
+from .comfort import Comfort, comfort, comfort_category, comfort_of_signal, wk_filter, wk_weighting
 from .controllers import (
+    CONTROLLER_NAMES,
     FSLQR,
+    LQG,
     PID,
     Controller,
     FullStateLQR,
+    H2FSLQR,
     Passive,
+    RobustFSLQR,
+    Skyhook,
+    StaticOutputFeedback,
     fslqr_design,
     fslqr_objective,
+    h2_design,
     lqr_design,
+    make_controller,
+    robust_design,
+    skyhook_design,
 )
+from .frequency import FrequencyResponse, frequency_response
+from .law import DiscreteLaw
+from .realtime import RealTimeController
+from .reproduction import reproduce
 from .roads import ROAD_CLASSES, Bump, MeasuredProfile, RandomRoad
 from .sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
+from .signals import METRICS, OUTPUTS, SIGNALS, Status
 from .simulation import SimulationResult, compare, simulate
+from .studies import Study, load_study, read_results, run_study
+from ._version import __version__
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 
-__version__ = "0.1.0"
 
 __all__ = [
+    "__version__",
+    # errors and warnings
     "SuspensionError",
     "UnstableDesignError",
+    "SuspensimDeprecationWarning",
+    # the car
     "QuarterCar",
     "ParameterRanges",
     "VehicleBatch",
     "PAPER_VEHICLE",
     "PAPER_RANGES",
+    # roads, sensors, actuator
     "Bump",
     "RandomRoad",
     "MeasuredProfile",
@@ -36,20 +61,53 @@ __all__ = [
     "SensorNoise",
     "DEFAULT_NOISE",
     "NO_NOISE",
+    "Actuator",
+    # signals
+    "SIGNALS",
+    "OUTPUTS",
+    "METRICS",
+    "Status",
+    # controllers: every family the CLI offers, their designs, and the registry
     "Controller",
+    "DiscreteLaw",
     "Passive",
     "FullStateLQR",
     "FSLQR",
     "PID",
+    "H2FSLQR",
+    "RobustFSLQR",
+    "Skyhook",
+    "LQG",
+    "StaticOutputFeedback",
     "lqr_design",
     "fslqr_design",
     "fslqr_objective",
+    "h2_design",
+    "robust_design",
+    "skyhook_design",
+    "CONTROLLER_NAMES",
+    "make_controller",
+    # running and judging them
     "simulate",
     "compare",
     "SimulationResult",
     "stationary_stats",
     "StationaryStats",
     "closed_loop_poles",
-    "OUTPUTS",
-    "Actuator",
+    "exact_weighted_rms",
+    "frequency_response",
+    "FrequencyResponse",
+    "comfort",
+    "comfort_of_signal",
+    "comfort_category",
+    "wk_weighting",
+    "wk_filter",
+    "Comfort",
+    "RealTimeController",
+    # the paper and campaigns
+    "reproduce",
+    "Study",
+    "load_study",
+    "run_study",
+    "read_results",
 ]

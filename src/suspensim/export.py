@@ -10,6 +10,7 @@ from typing import Literal
 
 import numpy as np
 
+from ._version import __version__
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_positive
 from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
@@ -226,8 +227,6 @@ def c_sources(
     >>> "controller_step" in src["controller.h"]
     True
     """
-    from . import __version__
-
     prefix = _check_prefix(prefix)
     law, rho = exportable_law(controller, car=car, dt=dt, precision=precision)
     dt = law.dt
@@ -443,8 +442,6 @@ def design_record(
     >>> rec["law"]["measurements"]
     ['suspension_travel', 'sprung_acceleration']
     """
-    from . import __version__
-
     law, rho = exportable_law(controller, car=car, dt=dt, measures=("sensors", "state"))
     record = {
         "format": JSON_FORMAT[0],

@@ -7,7 +7,7 @@ import sys
 
 import click
 
-from .. import __version__
+from .._version import __version__
 from .._checks import SuspensionError
 from ._errors import Group, one_line_warnings
 

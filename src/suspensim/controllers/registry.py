@@ -14,7 +14,7 @@ from .pid import PAPER_PID_GAINS, PID
 from .robust import RobustFSLQR
 from .skyhook import Skyhook
 
-__all__ = ["CONTROLLER_NAMES", "make_controller"]
+__all__ = ["CONTROLLER_NAMES", "check_settings", "make_controller"]
 
 #: The family of each name; every family designs itself on a car with ``designed``.
 _FAMILIES = {"passive": Passive, "lqr": FullStateLQR, "fslqr": FSLQR, "pid": PID,
@@ -23,6 +23,37 @@ _FAMILIES = {"passive": Passive, "lqr": FullStateLQR, "fslqr": FSLQR, "pid": PID
 CONTROLLER_NAMES = tuple(_FAMILIES)
 #: Those whose ``weights`` are LQR weights: of the gain (lqr, fslqr, lqg) or of the cost.
 _WEIGHTED = ("lqr", "fslqr", "h2", "robust", "skyhook", "lqg")
+
+
+def check_settings(name: str, *, weights=None, gains=None):
+    """Check a controller's name and settings without designing it.
+
+    Returns
+    -------
+    weights, gains : tuple of float or None
+        As given, checked: 4 weights for the weighted families, 3 gains for "pid".
+
+    Raises
+    ------
+    SuspensionError
+        An unknown name, a setting the family does not take, or one of the wrong length.
+
+    Examples
+    --------
+    >>> check_settings("pid", gains=[0, 8e4, 0])
+    (None, (0.0, 80000.0, 0.0))
+    """
+    check_choice("controller", name, CONTROLLER_NAMES)
+    if weights is not None:
+        if name not in _WEIGHTED:
+            raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}",
+                                  argument="weights")
+        weights = check_vector("weights", weights, 4)
+    if gains is not None:
+        if name != "pid":
+            raise SuspensionError(f"gains apply to pid, not to {name!r}", argument="gains")
+        gains = check_vector("gains", gains, 3)
+    return weights, gains
 
 
 def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> Controller:
@@ -39,17 +70,11 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     gains : sequence of 3 floats, optional
         (Kp, Ki, Kd) for "pid"; default Table 2's.
     """
-    check_choice("controller", name, CONTROLLER_NAMES)
-    if weights is not None and name not in _WEIGHTED:
-        raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}",
-                              argument="weights")
-    if gains is not None and name != "pid":
-        raise SuspensionError(f"gains apply to pid, not to {name!r}", argument="gains")
+    weights, gains = check_settings(name, weights=weights, gains=gains)
     family = _FAMILIES[name]
     if name == "passive":
         return family.designed(car)
     if name == "pid":
         return family.designed(car, gains=PAPER_PID_GAINS if gains is None else gains)
     default = PAPER_FSLQR_WEIGHTS if name == "fslqr" else PAPER_LQR_WEIGHTS
-    q = tuple(check_vector("weights", default if weights is None else weights, 4))
-    return family.designed(car, weights=q)
+    return family.designed(car, weights=default if weights is None else weights)

@@ -1,5 +1,12 @@
 """Matplotlib figures of results: each draws on an ``ax`` it is given and never simulates."""
 
+from .frequency import plot_frequency_responses, save_frequency_figure
+from .reproduction import (
+    PAPER_CAPTIONS,
+    plot_bump_response,
+    plot_random_responses,
+    plot_road_profiles,
+)
 from .series import (
     CONTROLLER_STYLES,
     SIGNAL_LABELS,
@@ -8,6 +15,7 @@ from .series import (
     plot_signal,
     save_time_series_figure,
 )
+from .studies import boxplot_figure, plot_boxes, plot_vs_speed, speed_figure, write_study_figures
 
 __all__ = [
     "SIGNAL_LABELS",
@@ -16,4 +24,15 @@ __all__ = [
     "plot_signal",
     "plot_comparison",
     "save_time_series_figure",
+    "plot_frequency_responses",
+    "save_frequency_figure",
+    "PAPER_CAPTIONS",
+    "plot_bump_response",
+    "plot_road_profiles",
+    "plot_random_responses",
+    "plot_vs_speed",
+    "plot_boxes",
+    "speed_figure",
+    "boxplot_figure",
+    "write_study_figures",
 ]

@@ -12,7 +12,7 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
-from .. import __version__
+from .._version import __version__
 from .._checks import SuspensionError, check_int
 from ..signals import OUTPUTS
 from ..controllers import (
