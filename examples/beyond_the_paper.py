@@ -7,11 +7,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from suspensim import PAPER_RANGES, PAPER_VEHICLE, RandomRoad
-from suspensim.analysis import exact_weighted_rms
-from suspensim.comfort import comfort_category
-from suspensim.controllers import h2_cost, make_controller
-from suspensim.controllers.robust import vehicle_set, worst_case_margin
+from suspensim import (
+    PAPER_RANGES,
+    PAPER_VEHICLE,
+    RandomRoad,
+    comfort_category,
+    exact_weighted_rms,
+    h2_cost,
+    make_controller,
+    vehicle_set,
+    worst_case_margin,
+)
 
 ROAD = RandomRoad("C", 35.0)
 NAMES = ("passive", "lqr", "lqg", "fslqr", "h2", "robust", "skyhook", "pid")

@@ -9,9 +9,9 @@ from suspensim import (
     RandomRoad,
     compare,
     fslqr_design,
+    improvement,
     stationary_stats,
 )
-from suspensim.metrics import improvement
 
 car = PAPER_VEHICLE
 design = fslqr_design(car, seed=0)

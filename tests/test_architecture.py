@@ -47,3 +47,28 @@ def test_the_core_never_imports_faces_or_figures():
         for face in faces:
             chain = graph.find_shortest_chain(importer=module, imported=face, as_packages=True)
             assert chain is None, chain
+
+
+def test_examples_import_only_the_public_api():
+    import ast
+
+    import suspensim
+
+    for path in sorted((ROOT / "examples").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("suspensim"):
+                assert node.module == "suspensim", f"{path.name} imports {node.module}"
+                missing = [a.name for a in node.names if a.name not in suspensim.__all__]
+                assert missing == [], f"{path.name}: {missing} not in suspensim.__all__"
+
+
+def test_the_public_api_offers_every_controller_family_of_the_cli():
+    import suspensim
+    from suspensim.controllers.registry import _FAMILIES
+
+    for family in _FAMILIES.values():
+        assert family.__name__ in suspensim.__all__
+    for name in ("make_controller", "simulate", "compare", "stationary_stats",
+                 "frequency_response", "comfort", "comfort_of_signal", "RealTimeController",
+                 "reproduce", "run_study", "load_study"):
+        assert name in suspensim.__all__ and hasattr(suspensim, name)

@@ -22,14 +22,18 @@ from .controllers import (
     StaticOutputFeedback,
     fslqr_design,
     fslqr_objective,
+    h2_cost,
     h2_design,
     lqr_design,
     make_controller,
     robust_design,
     skyhook_design,
+    vehicle_set,
+    worst_case_margin,
 )
 from .frequency import FrequencyResponse, frequency_response
 from .law import DiscreteLaw
+from .metrics import improvement, within_limits
 from .realtime import RealTimeController
 from .reproduction import reproduce
 from .roads import ROAD_CLASSES, Bump, MeasuredProfile, RandomRoad
@@ -85,6 +89,9 @@ __all__ = [
     "h2_design",
     "robust_design",
     "skyhook_design",
+    "h2_cost",
+    "worst_case_margin",
+    "vehicle_set",
     "CONTROLLER_NAMES",
     "make_controller",
     # running and judging them
@@ -104,6 +111,8 @@ __all__ = [
     "wk_filter",
     "Comfort",
     "RealTimeController",
+    "improvement",
+    "within_limits",
     # the paper and campaigns
     "reproduce",
     "Study",

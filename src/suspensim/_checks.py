@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import importlib
 import math
 import warnings
 from collections.abc import Sequence
@@ -23,6 +24,7 @@ __all__ = [
     "check_vector",
     "check_int",
     "to_jsonable",
+    "optional_import",
 ]
 
 
@@ -177,3 +179,16 @@ def to_jsonable(value):
     if isinstance(value, np.bool_):
         return bool(value)
     return value
+
+
+def optional_import(module: str, extra: str, purpose: str):
+    """``module`` imported, or an ImportError that says which extra brings it.
+
+    >>> optional_import("math", "none", "arithmetic").__name__
+    'math'
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise ImportError(f"{purpose} needs {exc.name or module}: "
+                          f"pip install 'suspensim[{extra}]'") from None

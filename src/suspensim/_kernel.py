@@ -226,6 +226,7 @@ def uniforms(seed, indices, stream, per_car):
     return out
 
 
+# alike by design: numba compiles one loop per distribution, with no branch in the draw
 @njit(cache=True, nogil=True)
 def normals(seed, indices, stream, per_car):
     """``Generator.standard_normal(per_car)`` of each car's stream, shape (n, per_car)."""

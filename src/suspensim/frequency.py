@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._checks import SuspensionError, check_choice, check_positive, check_shape
+from ._checks import SuspensionError, check_choice, check_positive, check_shape, optional_import
 from .closedloop import closed_loop
 from .controllers.base import Controller
 from .roads import Bump
@@ -47,10 +47,7 @@ class FrequencyResponse:
 
     def to_pandas(self):
         """One row per frequency: magnitude and phase (deg) of each output (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ImportError("to_pandas needs pandas: pip install 'suspensim[data]'") from None
+        pd = optional_import("pandas", "data", "to_pandas")
         data = {"frequency_hz": self.frequency_hz}
         for k, v in self.response.items():
             data[f"{k}_magnitude"] = np.abs(v)

@@ -15,6 +15,7 @@ from ._checks import (
     check_int,
     check_nonnegative,
     check_positive,
+    optional_import,
 )
 from ._kernel import run_lanes, run_narrow, seed_words
 from .closedloop import (
@@ -123,10 +124,7 @@ class SimulationResult:
 
     def to_pandas(self):
         """Tidy table, one row per car and time step (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ImportError("to_pandas needs pandas: pip install 'suspensim[data]'") from None
+        pd = optional_import("pandas", "data", "to_pandas")
         if self.signals is None:
             raise SuspensionError("this result kept statistics only; simulate with "
                                   "record='series' for time series")

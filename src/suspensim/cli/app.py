@@ -6,6 +6,7 @@ import ipaddress
 
 import click
 
+from .._checks import optional_import
 from . import cli
 
 __all__ = ["app"]
@@ -35,13 +36,11 @@ def app(host, port, max_work):
       suspensim app --port 8050      # then open http://127.0.0.1:8050
     """
     try:
-        import uvicorn
-
+        uvicorn = optional_import("uvicorn", "web", "the app")
+        optional_import("fastapi", "web", "the app")
         from ..web import WebConfig, create_app
     except ImportError as exc:
-        raise click.ClickException(
-            f"the app needs the web extra ({exc.name} is missing): "
-            "pip install 'suspensim[web]'") from None
+        raise click.ClickException(str(exc)) from None
     config = WebConfig() if max_work is None else WebConfig(max_work=max_work)
     shown = f"[{host}]" if ":" in host else host
     reach = ("loopback only: other machines cannot connect" if _is_loopback(host)

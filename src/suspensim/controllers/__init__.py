@@ -17,7 +17,7 @@ from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, LQRDesign, lqr_design, lqr_wei
 from .passive import Passive
 from .pid import PAPER_PID_GAINS, PID
 from .registry import CONTROLLER_NAMES, make_controller
-from .robust import RobustFSLQR, robust_design, worst_case_margin
+from .robust import RobustFSLQR, robust_design, vehicle_set, worst_case_margin
 from .skyhook import Skyhook, skyhook_design
 
 __all__ = [
@@ -48,6 +48,7 @@ __all__ = [
     "RobustFSLQR",
     "robust_design",
     "worst_case_margin",
+    "vehicle_set",
     "Skyhook",
     "skyhook_design",
     "LQG",

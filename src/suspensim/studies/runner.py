@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._blas import one_blas_thread
-from .._checks import SuspensionError, check_int
+from .._checks import SuspensionError, check_int, optional_import
 from ..signals import Status
 from ..simulation import simulate
 from ..vehicle import QuarterCar
@@ -97,11 +97,8 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
     if (workers is None) == (scheduler is None):
         raise SuspensionError("give exactly one of workers (a local cluster) or scheduler "
                               "(an existing one)")
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError("running a study on Dask needs distributed: "
-                          "pip install 'suspensim[dask]'") from None
+    distributed = optional_import("distributed", "dask", "running a study on Dask")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if workers is not None:
         workers = check_int("workers", workers, minimum=1)
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
-from .._checks import SuspensionError
+from .._checks import SuspensionError, optional_import
 from .scenarios import Chunk, Study
 from .schema import SCHEMA_VERSION, StudySpec
 
@@ -27,22 +27,14 @@ _FORMAT = "suspensim-study-run"
 
 def need_pyarrow():
     """pyarrow and pyarrow.parquet, or an ImportError that names the extra."""
-    try:
-        import pyarrow
-        import pyarrow.parquet
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError("studies write Parquet, which needs pyarrow: "
-                          "pip install 'suspensim[data]'") from None
-    return pyarrow, pyarrow.parquet
+    purpose = "writing a study's Parquet tables"
+    return (optional_import("pyarrow", "data", purpose),
+            optional_import("pyarrow.parquet", "data", purpose))
 
 
 def need_pandas():
     """pandas, or an ImportError that names the extra."""
-    try:
-        import pandas
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError("study tables need pandas: pip install 'suspensim[data]'") from None
-    return pandas
+    return optional_import("pandas", "data", "a study's tables")
 
 
 def atomic_write(path: Path, write: Callable[[str], None]) -> None:

@@ -274,18 +274,19 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
              tags=["jobs"])
     def job_status(job_id: str):
         """Progress in cars finished, and the result once done."""
-        job = jobs.get(job_id)
-        if job is None:
-            return JSONResponse(status_code=404, content={"detail": f"no job {job_id!r}"})
-        return job.snapshot()
+        return _snapshot(jobs.get(job_id), job_id)
 
     @app.delete("/api/jobs/{job_id}", response_model=JobStatus, responses=_NOT_FOUND,
                 tags=["jobs"])
     def cancel_job(job_id: str):
         """Cancel a job; a running one stops after its current chunk of cars."""
-        job = jobs.cancel(job_id)
-        if job is None:
-            return JSONResponse(status_code=404, content={"detail": f"no job {job_id!r}"})
-        return job.snapshot()
+        return _snapshot(jobs.cancel(job_id), job_id)
 
     return app
+
+
+def _snapshot(job, job_id: str):
+    """The job's state, or 404 for an id the manager does not know (or no longer keeps)."""
+    if job is None:
+        return JSONResponse(status_code=404, content={"detail": f"no job {job_id!r}"})
+    return job.snapshot()
