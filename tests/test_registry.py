@@ -36,13 +36,17 @@ def _law(ctrl):
 def test_a_name_gives_its_family_designed_on_the_car(name):
     ctrl = make_controller(name, CAR)
     assert type(ctrl) is FAMILIES[name] and ctrl.name == name
-    assert _law(ctrl) == _law(FAMILIES[name].designed(CAR))
+    # Table 2's FSLQR weights hold eq. 17 on the paper's car only: other cars get their own
+    own = FSLQR.optimised(CAR) if name == "fslqr" else FAMILIES[name].designed(CAR)
+    assert _law(ctrl) == _law(own)
 
 
 def test_weights_and_gains_reach_the_design():
     q = (3.0, 1.0, 4.0, 1e-6)
     assert make_controller("lqr", CAR, weights=q).design.weights == q
-    assert make_controller("fslqr", CAR).design.weights == PAPER_FSLQR_WEIGHTS
+    assert make_controller("fslqr", QuarterCar()).design.weights == PAPER_FSLQR_WEIGHTS
+    assert make_controller("fslqr", CAR, weights=PAPER_FSLQR_WEIGHTS).design.weights == \
+        PAPER_FSLQR_WEIGHTS
     assert make_controller("lqg", CAR).design.weights == PAPER_LQR_WEIGHTS
     np.testing.assert_array_equal(make_controller("pid", CAR, gains=(1, 2, 3)).gains, (1, 2, 3))
     with pytest.raises(SuspensionError, match="weights apply to"):

@@ -141,7 +141,7 @@ def test_a_core_error_gets_its_key_path(tmp_path):
         read_study({"schema_version": 1, "controllers": [{"name": "passive"}],
                     "roads": [{"kind": "bump", "speed_kmh": 30}],
                     "sensors": [{"travel_noise": -1}], "simulation": {"samples": 1}})
-    with pytest.raises(SuspensionError, match=r"^uncertainty\[0\]: ms range low must be > 0"):
+    with pytest.raises(SuspensionError, match=r"^uncertainty\[0\]\.ms: ms range low must be > 0"):
         read_study({"schema_version": 1, "controllers": [{"name": "passive"}],
                     "roads": [{"kind": "bump", "speed_kmh": 30}],
                     "uncertainty": [{"ms_percent": 150}], "simulation": {"samples": 1}})
@@ -175,7 +175,7 @@ BAD = [
     ("ms_percent = 5.0", "ms_percent = 5.0\nms = [900.0, 1000.0]",
      r"uncertainty\[0\]\.ms_percent: give ms or ms_percent, not both"),
     ("mu = [110.0, 118.0]", "mu = [118.0, 110.0]",
-     r"uncertainty\[0\]: mu range must have low <= high"),
+     r"uncertainty\[0\]\.mu: mu range must have low <= high"),
     ('label = "noisy"', 'label = "noisy"\nacc_noise = -0.1',
      r"sensors\[0\]\.acc_noise: acc_noise must be >= 0; got -0.1"),
     ("chunk_size = 8", "chunk_size = 0",

@@ -63,7 +63,9 @@ def test_config_lists_controllers_defaults_and_limits(client):
     assert cfg["controllers"] == list(CONTROLLER_NAMES)
     for name in ("ms", "mu", "ks", "cs", "kt", "ct", "z_max"):
         assert cfg["defaults"][name] == getattr(PAPER_VEHICLE, name)
-    assert cfg["defaults"]["ms_range"] == [950.0, 974.0]
+    # no range given: Table 1's relative spread about whatever car the request gives
+    assert cfg["defaults"]["ms_range"] is None and cfg["defaults"]["mu_range"] is None
+    assert cfg["fields"]["ms_range"]["minimum"] == 0.1
     assert cfg["limits"]["max_work"] == WebConfig().max_work
     assert cfg["fields"]["samples"] == {"type": "integer", "minimum": 1, "maximum": 100000}
     assert cfg["fields"]["ms"]["minimum"] == 1 and cfg["fields"]["ct"]["minimum"] == 0

@@ -347,18 +347,25 @@ def _append_wk(F, G, H, J, K, Bo, Do, dt):
     return F2, G2, H2, J2, K2, Bo2, Do2
 
 
-def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None) -> None:
+def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None, *,
+                   simulating: bool = False) -> None:
     """Refuse a closed loop that is not asymptotically stable for every car.
 
     ``rho`` is :func:`vehicle_spectral_radius` of ``loop`` when the caller has it already.
+    Only a simulation can run an unstable loop, so only with ``simulating`` does the
+    message suggest ``allow_unstable`` (and name it as the argument); otherwise it names
+    the controller: the exact statistics of an unstable loop do not exist.
     """
     rho = vehicle_spectral_radius(loop) if rho is None else np.asarray(rho)
     if not np.all(rho < 1.0):  # NaN counts as unstable
         worst = int(np.argmax(np.where(np.isnan(rho), np.inf, rho)))
+        remedy = ("pass allow_unstable=True to simulate it anyway" if simulating else
+                  "an unstable loop has no stationary statistics; change the design or the "
+                  "car")
         raise UnstableDesignError(
             f"controller {name!r} does not stabilise car {worst}: closed-loop spectral "
-            f"radius {rho[worst]:.6g} >= 1 (pass allow_unstable=True to simulate it anyway)",
-            argument="allow_unstable",
+            f"radius {rho[worst]:.6g} >= 1 ({remedy})",
+            argument="allow_unstable" if simulating else "controller",
         )
 
 

@@ -14,7 +14,7 @@ from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import MEASUREMENTS, OUTPUTS
 from .sampling import sample_batch, vehicle_streams
-from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
+from .vehicle import DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges
 
 __all__ = ["RealTimeController", "drive"]
 
@@ -162,7 +162,7 @@ def drive(
     seed: int = 0,
     vehicle: int = 0,
     noise: SensorNoise = DEFAULT_NOISE,
-    ranges: ParameterRanges | None = PAPER_RANGES,
+    ranges: ParameterRanges | RelativeRanges | None = DEFAULT_RANGES,
 ) -> dict[str, np.ndarray]:
     """Software in the loop: an outside law drives one simulated car, sample by sample.
 

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._kernel import seed_words, uniforms
-from .vehicle import ParameterRanges, QuarterCar, VehicleBatch
+from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, VehicleBatch, resolve_ranges
 
 __all__ = ["vehicle_streams", "sample_batch", "MASS_STREAM", "ROAD_STREAM", "NOISE_STREAM"]
 
@@ -29,13 +29,17 @@ def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
 
 
 def sample_batch(
-    car: QuarterCar, ranges: ParameterRanges | None, seed: int, indices: Sequence[int]
+    car: QuarterCar, ranges: ParameterRanges | RelativeRanges | None, seed: int,
+    indices: Sequence[int],
 ) -> VehicleBatch:
     """The cars ``indices`` of a seeded Monte Carlo over ``ranges`` (None: all nominal).
+
+    ``ranges`` as :func:`~suspensim.vehicle.resolve_ranges` reads them: relative to ``car``,
+    or explicit ranges that contain its nominal masses.
 
     The masses are ``vehicle_streams(seed, i)[0].random(2)`` mapped onto the ranges; the
     compiled streams give exactly those numbers without building a Generator per car.
     """
     idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
     u = uniforms(seed_words(seed), idx, MASS_STREAM, 2)
-    return VehicleBatch.sample(car, ranges, u)
+    return VehicleBatch.sample(car, resolve_ranges(ranges, car), u)

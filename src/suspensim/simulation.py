@@ -30,7 +30,8 @@ from .roads import RandomRoad
 from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import COMFORT_OUTPUTS, OUTPUTS, Status
-from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
+from .vehicle import (DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
+                      VehicleBatch, resolve_ranges)
 
 __all__ = ["SimulationResult", "simulate", "compare"]
 
@@ -182,7 +183,7 @@ def simulate(
     samples: int = 1,
     seed: int = 0,
     noise: SensorNoise = DEFAULT_NOISE,
-    ranges: ParameterRanges | None = PAPER_RANGES,
+    ranges: ParameterRanges | RelativeRanges | None = DEFAULT_RANGES,
     warmup: float = 0.0,
     record: Record = "series",
     allow_unstable: bool = False,
@@ -194,9 +195,10 @@ def simulate(
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
-    Each car's masses are drawn uniformly from ``ranges`` (None keeps them nominal), its
-    random road and its sensor noise from its own seeded streams; the controller is the
-    one designed on ``car``. Plant, road filter and noise are discretised exactly.
+    Each car's masses are drawn uniformly from ``ranges`` about ``car`` (by default
+    Table 1's relative spread about it; None keeps them nominal), its random road and its
+    sensor noise from its own seeded streams; the controller is the one designed on
+    ``car``. Plant, road filter and noise are discretised exactly.
 
     Parameters
     ----------
@@ -211,6 +213,10 @@ def simulate(
         Number of cars and the Monte Carlo seed.
     noise : SensorNoise
         Noise of the sensors the law reads.
+    ranges : RelativeRanges, ParameterRanges or None
+        The uniform mass ranges: relative to ``car`` (default :data:`DEFAULT_RANGES`,
+        Table 1's spread), explicit (they must contain the nominal masses), or None.
+        ``settings["ranges"]`` of the result holds the ranges used, in kg.
     record : {"series", "stats"}
         Keep the time series, or only RMS and peak (memory independent of duration).
     allow_unstable : bool
@@ -246,6 +252,7 @@ def simulate(
         duration, dt, samples, seed, warmup, chunk_size, record
     )
     first_vehicle = check_int("first_vehicle", first_vehicle)
+    ranges = resolve_ranges(ranges, car)
     if not isinstance(actuator, Actuator):
         raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
                               argument="actuator")
@@ -288,7 +295,7 @@ def simulate(
         loop = closed_loop(batch, law, road, noise, dt, actuator, comfort=comfort)
         rho[lo:hi] = vehicle_spectral_radius(loop)
         if not allow_unstable:
-            require_stable(loop, controller.name, rho[lo:hi])
+            require_stable(loop, controller.name, rho[lo:hi], simulating=True)
         # each car draws its own streams inside the kernel, so chunking changes nothing;
         # both record modes stream the same sums, so they agree on RMS, peak and status
         out = signals[lo:hi] if record == "series" else _NO_SERIES

@@ -22,7 +22,7 @@ from .metrics import improvement, within_limits
 from .roads import RandomRoad
 from .sensors import SensorNoise
 from .signals import METRICS, PERFORMANCE
-from .vehicle import ParameterRanges, QuarterCar
+from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, resolve_ranges
 
 __all__ = [
     "pole_pairs",
@@ -120,7 +120,8 @@ def robust_margins(controller: Controller, car: QuarterCar, ranges: ParameterRan
 
 def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
                      car: QuarterCar, noise: SensorNoise, dt: float,
-                     actuator: Actuator = _IDEAL, poles: bool = False) -> dict:
+                     actuator: Actuator = _IDEAL, poles: bool = False,
+                     ranges: ParameterRanges | RelativeRanges | None = None) -> dict:
     """``analyze``: exact stationary RMS and the improvement over passive on the same road.
 
     Parameters
@@ -134,14 +135,19 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         same car, road, noise and time step with an ideal actuator.
     poles : bool
         Add ``closed_loop_poles`` (car and controller, 1/s).
+    ranges : ParameterRanges or RelativeRanges, optional
+        Mass ranges about ``car``: add the exact RMS of each corner car of the ranges
+        (the law designed on ``car``) and the worst corner of each metric.
 
     Returns
     -------
     dict
         ``controller``, ``road_class``, ``speed_kmh``, ``noise``, ``rms`` (of
-        :data:`~suspensim.signals.METRICS`), ``improvement_over_passive`` (of
-        :data:`~suspensim.signals.PERFORMANCE`, %), the controller's description, and
-        ``actuator`` when it is not ideal.
+        :data:`~suspensim.signals.METRICS`, the nominal car), ``improvement_over_passive``
+        (of :data:`~suspensim.signals.PERFORMANCE`, %), the controller's description,
+        ``actuator`` when it is not ideal; with ``ranges``, ``ranges`` (kg), ``corners``
+        (``ms``, ``mu``, ``rms`` of each corner car) and ``worst_corner`` (per metric the
+        largest RMS over the corners and its car).
     """
     stats = stationary_stats(controller, road, car=car, noise=noise, dt=dt,
                              actuator=actuator).mean_rms()
@@ -157,7 +163,35 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         payload["actuator"] = actuator.describe()
     if poles:
         payload["closed_loop_poles"] = _loop_poles(controller, car, dt)
+    resolved = resolve_ranges(ranges, car)
+    if resolved is not None:
+        payload.update(_corner_summary(controller, road, car, resolved, noise=noise, dt=dt,
+                                       actuator=actuator))
     return payload
+
+
+def _ranges_dict(ranges: ParameterRanges | None) -> dict | None:
+    """The mass ranges in kg, None for a mass (or a Monte Carlo) kept nominal."""
+    if ranges is None:
+        return None
+    return {m: None if getattr(ranges, m) is None else list(getattr(ranges, m))
+            for m in ("ms", "mu")}
+
+
+def _corner_summary(controller: Controller, road: RandomRoad, car: QuarterCar,
+                    ranges: ParameterRanges, *, noise: SensorNoise, dt: float,
+                    actuator: Actuator) -> dict:
+    """The exact RMS of the law designed on ``car`` on each corner car of ``ranges``."""
+    corners = []
+    for corner in ranges.corners(car):
+        stats = stationary_stats(controller, road, car=corner, noise=noise, dt=dt,
+                                 actuator=actuator).mean_rms()
+        corners.append({"ms": corner.ms, "mu": corner.mu,
+                        "rms": {k: stats[k] for k in METRICS}})
+    worst = {k: max(corners, key=lambda c, k=k: c["rms"][k]) for k in METRICS}
+    return {"ranges": _ranges_dict(ranges), "corners": corners,
+            "worst_corner": {k: {"rms": c["rms"][k], "ms": c["ms"], "mu": c["mu"]}
+                             for k, c in worst.items()}}
 
 
 def simulation_summary(name: str, controller: Controller, result, *, road, samples: int,
@@ -179,19 +213,28 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     -------
     dict
         ``controller``, ``road``, ``samples``, ``seed``, ``duration``, ``dt``, ``rms`` and
-        ``peak`` (of :data:`~suspensim.signals.METRICS`), ``within_limits`` (SWSc and DTLc
-        below 1 on every car that did not diverge), ``diverged``, the controller's
-        description; ``road_class`` and ``speed_kmh`` on a random road, ``actuator`` when
-        not ideal, ``comfort`` (ISO 2631-1) when computed.
+        ``peak`` (of :data:`~suspensim.signals.METRICS`, means over the cars that did not
+        diverge, NaN when none is left), ``within_limits`` (no car diverged, and SWSc and
+        DTLc below 1 on every car), ``diverged`` (cars whose signals left the floating-point
+        range), ``unstable`` (cars whose closed loop has spectral radius >= 1, simulated
+        with ``allow_unstable``), ``cars_in_mean`` (cars the means are over), ``ranges``
+        (kg, None when the masses stay nominal), the controller's description;
+        ``road_class`` and ``speed_kmh`` on a random road, ``actuator`` when not ideal,
+        ``comfort`` (ISO 2631-1) when computed.
     """
     rms, peak = result.mean_rms(), result.mean_peak()
+    diverged = int((~result.ok).sum())
     payload = {
         "controller": name, "road": road.kind, "samples": samples, "seed": seed,
         "duration": duration, "dt": dt,
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
-        "within_limits": within_limits(result.peak["swsc"][result.ok],
-                                       result.peak["dtlc"][result.ok]),
-        "diverged": int((~result.ok).sum()),
+        # a diverged car left every limit behind: it is never within them
+        "within_limits": diverged == 0 and within_limits(result.peak["swsc"],
+                                                         result.peak["dtlc"]),
+        "diverged": diverged,
+        "unstable": int(np.sum(~(result.spectral_radius < 1.0))),
+        "cars_in_mean": len(result.ok) - diverged,
+        "ranges": _ranges_dict(result.settings["ranges"]),
         **controller.describe(),
     }
     if isinstance(road, RandomRoad):

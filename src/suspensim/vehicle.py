@@ -15,6 +15,10 @@ from ._checks import SuspensionError, check_finite, check_nonnegative, check_pos
 __all__ = [
     "QuarterCar",
     "ParameterRanges",
+    "RelativeRanges",
+    "resolve_ranges",
+    "mass_ranges",
+    "DEFAULT_RANGES",
     "StateSpaceModel",
     "VehicleBatch",
     "PAPER_VEHICLE",
@@ -144,6 +148,64 @@ class ParameterRanges:
                 )
             object.__setattr__(self, name, (low, high))
 
+    @classmethod
+    def about(cls, car: QuarterCar, like: ParameterRanges | None = None) -> ParameterRanges:
+        """The ranges of ``like`` (default Table 1's) moved to ``car``, same relative spread.
+
+        Each range is scaled by the car's mass over the midpoint of ``like``'s range, so
+        Table 1 gives ms +-1.25 % and mu +-3.51 % about any car, and exactly Table 1's
+        ranges about the paper's car (the product is formed before the division).
+
+        Examples
+        --------
+        >>> ParameterRanges.about(QuarterCar(ms=300, mu=60)).ms
+        (296.25779625779626, 303.74220374220374)
+        >>> ParameterRanges.about(QuarterCar()) == ParameterRanges()
+        True
+        """
+        like = PAPER_RANGES if like is None else like
+        scaled = {}
+        for name in ("ms", "mu"):
+            rng = getattr(like, name)
+            if rng is None:
+                scaled[name] = None
+                continue
+            mid = (rng[0] + rng[1]) / 2
+            mass = getattr(car, name)
+            scaled[name] = (mass * rng[0] / mid, mass * rng[1] / mid)
+        return cls(**scaled)
+
+    @property
+    def spread(self) -> dict[str, float | None]:
+        """Half-width over midpoint of each range (None for a fixed mass)."""
+        return {name: None if (r := getattr(self, name)) is None
+                else (r[1] - r[0]) / (r[0] + r[1]) for name in ("ms", "mu")}
+
+    def replace(self, **changes) -> ParameterRanges:
+        """A copy with some ranges changed (and checked)."""
+        return dataclasses.replace(self, **changes)
+
+    def require_nominal(self, car: QuarterCar) -> ParameterRanges:
+        """These ranges, once checked to contain the nominal masses of ``car``.
+
+        Raises
+        ------
+        SuspensionError
+            A nominal mass outside its range (argument ``ranges.ms`` or ``ranges.mu``).
+        """
+        for name in ("ms", "mu"):
+            rng = getattr(self, name)
+            mass = getattr(car, name)
+            if rng is not None and not rng[0] <= mass <= rng[1]:
+                raise SuspensionError(
+                    f"{name} range ({rng[0]:g}, {rng[1]:g}) kg must contain the nominal "
+                    f"{name} = {mass:g} kg of the car the controller is designed on; give a "
+                    f"range about it, or leave it out for Table 1's relative spread about "
+                    f"the car",
+                    argument=f"ranges.{name}",
+                )
+        return self
+
     def corners(self, nominal: QuarterCar) -> list[QuarterCar]:
         """The cars at the corners of the ranges."""
         ms = self.ms or (nominal.ms, nominal.ms)
@@ -153,6 +215,81 @@ class ParameterRanges:
 
 PAPER_VEHICLE = QuarterCar()
 PAPER_RANGES = ParameterRanges()
+
+
+@dataclass(frozen=True)
+class RelativeRanges:
+    """Mass ranges that follow the nominal car: ``like``'s relative spread about it.
+
+    The default of every Monte Carlo (:data:`DEFAULT_RANGES`): Table 1's spread, ms
+    +-1.25 % and mu +-3.51 %, about whatever car is given, which is Table 1's ranges
+    exactly for the paper's car. See :meth:`ParameterRanges.about`.
+    """
+
+    like: ParameterRanges = PAPER_RANGES
+
+    def __post_init__(self):
+        if not isinstance(self.like, ParameterRanges):
+            raise SuspensionError(f"like must be ParameterRanges; got {self.like!r}",
+                                  argument="ranges")
+
+    def about(self, car: QuarterCar) -> ParameterRanges:
+        """The ranges about ``car``."""
+        return ParameterRanges.about(car, self.like)
+
+
+#: Table 1's relative spread about the given car: the default mass ranges everywhere.
+DEFAULT_RANGES = RelativeRanges()
+
+
+def mass_ranges(car: QuarterCar, *, ms=None, mu=None) -> ParameterRanges | RelativeRanges:
+    """The Monte Carlo ranges of ``car`` from the ranges a user gave (kg, or None).
+
+    A range not given follows the car (:data:`DEFAULT_RANGES`); a given one must contain
+    the nominal mass. The command line and the web app build their ranges here.
+
+    Examples
+    --------
+    >>> mass_ranges(QuarterCar()) is DEFAULT_RANGES
+    True
+    >>> mass_ranges(QuarterCar(ms=300), ms=(280, 320)).mu
+    (110.0, 118.0)
+    """
+    if ms is None and mu is None:
+        return DEFAULT_RANGES
+    given = {name: tuple(rng) for name, rng in (("ms", ms), ("mu", mu)) if rng is not None}
+    return DEFAULT_RANGES.about(car).replace(**given).require_nominal(car)
+
+
+def resolve_ranges(ranges: ParameterRanges | RelativeRanges | None,
+                   car: QuarterCar) -> ParameterRanges | None:
+    """The mass ranges of a Monte Carlo about ``car``.
+
+    A :class:`RelativeRanges` (the default) is placed about ``car``; explicit
+    :class:`ParameterRanges` must contain its nominal masses; None keeps every car at them.
+
+    Raises
+    ------
+    SuspensionError
+        Not a ranges object, or a nominal mass outside an explicit range.
+
+    Examples
+    --------
+    >>> resolve_ranges(DEFAULT_RANGES, QuarterCar(ms=300, mu=60)).mu
+    (57.89473684210526, 62.10526315789474)
+    >>> resolve_ranges(PAPER_RANGES, QuarterCar(ms=300))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    suspensim._checks.SuspensionError: ms range (950, 974) kg must contain the nominal ms = 300 kg ...
+    """
+    if ranges is None:
+        return None
+    if isinstance(ranges, RelativeRanges):
+        return ranges.about(car)
+    if isinstance(ranges, ParameterRanges):
+        return ranges.require_nominal(car)
+    raise SuspensionError(f"ranges must be ParameterRanges, RelativeRanges or None; got "
+                          f"{ranges!r}", argument="ranges")
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,11 @@ import sys
 import click
 
 from .._checks import to_jsonable
-from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
+from ..vehicle import (PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
+                       load_vehicle_toml, mass_ranges)
 
-__all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
+__all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_given",
+           "ranges_from_options",
            "emit", "to_jsonable"]
 
 
@@ -59,16 +61,26 @@ def vehicle_options(func):
         func = click.option(f"--{name.replace('_', '-')}", name, type=float, default=None,
                             help=f"Nominal {help_text} (default: paper Table 1).")(func)
     func = click.option("--ms-range", type=FloatList(2), default=None, metavar="LOW,HIGH",
-                        help="Range of the sampled sprung mass, kg (default 950,974).")(func)
+                        help="Range of the sampled sprung mass, kg (default Table 1's "
+                        "+-1.25 % about the nominal ms: 950,974 for the paper's car).")(func)
     func = click.option("--mu-range", type=FloatList(2), default=None, metavar="LOW,HIGH",
-                        help="Range of the sampled unsprung mass, kg (default 110,118).")(func)
+                        help="Range of the sampled unsprung mass, kg (default Table 1's "
+                        "+-3.5 % about the nominal mu: 110,118 for the paper's car).")(func)
     func = click.option("--vehicle", "vehicle_file", type=click.Path(dir_okay=False),
                         default=None, help="TOML file of vehicle parameters "
                         "(keys ms, mu, kt, ct, ks, cs, z_max, g; top level or [vehicle]).")(func)
     return func
 
 
-def vehicle_from_options(opts: dict):
+def vehicle_from_options(opts: dict, *, ranges: bool = False) -> QuarterCar:
+    """The nominal car of the options; unless the command uses them (``ranges``), refuse
+    --ms-range and --mu-range rather than ignore them."""
+    if not ranges and ranges_given(opts):
+        given = "--ms-range" if opts.get("ms_range") else "--mu-range"
+        raise click.BadParameter(
+            "this command works on the nominal car only and takes no mass range; set the "
+            "car with --ms/--mu (ranges apply to simulate, analyze and design robust)",
+            param_hint=given)
     car = PAPER_VEHICLE
     if opts.get("vehicle_file"):
         car = load_vehicle_toml(opts["vehicle_file"])
@@ -76,11 +88,14 @@ def vehicle_from_options(opts: dict):
     return car.replace(**changes) if changes else car
 
 
-def ranges_from_options(opts: dict) -> ParameterRanges:
-    return ParameterRanges(
-        ms=opts["ms_range"] if opts.get("ms_range") else PAPER_RANGES.ms,
-        mu=opts["mu_range"] if opts.get("mu_range") else PAPER_RANGES.mu,
-    )
+def ranges_given(opts: dict) -> bool:
+    """Whether --ms-range or --mu-range was given."""
+    return bool(opts.get("ms_range") or opts.get("mu_range"))
+
+
+def ranges_from_options(opts: dict, car: QuarterCar) -> ParameterRanges | RelativeRanges:
+    """The ranges given, a range left out following ``car`` (the core's default spread)."""
+    return mass_ranges(car, ms=opts.get("ms_range") or None, mu=opts.get("mu_range") or None)
 
 
 def emit(payload: dict, as_json: bool, text: str) -> None:

@@ -116,8 +116,8 @@ def design_robust(weights, structure, outputs, road_class, speed_kmh, min_dampin
             raise click.BadParameter(f"--design-set {design_set} and --vehicles {vehicles} "
                                      "disagree; give --design-set only", param_hint="--design-set")
     design_set = design_set or vehicles or "corners"
-    car = vehicle_from_options(opts)
-    ranges = ranges_from_options(opts)
+    car = vehicle_from_options(opts, ranges=True)
+    ranges = ranges_from_options(opts, car)
     d = robust_design(car, ranges, design_set=design_set, samples=samples, seed=seed,
                       aggregate=aggregate, structure=structure,
                       outputs=[s.strip() for s in outputs.split(",")], weights=weights,

@@ -17,6 +17,7 @@ from ._common import (
     FloatList,
     emit,
     ranges_from_options,
+    ranges_given,
     stdout_is_terminal,
     vehicle_from_options,
     vehicle_options,
@@ -76,23 +77,31 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
             as_json, **opts):
     """Exact stationary RMS on a random road (Lyapunov equation, no sampling error).
 
+    With --ms-range/--mu-range, also the exact RMS of each corner car of the ranges
+    (the law designed on the nominal car) and the worst corner of each metric.
+
     \b
     Example:
       suspensim analyze --controller fslqr --road-class C --speed-kmh 35 --json
       suspensim analyze --controller fslqr --actuator-bandwidth 10
     """
-    car = vehicle_from_options(opts)
+    car = vehicle_from_options(opts, ranges=True)
+    ranges = ranges_from_options(opts, car) if ranges_given(opts) else None
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
     noise = _noise(opts)
     payload = analysis_summary(controller, ctrl, RandomRoad(road_class, speed_kmh), car=car,
                                noise=noise, dt=dt,
-                               actuator=_actuator(bandwidth=actuator_bandwidth))
+                               actuator=_actuator(bandwidth=actuator_bandwidth), ranges=ranges)
     rms = payload["rms"]
     lines = [f"{controller} on class {road_class} at {speed_kmh:g} km/h "
              f"(sensor noise {'on' if noise.enabled else 'off'}): stationary RMS"]
     for k in METRICS:
         extra = "" if k == "force" else f"   ({payload['improvement_over_passive'][k]:+.2f} % vs passive)"
         lines.append(f"  {k:6s} {rms[k]:.6g}{extra}")
+    if ranges is not None:
+        lines.append("worst corner of the mass ranges (the law designed on the nominal car):")
+        lines += [f"  {k:6s} {w['rms']:.6g}   at ms {w['ms']:.6g} kg, mu {w['mu']:.6g} kg"
+                  for k, w in payload["worst_corner"].items()]
     emit(payload, as_json, "\n".join(lines))
 
 
@@ -141,8 +150,8 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
       suspensim simulate --controller lqr --road bump --csv bump.csv --plot bump.png
       suspensim simulate --controller fslqr --force-limit 1500 --actuator-bandwidth 10
     """
-    car = vehicle_from_options(opts)
-    ranges = None if no_uncertainty else ranges_from_options(opts)
+    car = vehicle_from_options(opts, ranges=True)
+    ranges = None if no_uncertainty else ranges_from_options(opts, car)
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
     actuator = _actuator(force_limit, actuator_bandwidth)
     if road == "bump":

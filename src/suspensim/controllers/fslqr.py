@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -24,10 +25,16 @@ __all__ = [
     "PAPER_FSLQR_WEIGHTS",
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
+    "PAPER_WEIGHTS",
+    "OPTIMISED_WEIGHTS",
+    "GIVEN_WEIGHTS",
 ]
 
 #: Table 2: q_f1..q_f4 of the FSLQR.
 PAPER_FSLQR_WEIGHTS = (1.0, 9990.0, 2197.0, 0.0)
+#: ``weights_source`` of an FSLQR-family law: where its weights come from.
+PAPER_WEIGHTS, OPTIMISED_WEIGHTS, GIVEN_WEIGHTS = (
+    "paper Table 2", "optimised for the given car", "given")
 #: Default bounds of eq. 18; they contain the Table 2 weights.
 DEFAULT_LOWER = (1.0, 1.0, 1.0, 0.0)
 DEFAULT_UPPER = (1e4, 1e4, 1e4, 1e4)
@@ -292,11 +299,19 @@ class FSLQR(Controller):
         The LQR gain (K1, K2, K3, K4), usually from :func:`fslqr_design`.
     car : QuarterCar
         The nominal car whose ms, ks, cs the law uses.
+    design : FSLQRDesign or LQRDesign, optional
+        The design the gain comes from.
+    source : str, optional
+        Where the design's weights come from: :data:`PAPER_WEIGHTS`,
+        :data:`OPTIMISED_WEIGHTS` or :data:`GIVEN_WEIGHTS`, as
+        :func:`~suspensim.controllers.make_controller` sets it; reported by
+        :meth:`describe` as ``weights_source``.
     """
 
     gain: np.ndarray
     car: QuarterCar
     design: FSLQRDesign | LQRDesign | None = None
+    source: str | None = None
     name = "fslqr"
 
     def __post_init__(self):
@@ -316,8 +331,15 @@ class FSLQR(Controller):
 
     @classmethod
     def optimised(cls, car: QuarterCar, **options) -> FSLQR:
+        """The law of eq. 22 with weights optimised for ``car`` (:func:`fslqr_design`).
+
+        Without options the design is made once per car and then shared (about a second
+        each): the registry asks for it for every car that is not the paper's.
+        """
+        if not options:
+            return _optimised(cls, car)
         design = fslqr_design(car, **options)
-        return cls(design.gain, car, design)
+        return cls(design.gain, car, design, OPTIMISED_WEIGHTS)
 
     @property
     def coefficients(self) -> tuple[float, float, float]:
@@ -339,5 +361,15 @@ class FSLQR(Controller):
             out["weights"] = list(self.design.weights)
             if hasattr(self.design, "cost"):  # the H2 and robust designs of the same law
                 out["cost"] = self.design.cost
+        if self.source is not None:
+            out["weights_source"] = self.source
         out["gain"] = self.gain.tolist()
+        # the term eq. 22 drops when K4 != -K3 (0 for a design that meets eq. 17)
+        out["constraint_residual"] = float(self.gain[2] + self.gain[3])
         return out
+
+
+@functools.lru_cache(maxsize=32)
+def _optimised(cls: type[FSLQR], car: QuarterCar) -> FSLQR:
+    design = fslqr_design(car)
+    return cls(design.gain, car, design, OPTIMISED_WEIGHTS)

@@ -1,11 +1,13 @@
-"""Controllers by name, built from the paper's Table 2 unless told otherwise."""
+"""Controllers by name, designed for the given car from the paper's Table 2 unless told otherwise."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from .._checks import SuspensionError, check_choice, check_vector
-from ..vehicle import QuarterCar
+from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .base import Controller
-from .fslqr import FSLQR, PAPER_FSLQR_WEIGHTS
+from .fslqr import FSLQR, GIVEN_WEIGHTS, PAPER_FSLQR_WEIGHTS, PAPER_WEIGHTS
 from .h2 import H2FSLQR
 from .lqg import LQG
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR
@@ -64,11 +66,18 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     name : {"passive", "lqr", "fslqr", "pid", "h2", "robust", "skyhook", "lqg"}
     weights : sequence of 4 floats, optional
         LQR weights (q1..q4): of the gain for "lqr", "fslqr", "lqg"; of the H2 cost that
-        "h2", "robust" (worst case over the corners of Table 1) and "skyhook" are tuned
-        to, on the class-C road at 35 km/h. Default Table 2's LQR weights (FSLQR's for
-        "fslqr").
+        "h2", "robust" (worst case over the corners of Table 1's relative spread about
+        ``car``) and "skyhook" are tuned to, on the class-C road at 35 km/h. Default Table
+        2's LQR weights, a cost that every family designs its gain on ``car`` for; for
+        "fslqr", Table 2's FSLQR weights on the paper's car and weights optimised for
+        ``car`` (eq. 15-18, :meth:`FSLQR.optimised`, cached per car) on any other, because
+        Table 2's meet K3 + K4 = 0 (eq. 17) only on the paper's car.
     gains : sequence of 3 floats, optional
-        (Kp, Ki, Kd) for "pid"; default Table 2's.
+        (Kp, Ki, Kd) for "pid"; default Table 2's, whatever the car.
+
+    The FSLQR-family laws ("fslqr", "h2", "robust") say where their weights come from in
+    ``describe()["weights_source"]``: :data:`~suspensim.controllers.fslqr.PAPER_WEIGHTS`, ``OPTIMISED_WEIGHTS`` or
+    ``GIVEN_WEIGHTS``.
     """
     weights, gains = check_settings(name, weights=weights, gains=gains)
     family = _FAMILIES[name]
@@ -76,5 +85,11 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
         return family.designed(car)
     if name == "pid":
         return family.designed(car, gains=PAPER_PID_GAINS if gains is None else gains)
+    if name == "fslqr" and weights is None and car != PAPER_VEHICLE:
+        return FSLQR.optimised(car)
     default = PAPER_FSLQR_WEIGHTS if name == "fslqr" else PAPER_LQR_WEIGHTS
-    return family.designed(car, weights=default if weights is None else weights)
+    controller = family.designed(car, weights=default if weights is None else weights)
+    if isinstance(controller, FSLQR):
+        controller = dataclasses.replace(
+            controller, source=PAPER_WEIGHTS if weights is None else GIVEN_WEIGHTS)
+    return controller

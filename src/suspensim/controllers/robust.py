@@ -13,7 +13,8 @@ from .._checks import check_choice, check_int, check_positive, warn_renamed
 from ..roads import RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
 from ..sampling import sample_batch
-from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
+from ..vehicle import (DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
+                       VehicleBatch, resolve_ranges)
 from .base import Controller
 from .fslqr import FSLQR
 from ._h2problem import DEFAULT_ROAD
@@ -27,7 +28,7 @@ __all__ = ["vehicle_set", "robust_design", "RobustFSLQR", "StabilityMargin",
 
 def vehicle_set(
     car: QuarterCar = PAPER_VEHICLE,
-    ranges: ParameterRanges = PAPER_RANGES,
+    ranges: ParameterRanges | RelativeRanges = DEFAULT_RANGES,
     *,
     kind: Literal["corners", "sampled"] = "corners",
     samples: int = 16,
@@ -36,11 +37,13 @@ def vehicle_set(
     """The design set: the nominal car and the corners of ``ranges``, or seeded samples.
 
     Sampled sets use the simulator's own streams (:func:`~suspensim.sampling.sample_batch`),
-    so the design cars are the first cars of a Monte Carlo with the same seed.
+    so the design cars are the first cars of a Monte Carlo with the same seed. The ranges
+    default to Table 1's relative spread about ``car`` (:func:`~suspensim.vehicle.resolve_ranges`).
     """
     check_choice("kind", kind, ("corners", "sampled"))
+    ranges = resolve_ranges(ranges, car)
     if kind == "corners":
-        cars = [car] + ranges.corners(car)
+        cars = [car] + (ranges.corners(car) if ranges is not None else [])
         return VehicleBatch(car, np.array([c.ms for c in cars]), np.array([c.mu for c in cars]))
     samples = check_int("samples", samples, minimum=1)
     return sample_batch(car, ranges, check_int("seed", seed), range(samples))
@@ -48,7 +51,7 @@ def vehicle_set(
 
 def robust_design(
     car: QuarterCar = PAPER_VEHICLE,
-    ranges: ParameterRanges = PAPER_RANGES,
+    ranges: ParameterRanges | RelativeRanges = DEFAULT_RANGES,
     *,
     design_set: Literal["corners", "sampled"] = "corners",
     samples: int = 16,
@@ -102,7 +105,8 @@ class RobustFSLQR(FSLQR):
     @classmethod
     def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,
                  **options) -> RobustFSLQR:
-        """K1, K3 of the worst case over the corners of Table 1 (see :func:`robust_design`)."""
+        """K1, K3 of the worst case over the corners of Table 1's relative spread about
+        ``car`` (see :func:`robust_design`)."""
         d = robust_design(car, structure="fslqr", weights=weights, **options)
         return cls(d.gain, car, d)
 
@@ -148,7 +152,7 @@ class StabilityMargin:
 def worst_case_margin(
     controller: Controller,
     car: QuarterCar = PAPER_VEHICLE,
-    ranges: ParameterRanges = PAPER_RANGES,
+    ranges: ParameterRanges | RelativeRanges = DEFAULT_RANGES,
     *,
     grid: int = 5,
     dt: float = 1e-3,
@@ -162,6 +166,7 @@ def worst_case_margin(
     """
     grid = check_int("grid", grid, minimum=2)
     dt = check_positive("dt", dt)
+    ranges = resolve_ranges(ranges, car) or ParameterRanges(ms=None, mu=None)
     ms_r = ranges.ms or (car.ms, car.ms)
     mu_r = ranges.mu or (car.mu, car.mu)
     ms, mu = np.meshgrid(np.linspace(*ms_r, grid), np.linspace(*mu_r, grid))

@@ -26,7 +26,7 @@ from ..controllers.registry import check_settings, make_controller
 from ..roads import Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..signals import METRICS
-from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
+from ..vehicle import DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -62,6 +62,7 @@ RENAMED = {
 #: The study-file key of a core argument: old Python field names, and make_controller's.
 _KEY_OF_ARGUMENT = {old: new for table in RENAMED.values() for new, old in table.items()}
 _KEY_OF_ARGUMENT["controller"] = "name"
+_KEY_OF_ARGUMENT.update({"ranges.ms": "ms", "ranges.mu": "mu"})
 
 _TOP = {"schema_version", "name", "description", "vehicle", "uncertainty", "controllers",
         "roads", "sensors", "simulation", "outputs"}
@@ -398,7 +399,8 @@ class _Reader:
         if not isinstance(raw, list) or not all(isinstance(v, dict) for v in raw):
             raise _fail(path, f"must be an array of tables ([[{path}]]); got {raw!r}")
         if not raw:
-            hint = " (leave it out for Table 1's ranges)" if path == "uncertainty" else ""
+            hint = (" (leave it out for Table 1's relative spread about the car)"
+                    if path == "uncertainty" else "")
             raise _fail(path, f"must not be empty{hint}")
         return raw
 
@@ -435,7 +437,8 @@ class _Reader:
 
     def uncertainty(self, raw, car: QuarterCar) -> tuple[UncertaintyLevel, ...]:
         if raw is None:
-            return (UncertaintyLevel("table1", PAPER_RANGES),)
+            # Table 1's relative spread about the study's car (Table 1 itself for the paper's)
+            return (UncertaintyLevel("table1", DEFAULT_RANGES.about(car)),)
         levels = []
         for i, entry in enumerate(self.tables("uncertainty", raw, required=False)):
             table = self.table(f"uncertainty[{i}]", entry, _UNCERTAINTY)
@@ -454,7 +457,7 @@ class _Reader:
                 levels.append(UncertaintyLevel(
                     table.label(f"u{i}"),
                     None if ranges["ms"] is None and ranges["mu"] is None
-                    else ParameterRanges(**ranges)))
+                    else ParameterRanges(**ranges).require_nominal(car)))
         return _unique("uncertainty", levels)
 
     def controllers(self, raw) -> tuple[ControllerSpec, ...]:

@@ -22,7 +22,7 @@ from ..summaries import (
     lqr_design_summary,
     simulation_summary,
 )
-from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar
+from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges, mass_ranges
 from .models import (
     AnalyzeRequest,
     CompareRequest,
@@ -136,12 +136,13 @@ def vehicle_of(req: VehicleFields) -> QuarterCar:
                                  ct=req.ct, z_max=req.z_max)
 
 
-def ranges_of(req: Scenario) -> ParameterRanges | None:
-    """The mass ranges of the Monte Carlo, or None with ``no_uncertainty``."""
-    if req.no_uncertainty:
+def ranges_of(req: VehicleFields) -> ParameterRanges | RelativeRanges | None:
+    """The mass ranges of the Monte Carlo (those given, the others following the car), or
+    None with ``no_uncertainty``."""
+    if getattr(req, "no_uncertainty", False):
         return None
-    with _fields_of(Scenario):
-        return ParameterRanges(ms=tuple(req.ms_range), mu=tuple(req.mu_range))
+    with _fields_of(type(req)):
+        return mass_ranges(vehicle_of(req), ms=req.ms_range, mu=req.mu_range)
 
 
 def noise_of(req: NoiseFields) -> SensorNoise:
@@ -192,14 +193,24 @@ def work_of(req: CompareRequest | SimulateRequest) -> int:
     return cars_of(req) * steps_of(req)
 
 
+def _refuse_ranges(req: VehicleFields) -> None:
+    """A design is made on the nominal car: refuse mass ranges rather than ignore them."""
+    for field in ("ms_range", "mu_range"):
+        if getattr(req, field) is not None:
+            raise RequestError("a design is made on the nominal car only and takes no mass "
+                               "range; set the car with ms and mu", (field,))
+
+
 def design_lqr(req: LQRDesignRequest) -> dict:
     """``suspensim design lqr --json``."""
+    _refuse_ranges(req)
     with _fields_of(LQRDesignRequest):
         return to_jsonable(lqr_design_summary(lqr_design(vehicle_of(req), req.weights)))
 
 
 def design_fslqr(req: FSLQRDesignRequest) -> dict:
     """``suspensim design fslqr --json``."""
+    _refuse_ranges(req)
     with _fields_of(FSLQRDesignRequest):
         car = vehicle_of(req)
         d = fslqr_design(car, lower=req.lower, upper=req.upper, seed=req.seed,
@@ -212,10 +223,11 @@ def analyze(req: AnalyzeRequest) -> dict:
     with _fields_of(AnalyzeRequest):
         car = vehicle_of(req)
         ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
+        given = req.ms_range is not None or req.mu_range is not None
         return to_jsonable(analysis_summary(req.controller, ctrl,
                                             RandomRoad(req.road_class, req.speed_kmh),
                                             car=car, noise=noise_of(req), dt=req.dt,
-                                            poles=True))
+                                            poles=True, ranges=ranges_of(req) if given else None))
 
 
 def _controller(index: int, spec: ControllerSpec, car: QuarterCar):

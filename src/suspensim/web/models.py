@@ -14,7 +14,7 @@ from ..controllers import (
 )
 from ..roads import ROAD_CLASSES
 from ..sensors import DEFAULT_NOISE
-from ..vehicle import PAPER_RANGES, PAPER_VEHICLE
+from ..vehicle import PAPER_VEHICLE
 
 __all__ = [
     "ControllerName",
@@ -69,10 +69,14 @@ class VehicleFields(_Request):
     ct: float = Field(PAPER_VEHICLE.ct, ge=0.0, le=1e6, description="Tyre damping, N s/m.")
     z_max: float = Field(PAPER_VEHICLE.z_max, ge=1e-4, le=10.0,
                          description="Suspension travel limit, m.")
-    ms_range: list[RangeMass] = Field(list(PAPER_RANGES.ms), min_length=2, max_length=2,
-                                  description="Range of the sampled sprung mass [low, high], kg.")
-    mu_range: list[RangeMass] = Field(list(PAPER_RANGES.mu), min_length=2, max_length=2,
-                                  description="Range of the sampled unsprung mass [low, high], kg.")
+    ms_range: list[RangeMass] | None = Field(
+        None, min_length=2, max_length=2,
+        description="Range of the sampled sprung mass [low, high], kg (default Table 1's "
+                    "+-1.25 % about ms; analyze: the corners of the ranges given).")
+    mu_range: list[RangeMass] | None = Field(
+        None, min_length=2, max_length=2,
+        description="Range of the sampled unsprung mass [low, high], kg (default Table 1's "
+                    "+-3.5 % about mu; analyze: the corners of the ranges given).")
 
 
 class NoiseFields(_Request):

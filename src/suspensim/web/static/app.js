@@ -113,6 +113,7 @@ function buildForm(cfg) {
     if (buttons.children.length) box.appendChild(buttons);
     params.appendChild(box);
   });
+  document.querySelectorAll("#range-fields input").forEach((n) => { n.placeholder = "Table 1 spread"; });
   $("f-road").addEventListener("change", updateRoad);
   $("f-uncertainty").addEventListener("change", updateToggles);
   $("f-noise").addEventListener("change", updateToggles);
@@ -186,7 +187,8 @@ function vehicleRequest() {
   }
   for (const name of ["ms_range", "mu_range"]) {
     const inputs = [0, 1].map((j) => $(fieldId(name, j)));
-    if (!$("f-uncertainty").checked) { out[name] = state.config.defaults[name]; continue; }
+    // left empty, a range follows the car: Table 1's relative spread about its mass
+    if (!$("f-uncertainty").checked || inputs.every((n) => n.value.trim() === "")) continue;
     const v = readInputs(inputs);
     if (v === null) { ok = false; continue; }
     if (v[0] > v[1]) { showError(inputs[1], "must be ≥ the low end"); ok = false; continue; }
@@ -220,7 +222,9 @@ function buildRequest() {
     const p = PARAMS[name];
     if (p) {
       const v = readInputs(p.labels.map((_, j) => $(fieldId(p.field, j, name))));
-      if (v === null) ok = false; else spec[p.field] = v;
+      const d = state.config.defaults[p.field][name];
+      // untouched defaults are left to the server, which designs them for the given car
+      if (v === null) ok = false; else if (v.some((x, j) => x !== d[j])) spec[p.field] = v;
     }
     req.controllers.push(spec);
   }
