@@ -91,7 +91,8 @@ def test_static_serves_only_its_own_files(client, name):
 def test_openapi_has_every_endpoint_and_no_file_arguments(client):
     spec = client.get("/openapi.json").json()
     assert set(spec["paths"]) == {"/api/config", "/api/design/lqr", "/api/design/fslqr",
-                                  "/api/analyze", "/api/simulate", "/api/compare",
+                                  "/api/analyze", "/api/frequency", "/api/simulate",
+                                  "/api/compare",
                                   "/api/jobs", "/api/jobs/{job_id}"}
     text = json.dumps(spec["components"]["schemas"]).lower()
     assert '"path"' not in text and "file" not in text

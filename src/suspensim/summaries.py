@@ -205,11 +205,15 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     return payload
 
 
-def frequency_responses(names: Sequence[str], frequency_hz, *, car: QuarterCar, dt: float,
-                        road_input: str) -> dict[str, FrequencyResponse]:
-    """The closed-loop response of each named controller, at its default design for ``car``."""
-    return {n: frequency_response(make_controller(n, car), frequency_hz, car=car, dt=dt,
-                                  road_input=road_input) for n in names}
+def frequency_responses(controllers: Sequence[str] | Mapping[str, Controller], frequency_hz, *,
+                        car: QuarterCar, dt: float, road_input: str
+                        ) -> dict[str, FrequencyResponse]:
+    """The closed-loop response of each controller: of each name at its default design for
+    ``car``, or of each controller of a mapping from its name."""
+    if not isinstance(controllers, Mapping):
+        controllers = {n: make_controller(n, car) for n in controllers}
+    return {n: frequency_response(c, frequency_hz, car=car, dt=dt, road_input=road_input)
+            for n, c in controllers.items()}
 
 
 def frequency_summary(responses: Mapping[str, FrequencyResponse], car: QuarterCar) -> dict:

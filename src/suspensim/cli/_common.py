@@ -9,9 +9,10 @@ import sys
 import click
 
 from .._checks import to_jsonable
+from ..controllers import CONTROLLER_PARAMETERS
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
 
-__all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
+__all__ = ["FloatList", "setting_option", "vehicle_options", "vehicle_from_options", "ranges_from_options",
            "emit", "to_jsonable"]
 
 
@@ -40,6 +41,21 @@ class FloatList(click.ParamType):
         if not all(math.isfinite(x) for x in numbers):
             self.fail(f"numbers must be finite; got {value!r}", param, ctx)
         return numbers
+
+
+def setting_option(setting: str):
+    """``--weights`` or ``--gains``: the option of a controller setting, its metavar, bounds
+    and defaults read from the families' parameter descriptions (the same the web app uses)."""
+    taking = [(name, p) for name, ps in CONTROLLER_PARAMETERS.items() for p in ps
+              if p.name == setting]
+    first = taking[0][1]
+    components = ", ".join(f"{label} [{unit}]" for label, unit in zip(first.labels, first.units))
+    defaults = "; ".join(f"{name} {','.join(f'{x:g}' for x in p.default)}" for name, p in taking)
+    return click.option(
+        f"--{setting}", type=FloatList(first.size), default=None,
+        metavar=",".join(label.split()[0].upper() for label in first.labels),
+        help=f"{components} of {', '.join(name for name, _ in taking)}, each between "
+             f"{first.minimum:g} and {first.maximum:g} (default {defaults}).")
 
 
 _VEHICLE_FIELDS = (

@@ -14,9 +14,9 @@ from ..simulation import simulate
 from ..summaries import analysis_summary, simulation_summary
 from . import cli
 from ._common import (
-    FloatList,
     emit,
     ranges_from_options,
+    setting_option,
     stdout_is_terminal,
     vehicle_from_options,
     vehicle_options,
@@ -26,10 +26,8 @@ __all__ = ["analyze", "simulate_cmd"]
 
 
 def controller_options(func):
-    func = click.option("--gains", type=FloatList(3), default=None, metavar="KP,KI,KD",
-                        help="PID gains (default Table 2: 0,80000,0).")(func)
-    func = click.option("--weights", type=FloatList(4), default=None, metavar="Q1,Q2,Q3,Q4",
-                        help="LQR / FSLQR weights (default Table 2 for each).")(func)
+    func = setting_option("gains")(func)
+    func = setting_option("weights")(func)
     func = click.option("--controller", type=click.Choice(CONTROLLER_NAMES), required=True,
                         help="Controller to run.")(func)
     return func

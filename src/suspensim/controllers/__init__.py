@@ -16,7 +16,8 @@ from .lqg import LQG, kalman_filter
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, LQRDesign, lqr_design, lqr_weights
 from .passive import Passive
 from .pid import PAPER_PID_GAINS, PID
-from .registry import CONTROLLER_NAMES, make_controller
+from .parameters import Parameter
+from .registry import CONTROLLER_NAMES, CONTROLLER_PARAMETERS, controller_parameters, make_controller
 from .robust import RobustFSLQR, robust_design, vehicle_set, worst_case_margin
 from .skyhook import Skyhook, skyhook_design
 
@@ -39,6 +40,9 @@ __all__ = [
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
     "CONTROLLER_NAMES",
+    "CONTROLLER_PARAMETERS",
+    "controller_parameters",
+    "Parameter",
     "make_controller",
     "H2Design",
     "H2FSLQR",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..law import DiscreteLaw
+from .parameters import Parameter
 
 __all__ = ["Controller"]
 
@@ -15,6 +16,12 @@ class Controller:
     """
 
     name: str = "controller"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """The settings :func:`~suspensim.controllers.make_controller` takes for this
+        family (none by default); the CLI, the HTTP API and the page are built from them."""
+        return ()
 
     def law(self, dt: float) -> DiscreteLaw:  # pragma: no cover - abstract
         raise NotImplementedError

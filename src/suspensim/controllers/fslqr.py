@@ -14,6 +14,7 @@ from .._checks import SuspensionError, check_int, check_nonnegative, check_vecto
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 from .lqr import LQRDesign, cost_matrices, lqr_design
 
 __all__ = [
@@ -298,6 +299,10 @@ class FSLQR(Controller):
     car: QuarterCar
     design: FSLQRDesign | LQRDesign | None = None
     name = "fslqr"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_FSLQR_WEIGHTS, "Weights of eq. 10 whose LQR gain the eq. 22 law runs from the sensors."),)
 
     def __post_init__(self):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))

@@ -18,6 +18,7 @@ from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ._h2problem import DEFAULT_ROAD, LawFamily, h2_cost
 from ._optimise import H2Design, Model, optimise_family
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 from .fslqr import FSLQR
 from .lqr import PAPER_LQR_WEIGHTS
 
@@ -128,6 +129,10 @@ class H2FSLQR(FSLQR):
     """The eq. 22 sensor-only law with H2-optimal K1, K3 (see :func:`h2_design`)."""
 
     name = "h2"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_LQR_WEIGHTS, "Weights of the eq. 10 cost that K1, K3 of the sensor law minimise (class-C road, 35 km/h)."),)
 
     @classmethod
     def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,

@@ -14,6 +14,7 @@ from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ..law import DiscreteLaw
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 from ._h2problem import DEFAULT_ROAD
 from .lqr import PAPER_LQR_WEIGHTS, LQRDesign, lqr_design
 
@@ -108,6 +109,10 @@ class LQG(Controller):
     noise: SensorNoise = DEFAULT_NOISE
     design: LQRDesign | None = None
     name = "lqg"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_LQR_WEIGHTS, "Weights of eq. 10 whose LQR gain acts on the Kalman filter's estimate."),)
 
     def __post_init__(self):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))

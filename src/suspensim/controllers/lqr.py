@@ -11,6 +11,7 @@ from .._checks import SuspensionError, check_nonnegative, check_vector, warn_ren
 from ..vehicle import QuarterCar
 from ..law import DiscreteLaw
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 
 __all__ = ["LQRDesign", "cost_matrices", "lqr_weights", "lqr_design", "FullStateLQR",
            "PAPER_LQR_WEIGHTS"]
@@ -117,6 +118,10 @@ class FullStateLQR(Controller):
     gain: np.ndarray
     design: LQRDesign | None = None
     name = "lqr"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_LQR_WEIGHTS, "Weights of eq. 10 whose LQR gain (eq. 12) is the law."),)
 
     def __post_init__(self):
         object.__setattr__(self, "gain", np.asarray(check_vector("gain", self.gain, 4)))

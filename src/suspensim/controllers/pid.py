@@ -11,6 +11,7 @@ from .._checks import check_finite, check_nonnegative, check_positive, check_vec
 from ..law import DiscreteLaw
 from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .base import Controller
+from .parameters import Parameter
 
 __all__ = ["PID", "PAPER_PID_GAINS"]
 
@@ -29,7 +30,7 @@ class PID(Controller):
     ----------
     kp, ki, kd : float
         Gains; units N/(m/s^2), N s/m (Ki acts on the integral of acceleration, a
-        velocity) and N s^2/m.
+        velocity) and N s^3/m (Kd acts on its derivative, a jerk).
     leak_hz : float
         Corner frequency of the integrator's leak, Hz. A pure integrator of a measured
         acceleration has a mode at z = 1 that no feedback moves: any sensor noise or bias
@@ -47,6 +48,13 @@ class PID(Controller):
     leak_hz: float = 0.05
     derivative_filter_hz: float = 50.0
     name = "pid"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        # Kp on acc, Ki on its integral (a velocity), Kd on its derivative (a jerk)
+        return (Parameter("gains", ("Kp", "Ki", "Kd"), ("N s²/m", "N s/m", "N s³/m"),
+                          PAPER_PID_GAINS, -1e9, 1e9,
+                          "Gains on the sprung-mass acceleration, set-point 0 (Table 2)."),)
 
     def __post_init__(self):
         for key in ("kp", "ki", "kd"):

@@ -2,27 +2,46 @@
 
 from __future__ import annotations
 
-from .._checks import SuspensionError, check_choice, check_vector
+from .._checks import SuspensionError, check_choice
 from ..vehicle import QuarterCar
 from .base import Controller
-from .fslqr import FSLQR, PAPER_FSLQR_WEIGHTS
+from .fslqr import FSLQR
 from .h2 import H2FSLQR
 from .lqg import LQG
-from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR
+from .lqr import FullStateLQR
+from .parameters import Parameter
 from .passive import Passive
-from .pid import PAPER_PID_GAINS, PID
+from .pid import PID
 from .robust import RobustFSLQR
 from .skyhook import Skyhook
 
-__all__ = ["CONTROLLER_NAMES", "check_settings", "make_controller"]
+__all__ = ["CONTROLLER_NAMES", "CONTROLLER_PARAMETERS", "controller_parameters",
+           "check_settings", "make_controller"]
 
 #: The family of each name; every family designs itself on a car with ``designed``.
 _FAMILIES = {"passive": Passive, "lqr": FullStateLQR, "fslqr": FSLQR, "pid": PID,
              "h2": H2FSLQR, "robust": RobustFSLQR, "skyhook": Skyhook, "lqg": LQG}
 #: The controller families reachable by name (CLI, studies, web app).
 CONTROLLER_NAMES = tuple(_FAMILIES)
-#: Those whose ``weights`` are LQR weights: of the gain (lqr, fslqr, lqg) or of the cost.
-_WEIGHTED = ("lqr", "fslqr", "h2", "robust", "skyhook", "lqg")
+#: Each family's settings: the one description that make_controller checks and that the
+#: command line, the HTTP API and the page build their options and fields from.
+CONTROLLER_PARAMETERS = {name: family.parameters() for name, family in _FAMILIES.items()}
+
+
+def controller_parameters(name: str) -> tuple[Parameter, ...]:
+    """The settings of the named family (name, units, default, bounds, help).
+
+    Examples
+    --------
+    >>> [p.name for p in controller_parameters("pid")], controller_parameters("passive")
+    (['gains'], ())
+    """
+    check_choice("controller", name, CONTROLLER_NAMES)
+    return CONTROLLER_PARAMETERS[name]
+
+
+def _families_taking(setting: str) -> tuple[str, ...]:
+    return tuple(n for n, ps in CONTROLLER_PARAMETERS.items() if any(p.name == setting for p in ps))
 
 
 def check_settings(name: str, *, weights=None, gains=None):
@@ -31,29 +50,30 @@ def check_settings(name: str, *, weights=None, gains=None):
     Returns
     -------
     weights, gains : tuple of float or None
-        As given, checked: 4 weights for the weighted families, 3 gains for "pid".
+        As given, checked against the family's :func:`controller_parameters`: 4
+        weights for the weighted families, 3 gains for "pid".
 
     Raises
     ------
     SuspensionError
-        An unknown name, a setting the family does not take, or one of the wrong length.
+        An unknown name, a setting the family does not take, one of the wrong length or
+        a component outside its bounds.
 
     Examples
     --------
     >>> check_settings("pid", gains=[0, 8e4, 0])
     (None, (0.0, 80000.0, 0.0))
     """
-    check_choice("controller", name, CONTROLLER_NAMES)
-    if weights is not None:
-        if name not in _WEIGHTED:
-            raise SuspensionError(f"weights apply to {', '.join(_WEIGHTED)}, not to {name!r}",
-                                  argument="weights")
-        weights = check_vector("weights", weights, 4)
-    if gains is not None:
-        if name != "pid":
-            raise SuspensionError(f"gains apply to pid, not to {name!r}", argument="gains")
-        gains = check_vector("gains", gains, 3)
-    return weights, gains
+    own = {p.name: p for p in controller_parameters(name)}
+    checked = []
+    for setting, value in (("weights", weights), ("gains", gains)):
+        if value is not None:
+            if setting not in own:
+                raise SuspensionError(f"{setting} apply to {', '.join(_families_taking(setting))}"
+                                      f", not to {name!r}", argument=setting)
+            value = own[setting].check(value)
+        checked.append(value)
+    return tuple(checked)
 
 
 def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> Controller:
@@ -70,11 +90,7 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     gains : sequence of 3 floats, optional
         (Kp, Ki, Kd) for "pid"; default Table 2's.
     """
-    weights, gains = check_settings(name, weights=weights, gains=gains)
-    family = _FAMILIES[name]
-    if name == "passive":
-        return family.designed(car)
-    if name == "pid":
-        return family.designed(car, gains=PAPER_PID_GAINS if gains is None else gains)
-    default = PAPER_FSLQR_WEIGHTS if name == "fslqr" else PAPER_LQR_WEIGHTS
-    return family.designed(car, weights=default if weights is None else weights)
+    given = dict(zip(("weights", "gains"), check_settings(name, weights=weights, gains=gains)))
+    settings = {p.name: p.default if given[p.name] is None else given[p.name]
+                for p in CONTROLLER_PARAMETERS[name]}
+    return _FAMILIES[name].designed(car, **settings)

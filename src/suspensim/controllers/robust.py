@@ -15,6 +15,7 @@ from ..sensors import DEFAULT_NOISE, NO_NOISE, SensorNoise
 from ..sampling import sample_batch
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 from .fslqr import FSLQR
 from ._h2problem import DEFAULT_ROAD
 from ._optimise import H2Design, optimise_family, smallest_damping
@@ -98,6 +99,10 @@ class RobustFSLQR(FSLQR):
     """The eq. 22 sensor-only law with K1, K3 from :func:`robust_design`."""
 
     name = "robust"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_LQR_WEIGHTS, "Weights of the eq. 10 cost whose worst case over Table 1's corners K1, K3 minimise."),)
 
     @classmethod
     def designed(cls, car: QuarterCar = PAPER_VEHICLE, *, weights=PAPER_LQR_WEIGHTS,

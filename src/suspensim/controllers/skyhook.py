@@ -13,6 +13,7 @@ from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 from ..law import DiscreteLaw
 from .base import Controller
+from .parameters import Parameter, lqr_weights_parameter
 from ._h2problem import DEFAULT_ROAD, LawFamily
 from ._optimise import H2Design, optimise_family
 from .lqr import PAPER_LQR_WEIGHTS
@@ -61,6 +62,10 @@ class Skyhook(Controller):
     measures: str = "sensors"
     design: H2Design | None = None
     name = "skyhook"
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        return (lqr_weights_parameter(PAPER_LQR_WEIGHTS, "Weights of the eq. 10 cost that the sky-hook coefficient minimises (class-C road, 35 km/h)."),)
 
     def __post_init__(self):
         object.__setattr__(self, "c_sky", check_finite("c_sky", self.c_sky))

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from importlib import resources
 
 from fastapi import FastAPI, Request
+from fastapi_offline import FastAPIOffline
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -15,14 +16,7 @@ from starlette.routing import Match
 from .._version import __version__
 from .._checks import SuspensionError, check_int
 from ..signals import OUTPUTS
-from ..controllers import (
-    CONTROLLER_NAMES,
-    DEFAULT_LOWER,
-    DEFAULT_UPPER,
-    PAPER_FSLQR_WEIGHTS,
-    PAPER_LQR_WEIGHTS,
-    PAPER_PID_GAINS,
-)
+from ..controllers import CONTROLLER_NAMES, CONTROLLER_PARAMETERS, DEFAULT_LOWER, DEFAULT_UPPER
 from ..roads import ROAD_CLASSES
 from . import engine
 from .jobs import JobManager, TooManyJobs
@@ -34,6 +28,8 @@ from .models import (
     ConfigResponse,
     ControllerSpec,
     ErrorResponse,
+    FrequencyPayload,
+    FrequencyRequest,
     FSLQRDesignRequest,
     FSLQRDesignResponse,
     JobStatus,
@@ -52,6 +48,7 @@ STATIC_FILES = {
     "app.js": "text/javascript; charset=utf-8",
     "plot.js": "text/javascript; charset=utf-8",
     "style.css": "text/css; charset=utf-8",
+    "favicon.svg": "image/svg+xml",
 }
 
 _REFUSED = {
@@ -138,7 +135,11 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
         yield
         jobs.shutdown()
 
-    app = FastAPI(
+    # Swagger UI's script and style come from the fastapi-offline package, not a CDN, so
+    # /docs works without a network; ReDoc is not offered
+    app = FastAPIOffline(
+        redoc_url=None,
+        favicon_url="/favicon.ico",
         title="suspensim",
         version=__version__,
         description="Design and evaluate active-suspension controllers (quarter car, LQR, "
@@ -193,6 +194,10 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     def page() -> HTMLResponse:
         return HTMLResponse(static["index.html"])
 
+    @app.get("/favicon.ico", include_in_schema=False)
+    def favicon() -> Response:
+        return Response(static["favicon.svg"], media_type=STATIC_FILES["favicon.svg"])
+
     @app.get("/static/{name}", include_in_schema=False)
     def static_file(name: str) -> Response:
         if name not in static:
@@ -209,15 +214,18 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
             "outputs": list(OUTPUTS),
             "defaults": {
                 **CompareRequest.model_construct().model_dump(exclude={"controllers"}),
-                "weights": {"lqr": list(PAPER_LQR_WEIGHTS), "fslqr": list(PAPER_FSLQR_WEIGHTS)},
-                "gains": {"pid": list(PAPER_PID_GAINS)},
+                **{setting: {name: list(p.default) for name, ps in CONTROLLER_PARAMETERS.items()
+                             for p in ps if p.name == setting} for setting in ("weights", "gains")},
                 "lower": list(DEFAULT_LOWER), "upper": list(DEFAULT_UPPER),
                 "duration": {"bump": 3.0, "random": 10.0},
             },
             "limits": {"max_work": config.max_work, "max_steps": config.max_steps,
                        "max_series_points": config.max_series_points,
                        "max_fslqr_starts": config.max_fslqr_starts},
-            "fields": _field_limits(CompareRequest, ControllerSpec, FSLQRDesignRequest),
+            "fields": _field_limits(CompareRequest, ControllerSpec, FSLQRDesignRequest,
+                                    FrequencyRequest),
+            "parameters": {name: [p.describe() for p in ps]
+                           for name, ps in CONTROLLER_PARAMETERS.items()},
         }
 
     @app.post("/api/design/lqr", response_model=LQRDesignResponse, responses=_REFUSED,
@@ -240,6 +248,13 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     def analyze(req: AnalyzeRequest) -> dict:
         """Exact stationary RMS on a random road, as `suspensim analyze`."""
         return engine.analyze(req)
+
+    @app.post("/api/frequency", response_model=FrequencyPayload, responses=_REFUSED,
+              tags=["analysis"])
+    def frequency(req: FrequencyRequest) -> dict:
+        """Closed-loop frequency responses from the road to SWSc, DTLc and acceleration, as
+        `suspensim frequency`, each controller with its settings."""
+        return engine.frequency(req)
 
     @app.post("/api/simulate", response_model=SimulationPayload, responses=_REFUSED,
               tags=["simulation"])

@@ -6,9 +6,11 @@ import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+import numpy as np
 from pydantic import BaseModel
 
 from .._checks import SuspensionError, to_jsonable
+from ..actuator import Actuator
 from ..comfort import WK_MAX_DT
 from ..controllers import fslqr_design, lqr_design, make_controller
 from ..metrics import improvement
@@ -18,6 +20,8 @@ from ..signals import PERFORMANCE
 from ..simulation import simulate
 from ..summaries import (
     analysis_summary,
+    frequency_responses,
+    frequency_summary,
     fslqr_design_summary,
     lqr_design_summary,
     simulation_summary,
@@ -25,8 +29,10 @@ from ..summaries import (
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar
 from .models import (
     AnalyzeRequest,
+    CarFields,
     CompareRequest,
     ControllerSpec,
+    FrequencyRequest,
     FSLQRDesignRequest,
     LQRDesignRequest,
     NoiseFields,
@@ -43,6 +49,7 @@ __all__ = [
     "vehicle_of",
     "ranges_of",
     "noise_of",
+    "actuator_of",
     "road_of",
     "duration_of",
     "steps_of",
@@ -51,6 +58,7 @@ __all__ = [
     "design_lqr",
     "design_fslqr",
     "analyze",
+    "frequency",
     "compare_controllers",
     "simulate_one",
 ]
@@ -75,6 +83,7 @@ class RequestError(SuspensionError):
 #: field of its own name, an index its item (``weights[2]`` -> ``("weights", 2)``).
 FIELD_OF = {
     "height": "bump_height",
+    "bandwidth_hz": "actuator_bandwidth",
     "length": "bump_length",
     "ranges.ms": "ms_range",
     "ranges.mu": "mu_range",
@@ -131,7 +140,7 @@ def refusal(exc: ValueError) -> tuple[str, tuple]:
 _PROGRESS_STEPS = 20
 
 
-def vehicle_of(req: VehicleFields) -> QuarterCar:
+def vehicle_of(req: CarFields) -> QuarterCar:
     return PAPER_VEHICLE.replace(ms=req.ms, mu=req.mu, ks=req.ks, cs=req.cs, kt=req.kt,
                                  ct=req.ct, z_max=req.z_max)
 
@@ -146,6 +155,14 @@ def ranges_of(req: Scenario) -> ParameterRanges | None:
 
 def noise_of(req: NoiseFields) -> SensorNoise:
     return SensorNoise(req.travel_noise, req.acc_noise, enabled=not req.no_noise)
+
+
+def actuator_of(req: Scenario | AnalyzeRequest) -> Actuator:
+    """As ``--force-limit`` and ``--actuator-bandwidth`` (analyze has no force limit: the
+    exact statistics are of a linear loop)."""
+    with _fields_of(type(req)):
+        return Actuator(force_limit=getattr(req, "force_limit", None),
+                        bandwidth_hz=req.actuator_bandwidth)
 
 
 def road_of(req: Scenario):
@@ -166,12 +183,17 @@ def steps_of(req: Scenario) -> int:
     return int(round((duration_of(req) + req.warmup) / req.dt))
 
 
-def _specs(req: CompareRequest) -> tuple[list[ControllerSpec], bool]:
-    names = [s.controller for s in req.controllers]
+def _distinct(specs: list[ControllerSpec]) -> None:
+    names = [s.controller for s in specs]
     for i, name in enumerate(names):
         if names.count(name) > 1:
             raise RequestError(f"controllers must be distinct; got {name!r} "
                                f"{names.count(name)} times", ("controllers", i, "controller"))
+
+
+def _specs(req: CompareRequest) -> tuple[list[ControllerSpec], bool]:
+    _distinct(req.controllers)
+    names = [s.controller for s in req.controllers]
     specs = list(req.controllers)
     # improvement over passive needs the passive car on the same roads (Table 4)
     added = "passive" not in names
@@ -215,7 +237,22 @@ def analyze(req: AnalyzeRequest) -> dict:
         return to_jsonable(analysis_summary(req.controller, ctrl,
                                             RandomRoad(req.road_class, req.speed_kmh),
                                             car=car, noise=noise_of(req), dt=req.dt,
-                                            poles=True))
+                                            actuator=actuator_of(req), poles=True))
+
+
+def frequency(req: FrequencyRequest) -> dict:
+    """``suspensim frequency --json``, each controller with the settings of the request."""
+    if not req.fmin < req.fmax:
+        raise RequestError(f"fmax must be above fmin; got fmin {req.fmin!r}, fmax {req.fmax!r}",
+                           ("fmax",))
+    _distinct(req.controllers)
+    with _fields_of(FrequencyRequest):
+        car = vehicle_of(req)
+        ctrls = {s.controller: _controller(i, s, car) for i, s in enumerate(req.controllers)}
+        f = np.logspace(np.log10(req.fmin), np.log10(req.fmax), req.points)
+        responses = frequency_responses(ctrls, f, car=car, dt=req.dt,
+                                        road_input=req.road_input)
+        return to_jsonable(frequency_summary(responses, car))
 
 
 def _controller(index: int, spec: ControllerSpec, car: QuarterCar):
@@ -226,20 +263,21 @@ def _controller(index: int, spec: ControllerSpec, car: QuarterCar):
 
 def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
          max_series_points: int, progress: Callable[[int], None] | None) -> dict:
+    actuator = actuator_of(req)
     options = dict(car=car, duration=duration_of(req), dt=req.dt, seed=req.seed,
                    noise=noise_of(req), ranges=ranges_of(req), warmup=req.warmup,
-                   allow_unstable=req.allow_unstable, progress=progress)
+                   allow_unstable=req.allow_unstable, progress=progress, actuator=actuator)
     road = road_of(req)
     whole = req.series and req.samples == 1
-    # as the CLI's default, where the time step resolves the Wk band
-    comfort = req.dt <= WK_MAX_DT
+    # only where the time step resolves the Wk band, so that a coarse dt is not refused
+    comfort = req.comfort and req.dt <= WK_MAX_DT
     result = simulate(ctrl, road, samples=req.samples, record="series" if whole else "stats",
                       chunk_size=max(1, math.ceil(req.samples / _PROGRESS_STEPS)),
                       comfort=comfort, **options)
     payload = simulation_summary(spec.controller, ctrl, result, road=road,
                                  samples=req.samples, seed=req.seed,
-                                 duration=duration_of(req), dt=req.dt, comfort=comfort,
-                                 car=car)
+                                 duration=duration_of(req), dt=req.dt, actuator=actuator,
+                                 comfort=comfort, car=car)
     if req.series:
         # car 0 of the batch: its masses, road and noise depend on (seed, 0) only
         first = result if whole else simulate(ctrl, road, samples=1, record="series", **options)

@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..controllers import (
     CONTROLLER_NAMES,
+    CONTROLLER_PARAMETERS,
     DEFAULT_LOWER,
     DEFAULT_UPPER,
     PAPER_LQR_WEIGHTS,
@@ -19,6 +20,7 @@ from ..vehicle import PAPER_RANGES, PAPER_VEHICLE
 __all__ = [
     "ControllerName",
     "RoadClass",
+    "CarFields",
     "VehicleFields",
     "NoiseFields",
     "ControllerSpec",
@@ -28,11 +30,13 @@ __all__ = [
     "AnalyzeRequest",
     "SimulateRequest",
     "CompareRequest",
+    "FrequencyRequest",
     "LQRDesignResponse",
     "FSLQRDesignResponse",
     "AnalyzeResponse",
     "SimulationPayload",
     "CompareResponse",
+    "FrequencyPayload",
     "JobStatus",
     "ErrorDetail",
     "ErrorResponse",
@@ -49,6 +53,9 @@ RoadClass = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
 Weight = Annotated[float, Field(ge=0.0, le=1e12)]
 Gain = Annotated[float, Field(ge=-1e9, le=1e9)]
 RangeMass = Annotated[float, Field(ge=0.1, le=1e5)]
+# as --actuator-bandwidth; None is the paper's ideal actuator
+ActuatorBandwidth = Annotated[float | None, Field(
+    None, gt=0.0, le=1e6, description="First-order actuator bandwidth, Hz (default ideal).")]
 
 
 class _Request(BaseModel):
@@ -56,8 +63,8 @@ class _Request(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
-class VehicleFields(_Request):
-    """The quarter car (paper Table 1 by default) and the ranges of its uncertain masses."""
+class CarFields(_Request):
+    """The nominal quarter car (paper Table 1 by default)."""
 
     ms: float = Field(PAPER_VEHICLE.ms, ge=1.0, le=1e5, description="Sprung mass, kg.")
     mu: float = Field(PAPER_VEHICLE.mu, ge=0.1, le=1e4, description="Unsprung mass, kg.")
@@ -69,6 +76,11 @@ class VehicleFields(_Request):
     ct: float = Field(PAPER_VEHICLE.ct, ge=0.0, le=1e6, description="Tyre damping, N s/m.")
     z_max: float = Field(PAPER_VEHICLE.z_max, ge=1e-4, le=10.0,
                          description="Suspension travel limit, m.")
+
+
+class VehicleFields(CarFields):
+    """The quarter car (paper Table 1 by default) and the ranges of its uncertain masses."""
+
     ms_range: list[RangeMass] = Field(list(PAPER_RANGES.ms), min_length=2, max_length=2,
                                   description="Range of the sampled sprung mass [low, high], kg.")
     mu_range: list[RangeMass] = Field(list(PAPER_RANGES.mu), min_length=2, max_length=2,
@@ -85,16 +97,28 @@ class NoiseFields(_Request):
     no_noise: bool = Field(False, description="Ideal sensors.")
 
 
+def _setting(setting: str):
+    """The request field of a controller setting, from the families' descriptions (the
+    same the command line and make_controller use): length, bounds, units, defaults."""
+    taking = [(name, p) for name, ps in CONTROLLER_PARAMETERS.items() for p in ps
+              if p.name == setting]
+    first = taking[0][1]
+    component = Annotated[float, Field(ge=first.minimum, le=first.maximum)]
+    components = ", ".join(f"{label} ({unit})" for label, unit in zip(first.labels, first.units))
+    defaults = "; ".join(f"{name} {list(p.default)}" for name, p in taking)
+    what = first.help if len(taking) == 1 else ""
+    return Annotated[list[component] | None, Field(
+        None, min_length=first.size, max_length=first.size,
+        description=f"{components} of {', '.join(n for n, _ in taking)}. {what}"
+                    f"Default: {defaults}.")]
+
+
 class ControllerSpec(_Request):
     """One controller, as ``--controller``, ``--weights`` and ``--gains``."""
 
     controller: ControllerName = Field(description="Controller to run.")
-    weights: list[Weight] | None = Field(
-        None, min_length=4, max_length=4,
-        description="q1..q4 of LQR / FSLQR (default Table 2 for each).")
-    gains: list[Gain] | None = Field(
-        None, min_length=3, max_length=3,
-        description="Kp, Ki, Kd of PID, N s/m (default Table 2: 0, 80000, 0).")
+    weights: _setting("weights")
+    gains: _setting("gains")
 
 
 class Scenario(VehicleFields, NoiseFields):
@@ -114,6 +138,12 @@ class Scenario(VehicleFields, NoiseFields):
     seed: int = Field(0, ge=0, le=2**32 - 1, description="Monte Carlo seed.")
     no_uncertainty: bool = Field(False, description="Every car at the nominal masses.")
     allow_unstable: bool = Field(False, description="Simulate a non-stabilising design.")
+    force_limit: float | None = Field(None, gt=0.0, le=1e7,
+                                      description="Actuator force limit (saturation), N "
+                                                  "(default none).")
+    actuator_bandwidth: ActuatorBandwidth
+    comfort: bool = Field(True, description="ISO 2631-1 aw, VDV, crest factor and category "
+                                            "(computed when dt <= 2.5 ms).")
     series: bool = Field(True, description="Return the time series of the first car.")
 
 
@@ -141,6 +171,7 @@ class AnalyzeRequest(ControllerSpec, VehicleFields, NoiseFields):
     road_class: RoadClass = Field("C", description="ISO 8608 road class.")
     speed_kmh: float = Field(35.0, gt=0.0, le=300.0, description="Speed, km/h.")
     dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
+    actuator_bandwidth: ActuatorBandwidth
 
 
 class SimulateRequest(ControllerSpec, Scenario):
@@ -152,6 +183,20 @@ class CompareRequest(Scenario):
 
     controllers: list[ControllerSpec] = Field(min_length=1, max_length=16,
                                               description="The controllers to compare.")
+
+
+class FrequencyRequest(CarFields):
+    """``suspensim frequency``: closed-loop responses from the road to the outputs."""
+
+    controllers: list[ControllerSpec] = Field(
+        default_factory=lambda: [ControllerSpec(controller=n) for n in ("passive", "lqr", "fslqr")],
+        min_length=1, max_length=16, description="The controllers (default passive, lqr, fslqr).")
+    road_input: Literal["height", "velocity"] = Field(
+        "height", description="Road height (m) or velocity (m/s) as the input.")
+    fmin: float = Field(0.1, gt=0.0, le=1e4, description="Lowest frequency, Hz.")
+    fmax: float = Field(50.0, gt=0.0, le=1e4, description="Highest frequency, Hz.")
+    points: int = Field(200, ge=2, le=2000, description="Log-spaced frequencies.")
+    dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
 
 
 # ---- responses -------------------------------------------------------------------------
@@ -215,6 +260,13 @@ class CompareResponse(_Response):
     passive_baseline_added: bool
 
 
+class FrequencyPayload(_Response):
+    frequency_hz: list[float]
+    road_input: str
+    invariant_frequencies_hz: dict[str, float]
+    magnitude: dict[str, dict[str, list[Number]]]
+
+
 class JobStatus(_Response):
     id: str
     status: Literal["queued", "running", "done", "cancelled", "failed"]
@@ -251,3 +303,4 @@ class ConfigResponse(_Response):
     defaults: dict
     limits: dict
     fields: dict[str, dict]
+    parameters: dict[str, list[dict]]
