@@ -75,4 +75,5 @@ def test_cli_help_and_validation_come_from_the_descriptions():
     assert "Kp [N s²/m], Ki [N s/m], Kd [N s³/m] of pid" in out
     assert "lqr, fslqr, h2, robust, skyhook, lqg" in out and "fslqr 1,9990,2197,0" in out
     res = CliRunner().invoke(cli, ["analyze", "--controller", "pid", "--gains", "2e9,0,0"])
-    assert res.exit_code != 0 and "gains[0] (Kp) must be between -1e+09 and 1e+09" in res.output
+    assert res.exit_code != 0
+    assert "gains[0] (Kp) must be between -1e+09 and 1e+09" in str(res.exception)
