@@ -231,7 +231,8 @@ class AnalyzeResponse(_Response):
     controller: str
     road_class: str
     speed_kmh: float
-    noise: bool
+    # lqg's description overwrites the sensor-noise flag with the stds its filter assumes
+    noise: bool | list[float]
     rms: dict[str, Number]
     improvement_over_passive: dict[str, Number]
     closed_loop_poles: Poles
