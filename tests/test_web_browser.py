@@ -164,3 +164,123 @@ def test_long_runs_show_progress_and_cancel(browser, server):
     page.wait_for_selector("#progress-text:has-text('cancelled')", timeout=30_000)
     assert page.is_enabled("#run") and page.locator("#rms-table tbody tr").count() == 0
     page.close()
+
+
+def _watch(page, url):
+    """Page errors, failed or refused requests, and requests to any other host."""
+    problems = []
+    page.on("pageerror", lambda e: problems.append(str(e)))
+    page.on("requestfailed", lambda r: problems.append(f"request failed: {r.url}"))
+    page.on("response", lambda r: problems.append(f"{r.status} {r.url}")
+            if r.status >= 400 and "/api/" not in r.url else None)
+    page.on("request", lambda r: None if r.url.startswith(url) else problems.append(r.url))
+    return problems
+
+
+def test_every_controller_is_tunable_and_the_page_offers_the_cli_s_analyses(
+        browser, server, tmp_path):
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    cfg = api.get("/api/config").json()
+    # a field for every component of every family's described parameters, at its default
+    for name, params in cfg["parameters"].items():
+        for p in params:
+            for j, default in enumerate(p["default"]):
+                assert float(page.input_value(f"#f-{name}-{p['name']}-{j}")) == default
+    assert "N s³/m" in page.inner_text("#params-pid")
+    # the Run button stays dark under the pointer, so its white label stays readable
+    page.hover("#run")
+    rgb = page.eval_on_selector("#run", "b => getComputedStyle(b).backgroundColor")
+    r, g, b = (int(x) for x in rgb[rgb.index("(") + 1:rgb.index(")")].split(",")[:3])
+    assert 0.2126 * r + 0.7152 * g + 0.0722 * b < 110, rgb
+
+    for name in ("lqr", "fslqr", "pid"):
+        page.uncheck(f"#c-{name}")
+    page.check("#c-skyhook")
+    page.fill("#f-skyhook-weights-2", "50")
+    page.fill("#f-actuator_bandwidth", "20")
+
+    # exact statistics of each ticked controller, as POST /api/analyze
+    page.click("#exact")
+    page.wait_for_selector("#exact-table tbody tr")
+    for name, extra in (("passive", {}), ("skyhook", {"weights": [2, 1, 50, 0]})):
+        ref = api.post("/api/analyze", json={"controller": name, "actuator_bandwidth": 20.0,
+                                             **extra}).json()
+        for key in ("swsc", "dtlc", "acc", "force"):
+            value = page.get_attribute(
+                f"#exact-table td[data-controller={name}][data-key='exact.rms.{key}']",
+                "data-value")
+            assert float(value) == ref["rms"][key], (name, key)
+
+    # the frequency response, log-log, one trace per controller
+    page.click("#frequency")
+    page.wait_for_selector("#freq-acc path.trace")
+    assert page.locator("#freq-acc path.trace").count() == 2
+    assert "frequency (Hz)" in page.inner_text("#freq-acc")
+    assert "Sprung-mass acceleration per road height" in page.inner_text("#freq-acc")
+
+    # a run with a force limit: the comfort table is the API's
+    page.fill("#f-force_limit", "300")
+    page.fill("#f-duration", "1")
+    page.click("#run")
+    page.wait_for_selector("#comfort-table tbody tr", timeout=90_000)
+    expected = api.post("/api/compare", json={
+        "road": "bump", "duration": 1.0, "force_limit": 300.0, "actuator_bandwidth": 20.0,
+        "controllers": [{"controller": "passive"},
+                        {"controller": "skyhook", "weights": [2, 1, 50, 0]}]}).json()
+    for name in ("passive", "skyhook"):
+        for key in ("aw", "vdv", "crest_factor"):
+            value = page.get_attribute(
+                f"#comfort-table td[data-controller={name}][data-key='comfort.{key}']",
+                "data-value")
+            assert float(value) == expected["results"][name]["comfort"][key], (name, key)
+    assert max(abs(f) for f in expected["results"]["skyhook"]["series"]["force"]) <= 300 + 1e-9
+    assert "force limit 300 N" in page.inner_text("#summary")
+    page.screenshot(path=str(tmp_path / "desktop.png"), full_page=True)
+    assert not problems, problems
+    page.close()
+
+
+def test_the_page_works_at_phone_width(browser, server, tmp_path):
+    url, _ = server
+    page = browser.new_page(viewport={"width": 390, "height": 844}, device_scale_factor=2,
+                            is_mobile=True, has_touch=True)
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.fill("#f-duration", "0.5")
+    page.click("#run")
+    page.wait_for_selector("#rms-table tbody tr", timeout=90_000)
+    box = {sel: page.locator(sel).bounding_box() for sel in ("#setup", "#results", "#chart-acc")}
+    # the form above the results, both (nearly) the whole width of the screen
+    assert box["#setup"]["y"] + box["#setup"]["height"] <= box["#results"]["y"] + 1
+    assert box["#results"]["width"] >= 370 and box["#setup"]["width"] >= 370
+    assert box["#chart-acc"]["width"] >= 350
+    # nothing sticks out sideways: wide tables scroll inside their own box
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    page.screenshot(path=str(tmp_path / "phone.png"), full_page=True)
+    assert not problems, problems
+    page.close()
+
+
+def test_api_docs_work_offline(browser, server):
+    url, _ = server
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    outside = []
+
+    def only_this_host(route):
+        if route.request.url.startswith(url):
+            route.continue_()
+        else:
+            outside.append(route.request.url)
+            route.abort()
+
+    page.route("**/*", only_this_host)
+    page.goto(url + "/docs")
+    page.wait_for_selector(".swagger-ui .info .title:has-text('suspensim')", timeout=30_000)
+    assert page.locator(".opblock").count() >= 9
+    assert not outside, outside
+    page.close()

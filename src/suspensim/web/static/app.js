@@ -22,6 +22,8 @@ const FIELDS = {
     ["mu_range", "m_u low", "kg", 0], ["mu_range", "m_u high", "kg", 1],
   ],
   "noise-fields": [["travel_noise", "travel sensor std", "m"], ["acc_noise", "accelerometer std", "m/s²"]],
+  "actuator-fields": [["force_limit", "force limit", "N", undefined, "optional"],
+                      ["actuator_bandwidth", "bandwidth", "Hz", undefined, "optional"]],
   "road-fields": [
     ["speed_kmh", "speed V", "km/h"], ["bump_height", "bump height A_b", "m", undefined, "bump-only"],
     ["bump_length", "bump length L", "m", undefined, "bump-only"],
@@ -31,11 +33,11 @@ const FIELDS = {
     ["samples", "samples (cars)", "–"], ["seed", "seed", "–"],
   ],
 };
-const PARAMS = {
-  lqr: { field: "weights", labels: ["q1 (SWSc)", "q2 (DTLc)", "q3 (acc.)", "q4 (force)"], unit: "–", title: "LQR weights" },
-  fslqr: { field: "weights", labels: ["q1 (SWSc)", "q2 (DTLc)", "q3 (acc.)", "q4 (force)"], unit: "–", title: "FSLQR weights" },
-  pid: { field: "gains", labels: ["Kp", "Ki", "Kd"], unit: "N·s/m", title: "PID gains (on the body acceleration)" },
-};
+const FREQUENCY_OUTPUTS = [
+  { key: "swsc", title: "Suspension work stroke coefficient per road height", axis: "|SWSc / z_r| (1/m)" },
+  { key: "dtlc", title: "Dynamic tyre load coefficient per road height", axis: "|DTLc / z_r| (1/m)" },
+  { key: "acc", title: "Sprung-mass acceleration per road height", axis: "|a / z_r| (1/s²)" },
+];
 
 const state = { config: null, job: null, timer: null, result: null, request: null, durationEdited: false };
 const $ = (id) => document.getElementById(id);
@@ -51,6 +53,7 @@ function addField(grid, name, label, unit, index, cls, controller, value) {
   const input = document.createElement("input");
   Object.assign(input, { id, type: "text", inputMode: "decimal", spellcheck: false });
   input.dataset.field = name;
+  if (cls === "optional") input.dataset.optional = "true";
   if (index !== undefined) input.dataset.index = index;
   if (controller) input.dataset.controller = controller;
   input.value = value === undefined || value === null ? "" : String(value);
@@ -59,7 +62,7 @@ function addField(grid, name, label, unit, index, cls, controller, value) {
   u.className = "unit"; u.textContent = unit;
   const err = document.createElement("div");
   err.className = "error"; err.id = `err-${id}`; err.setAttribute("role", "alert");
-  for (const node of [lab, input, u, err]) { if (cls) node.classList.add(cls); grid.appendChild(node); }
+  for (const node of [lab, input, u, err]) { if (cls && cls !== "optional") node.classList.add(cls); grid.appendChild(node); }
   input.addEventListener("input", () => { showError(input, ""); if (name === "duration") state.durationEdited = true; });
   return input;
 }
@@ -84,6 +87,8 @@ function buildForm(cfg) {
   }
   $("f-road_class").value = d.road_class;
   const list = $("controller-list"), params = $("controller-params");
+  // one box per family, its fields built from the family's parameter description (the
+  // same one the CLI and the API check against)
   cfg.controllers.forEach((name, i) => {
     const lab = document.createElement("label");
     lab.className = "check controller";
@@ -91,21 +96,28 @@ function buildForm(cfg) {
     list.appendChild(lab);
     const tick = lab.querySelector("input");
     tick.checked = PAPER_SET.includes(name);
-    const p = PARAMS[name];
-    if (!p) return;
+    const described = cfg.parameters[name] || [];
+    if (!described.length) return;
     const box = document.createElement("div");
     box.className = "param-box"; box.id = `params-${name}`;
     const dim = () => box.classList.toggle("unused", !tick.checked);
     tick.addEventListener("change", dim);
     dim();
-    const head = document.createElement("div");
-    head.className = "param-title"; head.textContent = p.title;
-    box.appendChild(head);
-    const grid = document.createElement("div");
-    grid.className = "grid";
-    const values = p.field === "weights" ? d.weights[name] : d.gains[name];
-    p.labels.forEach((label, j) => addField(grid, p.field, label, p.unit, j, null, name, values[j]));
-    box.appendChild(grid);
+    for (const p of described) {
+      const head = document.createElement("div");
+      head.className = "param-title"; head.textContent = `${name}: ${p.name}`;
+      head.title = p.help;
+      const help = document.createElement("div");
+      help.className = "hint"; help.textContent = p.help;
+      box.append(head, help);
+      const grid = document.createElement("div");
+      grid.className = "grid";
+      p.labels.forEach((label, j) => {
+        const input = addField(grid, p.name, label, p.units[j] === "1" ? "–" : p.units[j], j, null, name, p.default[j]);
+        input.dataset.minimum = p.minimum; input.dataset.maximum = p.maximum;
+      });
+      box.appendChild(grid);
+    }
     const buttons = document.createElement("div");
     buttons.className = "actions";
     if (name === "fslqr") buttons.appendChild(button("optimise-fslqr", "Optimise FSLQR weights", optimiseFslqr));
@@ -150,9 +162,12 @@ function showError(input, message) {
 
 function checkNumber(input) {
   const text = input.value.trim();
-  const lim = state.config.fields[input.dataset.field] || {};
+  const lim = input.dataset.minimum !== undefined
+    ? { minimum: Number(input.dataset.minimum), maximum: Number(input.dataset.maximum) }
+    : state.config.fields[input.dataset.field] || {};
   const v = Number(text);
   let msg = "";
+  if (text === "" && input.dataset.optional) { showError(input, ""); return undefined; }
   if (text === "") msg = "required";
   else if (!Number.isFinite(v)) msg = `not a number: "${text}"`;
   else if (lim.type === "integer" && !Number.isInteger(v)) msg = "must be a whole number";
@@ -213,19 +228,13 @@ function buildRequest() {
     const v = value(name);
     if (v === null) ok = false; else req[name] = v[0];
   }
-  req.controllers = [];
-  for (const name of state.config.controllers) {
-    if (!$(`c-${name}`).checked) continue;
-    const spec = { controller: name };
-    const p = PARAMS[name];
-    if (p) {
-      const v = readInputs(p.labels.map((_, j) => $(fieldId(p.field, j, name))));
-      if (v === null) ok = false; else spec[p.field] = v;
-    }
-    req.controllers.push(spec);
-  }
-  if (!req.controllers.length) { $("err-form").textContent = "Tick at least one controller."; ok = false; }
-  if (ok && req.samples && req.duration && req.dt) {
+  const actuator = actuatorRequest();
+  if (actuator === null) ok = false; else Object.assign(req, actuator);
+  req.comfort = $("f-comfort").checked;
+  req.controllers = controllerSpecs();
+  if (req.controllers === null) ok = false;
+  else if (!req.controllers.length) { $("err-form").textContent = "Tick at least one controller."; ok = false; }
+  if (ok && req.samples && req.duration && req.dt && req.controllers) {
     const runs = req.controllers.length + (req.controllers.some((c) => c.controller === "passive") ? 0 : 1);
     const work = runs * (req.samples + (req.samples > 1 ? 1 : 0)) * Math.round((req.duration + req.warmup) / req.dt);
     if (work > state.config.limits.max_work) {
@@ -234,6 +243,33 @@ function buildRequest() {
     }
   }
   return ok ? req : null;
+}
+
+// The ticked controllers with the settings of their fields, or null if one is invalid.
+function controllerSpecs() {
+  let ok = true;
+  const specs = [];
+  for (const name of state.config.controllers) {
+    if (!$(`c-${name}`).checked) continue;
+    const spec = { controller: name };
+    for (const p of state.config.parameters[name] || []) {
+      const v = readInputs(p.labels.map((_, j) => $(fieldId(p.name, j, name))));
+      if (v === null) ok = false; else spec[p.name] = v;
+    }
+    specs.push(spec);
+  }
+  return ok ? specs : null;
+}
+
+// The actuator's fields; a blank one is the ideal actuator's (none).
+function actuatorRequest() {
+  const out = {};
+  for (const [name] of FIELDS["actuator-fields"]) {
+    const v = checkNumber($(fieldId(name)));
+    if (v === null) return null;
+    out[name] = v === undefined ? null : v;
+  }
+  return out;
 }
 
 // Put the API's 422 messages beside the fields they name.
@@ -371,6 +407,72 @@ function designTable(title, rows, id) {
   return t;
 }
 
+// ---- exact statistics and frequency response ---------------------------------------
+
+// Loc of a one-controller request (analyze) as the loc of that controller in the form.
+function asControllerLoc(detail, index) {
+  const own = new Set(["controller", "weights", "gains"]);
+  return (Array.isArray(detail) ? detail : [{ loc: [], msg: String(detail) }]).map((d) => (
+    d.loc && own.has(d.loc[1]) ? { ...d, loc: ["body", "controllers", index, ...d.loc.slice(1)] } : d));
+}
+
+async function exactStatistics() {
+  const req = buildRequest();
+  if (!req) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
+  $("err-form").textContent = "";
+  const common = {};
+  for (const k of ["ms", "mu", "ks", "cs", "kt", "ct", "z_max", "ms_range", "mu_range", "travel_noise",
+                   "acc_noise", "no_noise", "road_class", "speed_kmh", "dt", "actuator_bandwidth"]) common[k] = req[k];
+  $("exact").disabled = true;
+  const rows = [];
+  for (const [i, spec] of req.controllers.entries()) {
+    const r = await api("POST", "/api/analyze", { ...common, ...spec });
+    if (!r.ok) { $("exact").disabled = false; showApiErrors(asControllerLoc(r.data.detail, i), req); return; }
+    rows.push(r.data);
+  }
+  $("exact").disabled = false;
+  state.exact = rows;
+  $("exact-where").textContent = `(Lyapunov equation: ISO 8608 class ${req.road_class} at ${req.speed_kmh} km/h, ` +
+    `dt = ${req.dt} s, sensor noise ${req.no_noise ? "off" : "on"}${req.actuator_bandwidth ? `, actuator ${req.actuator_bandwidth} Hz` : ""}; no sampling error)`;
+  const t = $("exact-table");
+  t.replaceChildren();
+  headerRow(t, ["controller"].concat(METRICS.map((m) => `${m.label} RMS<br><span class="unit">${m.unit}</span>`),
+    ["SWSc vs passive<br><span class=unit>%</span>", "DTLc vs passive<br><span class=unit>%</span>", "acc. vs passive<br><span class=unit>%</span>"]));
+  const body = t.createTBody();
+  for (const out of rows) {
+    const tr = body.insertRow();
+    tr.appendChild(Object.assign(document.createElement("th"), { textContent: out.controller }));
+    for (const m of METRICS) tr.appendChild(cell(out.rms[m.key], out.controller, `exact.rms.${m.key}`));
+    for (const k of ["swsc", "dtlc", "acc"]) tr.appendChild(cell(out.improvement_over_passive[k], out.controller, `exact.improvement.${k}`, 2));
+  }
+  $("exact-box").hidden = false;
+}
+
+async function frequencyResponse() {
+  const req = buildRequest();
+  if (!req) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
+  $("err-form").textContent = "";
+  const body = { controllers: req.controllers, dt: req.dt };
+  for (const k of ["ms", "mu", "ks", "cs", "kt", "ct", "z_max"]) body[k] = req[k];
+  $("frequency").disabled = true;
+  const r = await api("POST", "/api/frequency", body);
+  $("frequency").disabled = false;
+  if (!r.ok) { showApiErrors(r.data.detail, req); return; }
+  state.frequency = r.data;
+  const inv = r.data.invariant_frequencies_hz;
+  $("frequency-where").textContent = `(closed loop at dt = ${req.dt} s, nominal car; invariant points of the passive car: ` +
+    `body acceleration at ${fmt(inv.acc)} Hz = √(k_t/m_u)/2π, SWSc at ${fmt(inv.swsc)} Hz)`;
+  const names = Object.keys(r.data.magnitude);
+  FREQUENCY_OUTPUTS.forEach((o) => {
+    SuspPlot.lineChart($(`freq-${o.key}`), {
+      title: o.title, xLabel: "frequency (Hz)", yLabel: o.axis, logX: true, logY: true,
+      series: names.map((n, i) => ({ name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
+                                     x: r.data.frequency_hz, y: r.data.magnitude[n][o.key] })),
+    });
+  });
+  $("frequency-box").hidden = false;
+}
+
 // ---- results ---------------------------------------------------------------------
 
 function fmt(v) {
@@ -404,8 +506,10 @@ function render(result, req) {
   const first = result.results[names[0]];
   const where = req.road === "bump" ? `bump A_b = ${req.bump_height} m, L = ${req.bump_length} m`
                                     : `ISO 8608 class ${req.road_class}`;
+  const act = [req.force_limit ? `force limit ${req.force_limit} N` : "", req.actuator_bandwidth ? `bandwidth ${req.actuator_bandwidth} Hz` : ""].filter(Boolean);
   $("summary").textContent = `${where} at ${req.speed_kmh} km/h · ${first.duration} s at dt = ${first.dt} s · ` +
     `${req.samples} car(s), seed ${req.seed}${req.no_uncertainty ? ", nominal masses" : ""} · sensor noise ${req.no_noise ? "off" : "on"} · plots: first sampled car` +
+    (act.length ? ` · actuator: ${act.join(", ")}` : "") +
     (result.passive_baseline_added ? " · passive added as the baseline" : "");
   METRICS.forEach((m) => {
     SuspPlot.lineChart($(`chart-${m.key}`), {
@@ -443,6 +547,26 @@ function render(result, req) {
       td.className = result.improvement_over_passive[n][k] > 0 ? "ok" : "";
       tr.appendChild(td);
     }
+  }
+  const comfort = $("comfort-table");
+  comfort.replaceChildren();
+  headerRow(comfort, ["controller", "a<sub>w</sub><br><span class=unit>m/s²</span>", "VDV<br><span class=unit>m/s<sup>1.75</sup></span>",
+    "crest factor<br><span class=unit>–</span>", "comfort (Annex C)<br><span class=unit></span>"]);
+  const cb = comfort.createTBody();
+  for (const n of names) {
+    const c = result.results[n].comfort;
+    const tr = cb.insertRow();
+    tr.appendChild(Object.assign(document.createElement("th"), { textContent: n }));
+    if (!c) {
+      const td = Object.assign(document.createElement("td"), { textContent: req.comfort ? "needs dt ≤ 2.5 ms" : "not asked for", colSpan: 4 });
+      tr.appendChild(td);
+      continue;
+    }
+    tr.appendChild(cell(c.aw, n, "comfort.aw"));
+    tr.appendChild(cell(c.vdv, n, "comfort.vdv"));
+    tr.appendChild(cell(c.crest_factor, n, "comfort.crest_factor"));
+    const cat = Object.assign(document.createElement("td"), { textContent: c.category.join(", ") || "—" });
+    cat.className = "text"; tr.appendChild(cat);
   }
   const poles = $("poles");
   poles.replaceChildren();
@@ -490,6 +614,8 @@ async function start() {
   buildForm(state.config);
   $("setup").addEventListener("submit", run);
   $("cancel").addEventListener("click", cancel);
+  $("exact").addEventListener("click", exactStatistics);
+  $("frequency").addEventListener("click", frequencyResponse);
   document.addEventListener("keydown", (e) => { if (e.key === "Escape") cancel(); });
   $("download-csv").addEventListener("click", () => download("suspensim-results.csv", "text/csv", toCsv(state.result)));
   $("download-json").addEventListener("click", () => download("suspensim-results.json", "application/json",

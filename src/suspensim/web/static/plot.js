@@ -23,6 +23,23 @@ const SuspPlot = (() => {
     return { ticks, step, lo: Math.floor(lo / step + 1e-9) * step, hi: Math.ceil(hi / step - 1e-9) * step };
   }
 
+  // Log axes work on log10 of the values: ticks at 1, 2, 5 of each decade (1 alone over
+  // many decades), labelled with the value itself.
+  function logTicks(lo, hi) {
+    if (!(hi > lo)) { lo -= 0.5; hi += 0.5; }
+    const mult = hi - lo > 3 ? [1] : [1, 2, 5];
+    const ticks = [];
+    for (let d = Math.floor(lo); d <= Math.ceil(hi); d++) {
+      for (const k of mult) { const v = d + Math.log10(k); if (v >= lo - 1e-9 && v <= hi + 1e-9) ticks.push(v); }
+    }
+    return { ticks, step: 1, lo, hi, log: true };
+  }
+
+  function fmtLog(v) {
+    const x = Math.pow(10, v);
+    return (x >= 1e5 || x < 1e-3) ? x.toExponential(0) : Number(x.toPrecision(2)).toString();
+  }
+
   function fmt(v, step) {
     const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
     if (Math.abs(v) >= 1e5 || (v !== 0 && Math.abs(v) < 1e-3)) return v.toExponential(1);
@@ -54,14 +71,16 @@ const SuspPlot = (() => {
 
   /**
    * Draw a line chart into `container` (replacing its content).
-   * opts: {title, xLabel, yLabel, width, height, series: [{name, color, x, y}]}
+   * opts: {title, xLabel, yLabel, width, height, logX, logY, series: [{name, color, x, y}]}
    */
   function lineChart(container, opts) {
+    const log = (on, values) => (on ? values.map((v) => (v > 0 ? Math.log10(v) : null)) : values);
+    const series = opts.series.map((s) => ({ ...s, x: log(opts.logX, s.x), y: log(opts.logY, s.y) }));
     const W = opts.width || 560, H = opts.height || 250;
     const m = { l: 64, r: 12, t: 34, b: 40 };
     const pw = W - m.l - m.r, ph = H - m.t - m.b;
     let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
-    for (const s of opts.series) {
+    for (const s of series) {
       for (let i = 0; i < s.x.length; i++) {
         const yi = s.y[i];
         if (yi === null || !isFinite(yi)) continue;
@@ -70,8 +89,9 @@ const SuspPlot = (() => {
       }
     }
     if (!isFinite(xmin)) { xmin = 0; xmax = 1; ymin = -1; ymax = 1; }
-    const xt = niceTicks(xmin, xmax, 8);
-    const yt = niceTicks(ymin, ymax, 5);
+    const xt = opts.logX ? logTicks(xmin, xmax) : niceTicks(xmin, xmax, 8);
+    const yt = opts.logY ? logTicks(ymin, ymax) : niceTicks(ymin, ymax, 5);
+    const label = (t, v) => (t.log ? fmtLog(v) : fmt(v, t.step));
     const X = (v) => m.l + ((v - xmin) / (xmax - xmin || 1)) * pw;
     const Y = (v) => m.t + ph - ((v - yt.lo) / (yt.hi - yt.lo || 1)) * ph;
 
@@ -83,11 +103,11 @@ const SuspPlot = (() => {
     for (const v of xt.ticks) {
       if (v < xmin - 1e-12 || v > xmax + 1e-12) continue;
       grid.appendChild(el("line", { x1: X(v), x2: X(v), y1: m.t, y2: m.t + ph }));
-      svg.appendChild(el("text", { x: X(v), y: m.t + ph + 15, class: "tick", "text-anchor": "middle" }, fmt(v, xt.step)));
+      svg.appendChild(el("text", { x: X(v), y: m.t + ph + 15, class: "tick", "text-anchor": "middle" }, label(xt, v)));
     }
     for (const v of yt.ticks) {
-      grid.appendChild(el("line", { x1: m.l, x2: m.l + pw, y1: Y(v), y2: Y(v), class: v === 0 ? "zero" : "" }));
-      svg.appendChild(el("text", { x: m.l - 6, y: Y(v) + 4, class: "tick", "text-anchor": "end" }, fmt(v, yt.step)));
+      grid.appendChild(el("line", { x1: m.l, x2: m.l + pw, y1: Y(v), y2: Y(v), class: !yt.log && v === 0 ? "zero" : "" }));
+      svg.appendChild(el("text", { x: m.l - 6, y: Y(v) + 4, class: "tick", "text-anchor": "end" }, label(yt, v)));
     }
     svg.insertBefore(grid, svg.firstChild);
     svg.appendChild(el("rect", { x: m.l, y: m.t, width: pw, height: ph, class: "frame" }));
@@ -102,7 +122,7 @@ const SuspPlot = (() => {
     defs.appendChild(clip);
     svg.appendChild(defs);
     const traces = el("g", { "clip-path": `url(#${clipId})` });
-    for (const s of opts.series) {
+    for (const s of series) {
       const pts = decimate(s.x, s.y.map((v) => (v === null ? NaN : v)), xmin, xmax, pw);
       let d = "", pen = "M";
       for (const [xi, yi] of pts) {
