@@ -465,7 +465,7 @@ async function frequencyResponse() {
   const names = Object.keys(r.data.magnitude);
   FREQUENCY_OUTPUTS.forEach((o) => {
     SuspPlot.lineChart($(`freq-${o.key}`), {
-      title: o.title, xLabel: "frequency (Hz)", yLabel: o.axis, logX: true, logY: true,
+      width: chartWidth($(`freq-${o.key}`)), title: o.title, xLabel: "frequency (Hz)", yLabel: o.axis, logX: true, logY: true,
       series: names.map((n, i) => ({ name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
                                      x: r.data.frequency_hz, y: r.data.magnitude[n][o.key] })),
     });
@@ -500,6 +500,10 @@ function headerRow(table, labels) {
   table.createTHead().appendChild(tr);
 }
 
+// Draw at the box's own width (within reason), so that a phone gets legible text rather
+// than a desktop chart scaled down.
+function chartWidth(box) { return Math.min(560, Math.max(340, box.clientWidth || 560)); }
+
 function render(result, req) {
   state.result = result;
   const names = Object.keys(result.results);
@@ -513,7 +517,7 @@ function render(result, req) {
     (result.passive_baseline_added ? " · passive added as the baseline" : "");
   METRICS.forEach((m) => {
     SuspPlot.lineChart($(`chart-${m.key}`), {
-      title: m.title, xLabel: "time (s)", yLabel: m.axis,
+      width: chartWidth($(`chart-${m.key}`)), title: m.title, xLabel: "time (s)", yLabel: m.axis,
       series: names.filter((n) => result.results[n].series).map((n, i) => ({
         name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
         x: result.results[n].time, y: result.results[n].series[m.key] })),
