@@ -94,8 +94,8 @@ def test_page_runs_two_controllers_and_matches_the_api(browser, server, tmp_path
     assert "done" in page.inner_text("#progress-text")
 
     request = {"ms": 1000.0, "road": "bump", "duration": 1.0, "samples": 2, "seed": 0,
-               "controllers": [{"controller": "lqr", "weights": [2, 1, 5, 0]},
-                               {"controller": "fslqr", "weights": [1, 9990, 2197, 0]}]}
+               # untouched defaults: the server designs FSLQR for the 1000 kg car itself
+               "controllers": [{"controller": "lqr"}, {"controller": "fslqr"}]}
     expected = api.post("/api/compare", json=request).json()
     cells = page.eval_on_selector_all(
         "#rms-table td[data-key], #improvement-table td[data-key]",

@@ -74,7 +74,7 @@ function buildForm(cfg) {
   for (const [gridId, list] of Object.entries(FIELDS)) {
     const grid = $(gridId);
     for (const [name, label, unit, index, cls] of list) {
-      let value = index === undefined ? d[name] : d[name][index];
+      let value = index === undefined ? d[name] : (d[name] || [])[index];
       if (name === "duration") value = d.duration.bump;
       addField(grid, name, label, unit, index, cls, undefined, value);
     }
