@@ -72,11 +72,15 @@ def test_paper_car_and_given_weights_keep_their_weights():
     paper = make_controller("fslqr", PAPER_VEHICLE).describe()
     assert paper["weights"] == list(PAPER_FSLQR_WEIGHTS)
     assert paper["weights_source"] == PAPER_WEIGHTS
-    given = make_controller("fslqr", LIGHT, weights=PAPER_FSLQR_WEIGHTS).describe()
-    assert given["weights"] == list(PAPER_FSLQR_WEIGHTS)
-    assert given["weights_source"] == GIVEN_WEIGHTS
-    assert given["constraint_residual"] == pytest.approx(
+    table2 = make_controller("fslqr", LIGHT, weights=PAPER_FSLQR_WEIGHTS).describe()
+    assert table2["weights"] == list(PAPER_FSLQR_WEIGHTS)
+    assert table2["weights_source"] == PAPER_WEIGHTS
+    # K3 + K4 = -411 N s/m: the term that eq. 22 drops, in the output for all to see
+    assert table2["constraint_residual"] == pytest.approx(
         float(np.sum(reference_gain(LIGHT, PAPER_FSLQR_WEIGHTS)[2:])), rel=1e-6)
+    given = make_controller("fslqr", LIGHT, weights=(1.0, 9000.0, 2000.0, 0.0)).describe()
+    assert given["weights"] == [1.0, 9000.0, 2000.0, 0.0]
+    assert given["weights_source"] == GIVEN_WEIGHTS
     # the other FSLQR-family laws design their gain on the car; Table 2 is their cost
     assert make_controller("h2", PAPER_VEHICLE).describe()["weights_source"] == PAPER_WEIGHTS
 
@@ -92,3 +96,12 @@ def test_the_output_says_where_the_weights_come_from(capsys, command):
     assert payload["weights_source"] == OPTIMISED_WEIGHTS
     assert payload["weights"] == list(make_controller("fslqr", LIGHT).design.weights)
     assert abs(payload["constraint_residual"]) < 1e-6 and "gain" in payload
+
+
+def test_a_car_without_feasible_weights_falls_back_to_table2_and_says_so():
+    from suspensim.controllers.fslqr import PAPER_FALLBACK
+
+    car = QuarterCar(kt=1.0)  # no weights within the default bounds meet eq. 17 here
+    d = make_controller("fslqr", car).describe()
+    assert d["weights_source"] == PAPER_FALLBACK and d["weights"] == list(PAPER_FSLQR_WEIGHTS)
+    np.testing.assert_allclose(d["gain"], reference_gain(car, PAPER_FSLQR_WEIGHTS), rtol=1e-6)

@@ -93,9 +93,10 @@ def test_page_runs_two_controllers_and_matches_the_api(browser, server, tmp_path
     page.wait_for_selector("#rms-table tbody tr", timeout=90_000)
     assert "done" in page.inner_text("#progress-text")
 
+    # untouched weights and ranges are the server's defaults for this car: Table 2's LQR
+    # weights, FSLQR weights optimised for the 1000 kg car, Table 1's spread about it
     request = {"ms": 1000.0, "road": "bump", "duration": 1.0, "samples": 2, "seed": 0,
-               "controllers": [{"controller": "lqr", "weights": [2, 1, 5, 0]},
-                               {"controller": "fslqr", "weights": [1, 9990, 2197, 0]}]}
+               "controllers": [{"controller": "lqr"}, {"controller": "fslqr"}]}
     expected = api.post("/api/compare", json=request).json()
     cells = page.eval_on_selector_all(
         "#rms-table td[data-key], #improvement-table td[data-key]",

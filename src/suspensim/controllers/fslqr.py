@@ -28,6 +28,7 @@ __all__ = [
     "PAPER_WEIGHTS",
     "OPTIMISED_WEIGHTS",
     "GIVEN_WEIGHTS",
+    "PAPER_FALLBACK",
 ]
 
 #: Table 2: q_f1..q_f4 of the FSLQR.
@@ -35,6 +36,8 @@ PAPER_FSLQR_WEIGHTS = (1.0, 9990.0, 2197.0, 0.0)
 #: ``weights_source`` of an FSLQR-family law: where its weights come from.
 PAPER_WEIGHTS, OPTIMISED_WEIGHTS, GIVEN_WEIGHTS = (
     "paper Table 2", "optimised for the given car", "given")
+#: ... and of Table 2's weights on a car where no weights within the bounds meet eq. 17.
+PAPER_FALLBACK = "paper Table 2 (no weights within the default bounds meet K3 + K4 = 0 on this car)"
 #: Default bounds of eq. 18; they contain the Table 2 weights.
 DEFAULT_LOWER = (1.0, 1.0, 1.0, 0.0)
 DEFAULT_UPPER = (1e4, 1e4, 1e4, 1e4)
@@ -334,7 +337,9 @@ class FSLQR(Controller):
         """The law of eq. 22 with weights optimised for ``car`` (:func:`fslqr_design`).
 
         Without options the design is made once per car and then shared (about a second
-        each): the registry asks for it for every car that is not the paper's.
+        each): the registry asks for it for every car that is not the paper's. Where no
+        weights within the default bounds meet eq. 17 on ``car``, that shared design falls
+        back to Table 2's weights and says so (``source`` :data:`PAPER_FALLBACK`).
         """
         if not options:
             return _optimised(cls, car)
@@ -371,5 +376,9 @@ class FSLQR(Controller):
 
 @functools.lru_cache(maxsize=32)
 def _optimised(cls: type[FSLQR], car: QuarterCar) -> FSLQR:
-    design = fslqr_design(car)
+    try:
+        design = fslqr_design(car)
+    except SuspensionError:  # no feasible weights: the law still runs, K3 + K4 reported
+        design = lqr_design(car, PAPER_FSLQR_WEIGHTS)
+        return cls(design.gain, car, design, PAPER_FALLBACK)
     return cls(design.gain, car, design, OPTIMISED_WEIGHTS)

@@ -88,8 +88,10 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
     if name == "fslqr" and weights is None and car != PAPER_VEHICLE:
         return FSLQR.optimised(car)
     default = PAPER_FSLQR_WEIGHTS if name == "fslqr" else PAPER_LQR_WEIGHTS
-    controller = family.designed(car, weights=default if weights is None else weights)
+    weights = default if weights is None else weights
+    controller = family.designed(car, weights=weights)
     if isinstance(controller, FSLQR):
+        # Table 2's weights are Table 2's, whoever passed them (the paper's case does)
         controller = dataclasses.replace(
-            controller, source=PAPER_WEIGHTS if weights is None else GIVEN_WEIGHTS)
+            controller, source=PAPER_WEIGHTS if weights == default else GIVEN_WEIGHTS)
     return controller

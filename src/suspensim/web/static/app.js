@@ -71,7 +71,8 @@ function buildForm(cfg) {
   for (const [gridId, list] of Object.entries(FIELDS)) {
     const grid = $(gridId);
     for (const [name, label, unit, index, cls] of list) {
-      let value = index === undefined ? d[name] : d[name][index];
+      // a range without a default (null) follows the car: its field starts empty
+      let value = index === undefined ? d[name] : (d[name] || [])[index];
       if (name === "duration") value = d.duration.bump;
       addField(grid, name, label, unit, index, cls, undefined, value);
     }
