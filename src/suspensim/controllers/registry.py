@@ -106,6 +106,8 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
                 for p in CONTROLLER_PARAMETERS[name]}
     controller = _FAMILIES[name].designed(car, **settings)
     if isinstance(controller, FSLQR):
-        source = PAPER_WEIGHTS if given["weights"] is None else GIVEN_WEIGHTS
-        controller = dataclasses.replace(controller, source=source)
+        # Table 2's weights are Table 2's, whoever passed them (the paper's case does)
+        paper = tuple(settings["weights"]) == tuple(CONTROLLER_PARAMETERS[name][0].default)
+        controller = dataclasses.replace(controller,
+                                         source=PAPER_WEIGHTS if paper else GIVEN_WEIGHTS)
     return controller
