@@ -138,6 +138,7 @@ def test_analyze_is_the_same_from_cli_and_web(capsys, client, name):
                                             "speed_kmh": 60.0, "acc_noise": 0.02,
                                             "mu": 120.0})
     poles = web.pop("closed_loop_poles")
+    assert len(web.pop("discrete_poles")) == len(poles)
     assert cli == web and len(poles) >= 4
 
 
@@ -150,4 +151,5 @@ def test_simulate_is_the_same_from_cli_and_web(capsys, client, road):
                                              "weights": [2, 1, 5, 0], "series": False})
     assert web.pop("series_stride") == 1 and web.pop("time") is None
     assert web.pop("series") is None and web.pop("closed_loop_poles")
+    assert web.pop("discrete_poles")
     assert cli == web

@@ -24,7 +24,13 @@ from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import OUTPUTS
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
-__all__ = ["StationaryStats", "stationary_stats", "closed_loop_poles", "exact_weighted_rms"]
+__all__ = [
+    "StationaryStats",
+    "stationary_stats",
+    "closed_loop_poles",
+    "discrete_poles",
+    "exact_weighted_rms",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,19 +136,33 @@ def stationary_stats(
     )
 
 
+def discrete_poles(
+    controller: Controller, *, car: QuarterCar = PAPER_VEHICLE, dt: float = 1e-3
+) -> np.ndarray:
+    """Discrete poles z of car and controller as the law runs every ``dt``.
+
+    In the order of :func:`closed_loop_poles` (slowest first), so that ``z[i]`` and
+    ``s[i] = ln(z[i]) / dt`` are the same mode. A negative real z has no continuous-time
+    counterpart: its mode alternates sign every step (half the sampling frequency).
+    """
+    dt = check_positive("dt", dt)
+    loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt),
+                       RandomRoad(), DEFAULT_NOISE.off(), dt)
+    z = loop.car_poles()[0]
+    return z[np.argsort(-continuous_poles(z, dt).real)]
+
+
 def closed_loop_poles(
     controller: Controller, *, car: QuarterCar = PAPER_VEHICLE, dt: float = 1e-3
 ) -> np.ndarray:
     """Poles of car and controller as equivalent continuous-time poles ln(z)/dt, 1/s.
 
     For a sampled law these are the exact discrete poles mapped back; they tend to the
-    continuous design's poles as dt -> 0. The one-step delay of FSLQR adds a fast pole.
+    continuous design's poles as dt -> 0. The one-step delay of FSLQR adds a fast pole,
+    a negative real z: ``ln(z)/dt`` shows it as ``ln|z|/dt + j pi/dt`` without its
+    conjugate (see :func:`discrete_poles` for the poles as they are).
     """
-    dt = check_positive("dt", dt)
-    loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt),
-                       RandomRoad(), DEFAULT_NOISE.off(), dt)
-    s = continuous_poles(loop.car_poles()[0], dt)
-    return s[np.argsort(-s.real)]
+    return continuous_poles(discrete_poles(controller, car=car, dt=dt), dt)
 
 
 def exact_weighted_rms(

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from .actuator import Actuator
-from .analysis import closed_loop_poles, stationary_stats
+from .analysis import closed_loop_poles, discrete_poles, stationary_stats
 from .controllers import CONTROLLER_NAMES, FSLQR, make_controller
 from .controllers.base import Controller
 from .controllers.h2 import H2Design, H2FSLQR, StaticOutputFeedback
@@ -26,6 +26,7 @@ from .vehicle import ParameterRanges, QuarterCar
 
 __all__ = [
     "pole_pairs",
+    "discrete_pole_records",
     "lqr_design_summary",
     "fslqr_design_summary",
     "h2_controller",
@@ -45,8 +46,63 @@ def pole_pairs(poles) -> list[list[float]]:
     return [[float(p.real), float(p.imag)] for p in poles]
 
 
+def discrete_pole_records(z, dt: float) -> list[dict]:
+    """Discrete poles ``z`` as a reader needs them: z, |z|, angle and what the mode does.
+
+    Parameters
+    ----------
+    z : array_like of complex
+        Discrete poles of a loop sampled every ``dt`` s.
+    dt : float
+
+    Returns
+    -------
+    list of dict
+        Per pole ``z`` (``[re, im]``), ``magnitude``, ``angle_deg``, ``frequency_hz`` (the
+        mode's oscillation frequency, ``|angle| / (2 pi dt)``, never above ``1 / (2 dt)``),
+        ``decay_rate`` (``-ln|z| / dt``, 1/s; None at z = 0), ``damping`` (the damping ratio
+        of ``ln(z) / dt``; None where no continuous pole pair corresponds), ``kind``
+        ("oscillatory", "real", "alternating" or "deadbeat") and a ``note`` in words
+        (None for the first two kinds).
+    """
+    nyquist = 0.5 / dt
+    records = []
+    for p in np.asarray(z, dtype=complex):
+        magnitude, angle = abs(p), float(np.angle(p))
+        if magnitude == 0.0:
+            kind, damping, decay = "deadbeat", None, None
+            note = "z = 0: the mode is gone after one step (a pure delay of the law)"
+        elif p.real < 0.0 and abs(p.imag) <= 1e-12 * magnitude:
+            kind, damping, decay = "alternating", None, -np.log(magnitude) / dt
+            angle = np.pi  # exactly: the mode is at half the sampling frequency
+            angle = np.pi
+            note = (f"negative real z: the mode changes sign every step, an oscillation at "
+                    f"half the sampling frequency ({nyquist:.4g} Hz) that shrinks to "
+                    f"{magnitude:.3g} of itself per step; no continuous-time pole pair "
+                    f"corresponds, ln(z)/dt is {np.log(magnitude) / dt:.4g} + j pi/dt")
+        else:
+            sigma, omega = np.log(magnitude), abs(angle)
+            kind = "oscillatory" if omega > 0.0 else "real"
+            radius = np.hypot(sigma, omega)  # 0 only for an integrator at z = 1
+            damping = -sigma / radius if radius > 0.0 else None
+            decay, note = -sigma / dt, None
+        records.append({
+            "z": [float(p.real), float(p.imag)], "magnitude": float(magnitude),
+            "angle_deg": float(np.degrees(angle)),
+            "frequency_hz": float(abs(angle) / (2.0 * np.pi * dt)),
+            "decay_rate": None if decay is None else float(decay),
+            "damping": None if damping is None else float(damping),
+            "kind": kind, "note": note,
+        })
+    return records
+
+
 def _loop_poles(controller: Controller, car: QuarterCar, dt: float) -> list[list[float]]:
     return pole_pairs(closed_loop_poles(controller, car=car, dt=dt))
+
+
+def _loop_discrete_poles(controller: Controller, car: QuarterCar, dt: float) -> list[dict]:
+    return discrete_pole_records(discrete_poles(controller, car=car, dt=dt), dt)
 
 
 def lqr_design_summary(design) -> dict:
@@ -64,6 +120,9 @@ def lqr_design_summary(design) -> dict:
 def fslqr_design_summary(design, car: QuarterCar) -> dict:
     """``design fslqr``: the optimised weights (eq. 15-18) and the poles of the eq. 22 law.
 
+    ``law_poles`` are ln(z)/dt at 1 ms, ``discrete_poles`` the same poles as z
+    (:func:`discrete_pole_records`).
+
     Parameters
     ----------
     design : FSLQRDesign
@@ -76,6 +135,7 @@ def fslqr_design_summary(design, car: QuarterCar) -> dict:
         "closed_loop_poles": pole_pairs(design.poles), "objective": design.objective,
         "constraint_residual": design.constraint_residual,
         "law_poles": _loop_poles(FSLQR(design.gain, car), car, 1e-3),
+        "discrete_poles": _loop_discrete_poles(FSLQR(design.gain, car), car, 1e-3),
         "lower": list(design.lower), "upper": list(design.upper), "seed": design.seed,
         "starts": design.starts, "feasible_starts": design.feasible_starts,
     }
@@ -92,6 +152,8 @@ def h2_design_summary(name: str, design: H2Design, car: QuarterCar, *,
                       robust: bool = False) -> dict:
     """``design h2`` / ``design robust``: the design's record and its closed-loop poles.
 
+    ``closed_loop_poles`` are ln(z)/dt at 1 ms, ``discrete_poles`` the same poles as z.
+
     Parameters
     ----------
     name : {"h2", "robust"}
@@ -103,7 +165,8 @@ def h2_design_summary(name: str, design: H2Design, car: QuarterCar, *,
     """
     ctrl = h2_controller(design, car, robust=robust)
     return {"controller": name, "weights": list(design.weights), "gain": design.gain.tolist(),
-            "closed_loop_poles": _loop_poles(ctrl, car, 1e-3), **design.to_dict()}
+            "closed_loop_poles": _loop_poles(ctrl, car, 1e-3),
+            "discrete_poles": _loop_discrete_poles(ctrl, car, 1e-3), **design.to_dict()}
 
 
 def robust_margins(controller: Controller, car: QuarterCar, ranges: ParameterRanges, *,
@@ -133,7 +196,8 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         As :func:`suspensim.analysis.stationary_stats`; the passive baseline runs on the
         same car, road, noise and time step with an ideal actuator.
     poles : bool
-        Add ``closed_loop_poles`` (car and controller, 1/s).
+        Add ``closed_loop_poles`` (car and controller, ln(z)/dt, 1/s) and
+        ``discrete_poles`` (the same poles as z, :func:`discrete_pole_records`).
 
     Returns
     -------
@@ -157,6 +221,7 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         payload["actuator"] = actuator.describe()
     if poles:
         payload["closed_loop_poles"] = _loop_poles(controller, car, dt)
+        payload["discrete_poles"] = _loop_discrete_poles(controller, car, dt)
     return payload
 
 
@@ -173,7 +238,8 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         Of ``controller`` on ``road`` (a Bump or a RandomRoad) with the settings
         ``samples``, ``seed``, ``duration``, ``dt``, ``actuator`` and ``comfort``.
     car : QuarterCar, optional
-        With it, add ``closed_loop_poles`` of the nominal car at ``dt``.
+        With it, add ``closed_loop_poles`` and ``discrete_poles`` of the nominal car at
+        ``dt``.
 
     Returns
     -------
@@ -202,6 +268,7 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         payload["comfort"] = result.comfort().summary(result.ok)
     if car is not None:
         payload["closed_loop_poles"] = _loop_poles(controller, car, dt)
+        payload["discrete_poles"] = _loop_discrete_poles(controller, car, dt)
     return payload
 
 

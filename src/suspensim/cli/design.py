@@ -16,6 +16,24 @@ from . import cli
 from ._common import FloatList, emit, vehicle_from_options, vehicle_options
 
 
+def _pole_lines(records) -> list[str]:
+    """One line per discrete pole (a conjugate pair once, as +-): z, |z|, angle and the mode."""
+    lines = []
+    for r in records:
+        re, im = r["z"]
+        if im < 0:
+            continue
+        z = f"{re:.6g} +- {im:.4g}j" if im > 0 else f"{re:.6g}"
+        line = f"  z = {z:24s} |z| {r['magnitude']:.6g}, angle {r['angle_deg']:.4g} deg"
+        if r["kind"] in ("oscillatory", "real"):
+            damping = "-" if r["damping"] is None else f"{r['damping']:.3g}"
+            line += f": {r['frequency_hz']:.4g} Hz, damping ratio {damping}"
+        else:
+            line += f": {r['note']}"
+        lines.append(line)
+    return lines
+
+
 @cli.group()
 def design():
     """Design a controller and print its gain."""
@@ -63,13 +81,13 @@ def design_fslqr(lower, upper, seed, starts, as_json, **opts):
     car = vehicle_from_options(opts)
     d = fslqr_design(car, lower=lower, upper=upper, seed=seed, starts=starts)
     payload = fslqr_design_summary(d, car)
-    law_poles = ", ".join(f"{complex(re, im):.4g}" for re, im in payload["law_poles"])
     text = (f"FSLQR weights {[float(f'{w:.6g}') for w in d.weights]}\n"
             f"gain K = [{', '.join(f'{k:.6g}' for k in d.gain)}]\n"
             f"objective |K2|/min(|K1|,|K3|,|K4|) = {d.objective:.6g}\n"
             f"constraint K3 + K4 = {d.constraint_residual:.3g}\n"
             f"poles of the full-state design: {', '.join(f'{p:.4g}' for p in d.poles)}\n"
-            f"poles of the eq. 22 law at 1 ms: {law_poles}")
+            "poles of the eq. 22 law at 1 ms (discrete, z):\n"
+            + "\n".join(_pole_lines(payload["discrete_poles"])))
     emit(payload, as_json, text)
 
 

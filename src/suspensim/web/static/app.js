@@ -448,17 +448,19 @@ function render(result, req) {
   poles.replaceChildren();
   const pt = document.createElement("table");
   pt.className = "numbers";
-  headerRow(pt, ["controller", "pole<br><span class=unit>1/s</span>", "f<sub>n</sub><br><span class=unit>Hz</span>", "ζ<br><span class=unit>–</span>"]);
+  headerRow(pt, ["controller", "z", "|z|", "angle<br><span class=unit>°</span>", "f<br><span class=unit>Hz</span>", "ζ<br><span class=unit>–</span>", "mode"]);
   const pb = pt.createTBody();
   for (const n of names) {
-    const list = result.results[n].closed_loop_poles.filter(([, im]) => im >= 0);
-    list.forEach(([re, im], j) => {
+    const list = result.results[n].discrete_poles.filter(p => p.z[1] >= 0);
+    list.forEach((p, j) => {
       const tr = pb.insertRow();
       const th = document.createElement("th"); th.textContent = j === 0 ? n : ""; tr.appendChild(th);
-      const wn = Math.hypot(re, im);
-      const td = document.createElement("td"); td.textContent = im === 0 ? fmt(re) : `${fmt(re)} ± ${fmt(im)}j`; tr.appendChild(td);
-      tr.appendChild(Object.assign(document.createElement("td"), { textContent: fmt(wn / (2 * Math.PI)) }));
-      tr.appendChild(Object.assign(document.createElement("td"), { textContent: wn > 0 ? fmt(-re / wn) : "—" }));
+      const [re, im] = p.z;
+      const text = im === 0 ? fmt(re) : `${fmt(re)} ± ${fmt(im)}j`;
+      const mode = { oscillatory: "", real: "", alternating: "sign flips every step (half the sampling frequency)", deadbeat: "gone after one step" }[p.kind];
+      for (const v of [text, fmt(p.magnitude), fmt(p.angle_deg), fmt(p.frequency_hz), fmt(p.damping), mode]) {
+        const td = document.createElement("td"); td.textContent = v; if (p.note) td.title = p.note; tr.appendChild(td);
+      }
     });
   }
   poles.appendChild(pt);
