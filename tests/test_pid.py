@@ -126,3 +126,37 @@ def test_registry_builds_table2_pid(car):
 def test_bad_pid_input(factory, message):
     with pytest.raises(SuspensionError, match=message):
         factory()
+
+
+def test_gain_units_follow_from_an_error_in_m_per_s2(car):
+    """Kp e, Ki int(e), Kd de/dt are forces (N) for e in m/s^2: Table 2's "N s/m" is Ki's."""
+    from suspensim.controllers import PID_GAIN_UNITS
+
+    # Kp alone: the force is -Kp times the measured acceleration, so Kp is N/(m/s^2)
+    r = simulate(PID(kp=300.0, ki=0.0, kd=0.0), Bump(), car=car, duration=1.0, samples=1,
+                 noise=NO_NOISE)
+    force, acc = r.signals["force"][0], r.signals["acc_measured"][0]
+    assert np.max(np.abs(force)) > 100.0
+    np.testing.assert_allclose(force, -300.0 * acc, atol=1e-9)
+    assert PID_GAIN_UNITS == ("N/(m/s^2)", "N s/m", "N s^2/m")
+
+
+def test_gain_units_are_in_the_help_the_api_and_the_page(capsys):
+    from pathlib import Path
+
+    from suspensim.cli import main
+
+    for command in ("analyze", "simulate"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "Kp in N/(m/s^2), Ki in N s/m, Kd in N s^2/m" in text
+    pytest.importorskip("pydantic")
+    from suspensim.web.models import ControllerSpec
+
+    description = ControllerSpec.model_fields["gains"].description
+    assert "N/(m/s^2), N s/m and N s^2/m" in description
+    import suspensim.web
+
+    app = (Path(suspensim.web.__file__).parent / "static" / "app.js").read_text()
+    assert 'unit: ["N/(m/s²)", "N·s/m", "N·s²/m"]' in app

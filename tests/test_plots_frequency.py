@@ -24,7 +24,9 @@ def responses():
 def test_each_ax_draws_every_response_of_its_output(responses):
     _, axes = new_figure(1, 3)
     drawn = plot_frequency_responses(responses, axes[0])
-    assert [ax.get_title() for ax in drawn] == list(PERFORMANCE)
+    assert [ax.get_title() for ax in drawn] == ["Suspension work stroke coefficient",
+                                                "Dynamic tyre load coefficient",
+                                                "Sprung-mass (body) vertical acceleration"]
     for ax, output in zip(drawn, PERFORMANCE):
         lines = ax.get_lines()
         assert [line.get_label() for line in lines] == ["passive", "fslqr"]
@@ -62,3 +64,37 @@ def test_cli_frequency_plots_and_prints_the_summary(capsys, tmp_path):
     want = frequency_responses(("fslqr",), f, car=PAPER_VEHICLE, dt=1e-3, road_input="height")
     np.testing.assert_allclose(payload["magnitude"]["fslqr"]["acc"],
                                want["fslqr"].magnitude("acc"), rtol=1e-9)
+
+
+@pytest.mark.parametrize("road_input, units", [
+    ("height", ("1/m", "1/m", "1/s²")),     # SWSc, DTLc are ratios; m/s^2 per m of height
+    ("velocity", ("s/m", "s/m", "1/s")),    # ... per m/s of road velocity
+])
+def test_axes_carry_physical_units_and_titles_in_words(road_input, units):
+    responses = frequency_responses(("passive",), F, car=PAPER_VEHICLE, dt=1e-3,
+                                    road_input=road_input)
+    _, axes = new_figure(1, 3)
+    drawn = plot_frequency_responses(responses, axes[0])
+    road = {"height": "m of road height", "velocity": "m/s of road velocity"}[road_input]
+    for ax, output, unit in zip(drawn, PERFORMANCE, units):
+        assert ax.get_xlabel() == "frequency (Hz)"
+        assert ax.get_ylabel() == f"|{output}| per {road} ({unit})"
+        assert ax.get_title() != output and ax.get_title()[0].isupper()
+
+
+def test_gain_units_are_the_output_unit_over_the_road_unit():
+    from suspensim.plots.frequency import gain_unit
+
+    # acc (m/s^2) per road height (m) is 1/s^2: the magnitude at 1 Hz of a rigid car
+    # (|acc| = (2 pi f)^2 |zr|) has that unit; ratios per m are 1/m
+    assert [gain_unit(o, "height") for o in PERFORMANCE] == ["1/m", "1/m", "1/s^2"]
+    assert [gain_unit(o, "velocity") for o in PERFORMANCE] == ["s/m", "s/m", "1/s"]
+
+
+def test_it_refuses_responses_to_different_road_inputs():
+    mixed = {**frequency_responses(("passive",), F, car=PAPER_VEHICLE, dt=1e-3,
+                                   road_input="height"),
+             "lqr": frequency_responses(("lqr",), F, car=PAPER_VEHICLE, dt=1e-3,
+                                        road_input="velocity")["lqr"]}
+    with pytest.raises(SuspensionError, match="one road input"):
+        plot_frequency_responses(mixed, new_figure(1, 3)[1][0])

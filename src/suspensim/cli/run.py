@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ..controllers import CONTROLLER_NAMES, make_controller
+from ..controllers import CONTROLLER_NAMES, PID_GAIN_UNITS, make_controller
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
 from ..signals import METRICS
@@ -27,7 +27,8 @@ __all__ = ["analyze", "simulate_cmd"]
 
 def controller_options(func):
     func = click.option("--gains", type=FloatList(3), default=None, metavar="KP,KI,KD",
-                        help="PID gains (default Table 2: 0,80000,0).")(func)
+                        help="PID gains on the body acceleration, Kp in {}, Ki in {}, Kd in {} "
+                             "(default Table 2: 0,80000,0).".format(*PID_GAIN_UNITS))(func)
     func = click.option("--weights", type=FloatList(4), default=None, metavar="Q1,Q2,Q3,Q4",
                         help="LQR / FSLQR weights (default Table 2 for each).")(func)
     func = click.option("--controller", type=click.Choice(CONTROLLER_NAMES), required=True,

@@ -15,7 +15,7 @@ from .h2 import H2Design, H2FSLQR, StaticOutputFeedback, h2_cost, h2_design
 from .lqg import LQG, kalman_filter
 from .lqr import PAPER_LQR_WEIGHTS, FullStateLQR, LQRDesign, lqr_design, lqr_weights
 from .passive import Passive
-from .pid import PAPER_PID_GAINS, PID
+from .pid import PAPER_PID_GAINS, PID, PID_GAIN_UNITS
 from .registry import CONTROLLER_NAMES, make_controller
 from .robust import RobustFSLQR, robust_design, vehicle_set, worst_case_margin
 from .skyhook import Skyhook, skyhook_design
@@ -36,6 +36,7 @@ __all__ = [
     "PAPER_LQR_WEIGHTS",
     "PAPER_FSLQR_WEIGHTS",
     "PAPER_PID_GAINS",
+    "PID_GAIN_UNITS",
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
     "CONTROLLER_NAMES",

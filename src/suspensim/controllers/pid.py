@@ -12,10 +12,15 @@ from ..law import DiscreteLaw
 from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .base import Controller
 
-__all__ = ["PID", "PAPER_PID_GAINS"]
+__all__ = ["PID", "PAPER_PID_GAINS", "PID_GAIN_UNITS"]
 
 #: Table 2: Kp, Ki, Kd.
 PAPER_PID_GAINS = (0.0, 80_000.0, 0.0)
+
+#: Units of Kp, Ki, Kd. The error is the body acceleration (m/s^2), so Kp is a force per
+#: acceleration, Ki per velocity (the integral of acceleration) and Kd per jerk; Table 2
+#: labels all three N s/m, which holds for Ki only.
+PID_GAIN_UNITS = ("N/(m/s^2)", "N s/m", "N s^2/m")
 
 
 @dataclass(frozen=True)
@@ -28,8 +33,8 @@ class PID(Controller):
     Parameters
     ----------
     kp, ki, kd : float
-        Gains; units N/(m/s^2), N s/m (Ki acts on the integral of acceleration, a
-        velocity) and N s^2/m.
+        Gains; units :data:`PID_GAIN_UNITS`: N/(m/s^2), N s/m (Ki acts on the integral of
+        acceleration, a velocity) and N s^2/m.
     leak_hz : float
         Corner frequency of the integrator's leak, Hz. A pure integrator of a measured
         acceleration has a mode at z = 1 that no feedback moves: any sensor noise or bias

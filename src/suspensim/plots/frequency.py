@@ -8,10 +8,33 @@ from pathlib import Path
 from matplotlib.axes import Axes
 
 from .._checks import SuspensionError
-from ..signals import PERFORMANCE
+from ..signals import PERFORMANCE, SIGNALS
 from .series import new_figure
 
-__all__ = ["plot_frequency_responses", "save_frequency_figure"]
+__all__ = ["plot_frequency_responses", "save_frequency_figure", "gain_unit"]
+
+#: The road input's quantity and unit, for each ``road_input`` of a FrequencyResponse.
+_ROAD_INPUTS = {"height": ("road height", "m"), "velocity": ("road velocity", "m/s")}
+
+#: Output unit divided by road unit, simplified (a ratio's unit is "1").
+_GAIN_UNITS = {("1", "m"): "1/m", ("1", "m/s"): "s/m",
+               ("m/s^2", "m"): "1/s^2", ("m/s^2", "m/s"): "1/s"}
+
+
+def gain_unit(output: str, road_input: str) -> str:
+    """The unit of the gain from the road (``"height"`` or ``"velocity"``) to ``output``.
+
+    >>> gain_unit("acc", "height"), gain_unit("swsc", "velocity")
+    ('1/s^2', 's/m')
+    """
+    unit, road = SIGNALS[output].unit, _ROAD_INPUTS[road_input][1]
+    return _GAIN_UNITS.get((unit, road), f"({unit})/({road})")
+
+
+def _title(output: str) -> str:
+    """The signal's description in words, without its formula: "Dynamic tyre load ..."."""
+    words = SIGNALS[output].description.split(",")[0]
+    return f"{words[0].upper()}{words[1:]}"
 
 
 def plot_frequency_responses(responses: Mapping[str, object], axes: Sequence[Axes]) -> list[Axes]:
@@ -27,12 +50,15 @@ def plot_frequency_responses(responses: Mapping[str, object], axes: Sequence[Axe
     Returns
     -------
     list of Axes
-        ``axes``, titled by output, with a legend on the first.
+        ``axes``, titled by the output in words, the gain's unit on the y axis (per m of
+        road height or per m/s of road velocity) and Hz on the x axis, with a legend on
+        the first.
 
     Raises
     ------
     SuspensionError
-        If there are no responses or not one ax per output.
+        If there are no responses, not one ax per output, or responses to different road
+        inputs.
     """
     axes = list(axes)
     if not responses:
@@ -41,10 +67,19 @@ def plot_frequency_responses(responses: Mapping[str, object], axes: Sequence[Axe
     if len(axes) != len(PERFORMANCE):
         raise SuspensionError(f"axes must be {len(PERFORMANCE)} (one per output of "
                               f"{', '.join(PERFORMANCE)}); got {len(axes)}", argument="axes")
+    inputs = {r.road_input for r in responses.values()}
+    if len(inputs) != 1:
+        raise SuspensionError("responses must share one road input (one unit per axis); got "
+                              f"{', '.join(sorted(inputs))}", argument="responses")
+    (road_input,) = inputs
+    road, road_unit = _ROAD_INPUTS[road_input]
     for ax, output in zip(axes, PERFORMANCE):
         for response in responses.values():
             response.plot(output, ax=ax)
-        ax.set_title(output)
+        ax.set_title(_title(output))
+        ax.set_xlabel("frequency (Hz)")
+        unit = gain_unit(output, road_input).replace("^2", "\u00b2")
+        ax.set_ylabel(f"|{output}| per {road_unit} of {road} ({unit})")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend()
     return axes
@@ -67,5 +102,7 @@ def save_frequency_figure(responses: Mapping[str, object], path, *, dpi: int = 1
     path = Path(path)
     fig, axes = new_figure(1, len(PERFORMANCE), width=13.0, row_height=3.4)
     plot_frequency_responses(responses, axes[0])
+    road = _ROAD_INPUTS[next(iter(responses.values())).road_input][0]
+    fig.suptitle(f"Closed-loop frequency response from the {road} (magnitude)")
     fig.savefig(path, dpi=dpi)
     return path

@@ -5,7 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..plots import new_figure
-from ..plots.reproduction import plot_bump_response, plot_random_responses, plot_road_profiles
+from ..plots.reproduction import (
+    ZOOM_FACTOR,
+    active_zoom_factor,
+    plot_bump_response,
+    plot_random_responses,
+    plot_road_profiles,
+)
 from .run import ReproductionRun
 
 __all__ = ["write_figures"]
@@ -25,6 +31,10 @@ def _who(run: ReproductionRun) -> str:
 def write_figures(run: ReproductionRun, out_dir: Path) -> list[Path]:
     """Draw Figures 3-9 of ``run`` into ``out_dir`` (fig3_bump_swsc.png ... fig9_random_acc.png).
 
+    A figure whose passive trace is more than :data:`~suspensim.plots.reproduction.ZOOM_FACTOR`
+    times the active laws' (Figures 4, 5 and 9 of the paper's case) gets a panel under each
+    axes with the active laws alone.
+
     Returns
     -------
     list of Path
@@ -41,18 +51,22 @@ def write_figures(run: ReproductionRun, out_dir: Path) -> list[Path]:
         paths.append(path)
 
     for number, metric in _BUMP_FIGURES:
-        fig, axes = new_figure(1, 1, row_height=3.4)
+        zoom = active_zoom_factor(run.bump_series, metric) > ZOOM_FACTOR
+        fig, axes = new_figure(2 if zoom else 1, 1, row_height=3.0 if zoom else 3.4)
         plot_bump_response(run.bump_series, metric, case.bump(), axes[0, 0], number=number,
-                           who=who)
+                           who=who, zoom=axes[1, 0] if zoom else None)
         save(fig, f"fig{number}_bump_{metric}.png")
     fig, axes = new_figure(len(case.road_classes), 1)
     plot_road_profiles({c: run.random_series[c]["Passive control"] for c in case.road_classes},
                        fig, axes[:, 0], speed_kmh=case.speed_kmh, warmup=settings.warmup_s)
     save(fig, "fig6_road_profiles.png")
     for number, metric in _RANDOM_FIGURES:
-        fig, axes = new_figure(len(case.road_classes), 1)
-        plot_random_responses({c: run.random_series[c] for c in case.road_classes}, metric,
-                              fig, axes[:, 0], number=number, who=who,
-                              warmup=settings.warmup_s)
+        by_class = {c: run.random_series[c] for c in case.road_classes}
+        zoom = any(active_zoom_factor(r, metric) > ZOOM_FACTOR for r in by_class.values())
+        step = 2 if zoom else 1
+        fig, axes = new_figure(step * len(by_class), 1, row_height=2.6)
+        plot_random_responses(by_class, metric, fig, axes[::step, 0], number=number, who=who,
+                              warmup=settings.warmup_s,
+                              zoom_axes=axes[1::2, 0] if zoom else None)
         save(fig, f"fig{number}_random_{metric}.png")
     return paths

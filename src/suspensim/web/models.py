@@ -11,6 +11,7 @@ from ..controllers import (
     DEFAULT_LOWER,
     DEFAULT_UPPER,
     PAPER_LQR_WEIGHTS,
+    PID_GAIN_UNITS,
 )
 from ..roads import ROAD_CLASSES
 from ..sensors import DEFAULT_NOISE
@@ -94,7 +95,8 @@ class ControllerSpec(_Request):
         description="q1..q4 of LQR / FSLQR (default Table 2 for each).")
     gains: list[Gain] | None = Field(
         None, min_length=3, max_length=3,
-        description="Kp, Ki, Kd of PID, N s/m (default Table 2: 0, 80000, 0).")
+        description="Kp, Ki, Kd of PID on the body acceleration, in {}, {} and {} (default "
+                    "Table 2: 0, 80000, 0).".format(*PID_GAIN_UNITS))
 
 
 class Scenario(VehicleFields, NoiseFields):

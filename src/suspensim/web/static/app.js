@@ -34,7 +34,7 @@ const FIELDS = {
 const PARAMS = {
   lqr: { field: "weights", labels: ["q1 (SWSc)", "q2 (DTLc)", "q3 (acc.)", "q4 (force)"], unit: "–", title: "LQR weights" },
   fslqr: { field: "weights", labels: ["q1 (SWSc)", "q2 (DTLc)", "q3 (acc.)", "q4 (force)"], unit: "–", title: "FSLQR weights" },
-  pid: { field: "gains", labels: ["Kp", "Ki", "Kd"], unit: "N·s/m", title: "PID gains (on the body acceleration)" },
+  pid: { field: "gains", labels: ["Kp", "Ki", "Kd"], unit: ["N/(m/s²)", "N·s/m", "N·s²/m"], title: "PID gains (on the body acceleration)" },
 };
 
 const state = { config: null, job: null, timer: null, result: null, request: null, durationEdited: false };
@@ -104,7 +104,7 @@ function buildForm(cfg) {
     const grid = document.createElement("div");
     grid.className = "grid";
     const values = p.field === "weights" ? d.weights[name] : d.gains[name];
-    p.labels.forEach((label, j) => addField(grid, p.field, label, p.unit, j, null, name, values[j]));
+    p.labels.forEach((label, j) => addField(grid, p.field, label, Array.isArray(p.unit) ? p.unit[j] : p.unit, j, null, name, values[j]));
     box.appendChild(grid);
     const buttons = document.createElement("div");
     buttons.className = "actions";
