@@ -29,9 +29,12 @@ road = RandomRoad("C", speed_kmh=35)
 
 exact = {name: stationary_stats(c, road, car=car).mean_rms() for name, c in controllers.items()}
 runs = compare(controllers, road, car=car, duration=20.0, samples=50, seed=1, record="stats")
-print(f"{'controller':20s} {'SWSc':>8s} {'DTLc':>8s} {'acc':>8s}  acc vs passive  (simulated)")
+print("RMS: exact = stationary statistics (Lyapunov, no sampling error); "
+      "simulated = 50 cars x 20 s (Monte Carlo)")
+print(f"{'controller':20s} {'SWSc':>8s} {'DTLc':>8s} {'acc':>8s} {'acc gain':>9s} {'acc':>10s}")
+print(f"{'':20s} {'exact':>8s} {'exact':>8s} {'exact':>8s} {'exact':>9s} {'simulated':>10s}")
 for name, res in runs.items():
     m = res.mean_rms()
     gain = improvement(exact[name]["acc"], exact["passive"]["acc"])
     print(f"{name:20s} {exact[name]['swsc']:8.4f} {exact[name]['dtlc']:8.4f} "
-          f"{exact[name]['acc']:8.4f}  {gain:+6.1f} %        acc {m['acc']:.4f}")
+          f"{exact[name]['acc']:8.4f} {gain:+8.1f}% {m['acc']:10.4f}")

@@ -3,6 +3,7 @@
 import json
 
 from suspensim.reproduction import findings, report_markdown, tables
+from suspensim.reproduction.markdown import FINDING_TITLES
 
 FIGURES = ("fig3_bump_swsc.png", "fig4_bump_dtlc.png", "fig5_bump_acc.png",
            "fig6_road_profiles.png", "fig7_random_swsc.png", "fig8_random_dtlc.png",
@@ -18,7 +19,8 @@ def test_report_states_each_finding_and_every_setting(short_reproduction):
                                         "fslqr_weights"]
     for i, f in enumerate(found, 1):
         assert f["verdict"] in ("reproduced", "partly reproduced", "not reproduced")
-        assert f"### {i}. {f['id']}: {f['verdict']}" in text
+        assert f"### {i}. {FINDING_TITLES[f['id']]}: {f['verdict']}" in text
+        assert f"Key in results.json: `{f['id']}`" in text
         assert f["ours"] in text
     for setting in ("L 6 m", "read as 6 m", "2 pi n0 sqrt(Gq(n0) V)", "warm-up",
                     "travel 0.1 mm, acceleration 0.03 m/s²", "PID integrator leak",

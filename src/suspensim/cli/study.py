@@ -55,8 +55,8 @@ def study_run(study_file, out_dir, resume, workers, scheduler, as_json):
     \b
     Examples:
       suspensim study run examples/paper_section4.toml --out runs/paper
-      suspensim study run examples/speed_sweep.toml --out runs/sweep --workers 2
-      suspensim study run examples/speed_sweep.toml --out runs/sweep --resume
+      suspensim study run examples/robustness.toml --out runs/robustness --workers 2
+      suspensim study run examples/robustness.toml --out runs/robustness --resume
     """
     from ..plots.studies import write_study_figures
     from ..studies import dask_client, load_study, run_study, study_status

@@ -7,6 +7,8 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from .._markdown import markdown_table
 from ..paper import METHODS, PRINTED_BUMP_LENGTH_M, TABLE_CLASSES
 from ..roads import ROAD_CLASSES
@@ -15,9 +17,30 @@ from ..vehicle import QuarterCar
 from ._format import METRIC_NAMES, fmt_number
 from .findings import Finding
 from .run import ReproductionRun
-from .tables import ReproductionTables, mass_effect, mc_exact_gap, optimised_rms
+from .tables import (
+    ReproductionTables,
+    improvement_halfwidth,
+    mass_effect,
+    mc_exact_gap,
+    mean_halfwidth,
+    optimised_rms,
+)
 
-__all__ = ["report_markdown"]
+__all__ = ["report_markdown", "FINDING_TITLES"]
+
+#: Each finding's heading in words (its id is the key in results.json).
+FINDING_TITLES = {
+    "limits": "SWSc and DTLc stay below their limits",
+    "swsc_raised": "Active control raises the suspension travel (SWSc)",
+    "acc_cut": "Active control cuts the body acceleration by about 80 %",
+    "dtlc": "FSLQR improves the tyre load (DTLc), LQR and PID worsen it",
+    "b_vs_c": "Road B gives smaller responses than road C, with the same improvements",
+    "bump": "Over the bump the active laws are smaller than passive and alike",
+    "absolute_level": "Table 3's absolute RMS values",
+    "published_tables": "Table 4 follows from Table 3",
+    "fslqr_weights": "Table 2's FSLQR weights solve eq. 15-18",
+}
+_ACTIVE = ("LQR", "FSLQR", "PID")
 
 _CELLS = [(m, c) for m in PERFORMANCE for c in TABLE_CLASSES]
 _HEAD = ["Method"] + [f"{METRIC_NAMES[m]} {c}" for m, c in _CELLS]
@@ -144,10 +167,64 @@ def _tables(run: ReproductionRun, tabs: ReproductionTables) -> list[str]:
     ]
 
 
+def _improvement_interval(run: ReproductionRun, metrics: Sequence[str]) -> tuple[str, str]:
+    width = max(improvement_halfwidth(run, m, k, c) for m in _ACTIVE for k in metrics
+                for c in TABLE_CLASSES)
+    return (f"Monte Carlo improvements (Table 4, {', '.join(METRIC_NAMES[k] for k in metrics)})",
+            f"± {width:.1f} points at most")
+
+
+def _basis(run: ReproductionRun, finding_id: str) -> tuple[str, str]:
+    """What decides a finding's verdict, and the 95 % sampling interval of those numbers."""
+    classes = run.settings.case.road_classes
+    if finding_id == "limits":
+        return ("the largest value over every car", "none: more cars can only raise a maximum")
+    if finding_id in ("swsc_raised", "acc_cut", "dtlc"):
+        return _improvement_interval(run, (finding_id.split("_")[0],))
+    if finding_id == "b_vs_c":
+        return _improvement_interval(run, PERFORMANCE)
+    if finding_id == "bump":
+        width = max(mean_halfwidth(run.bump[m].peak[k][run.bump[m].ok])
+                    / np.mean(run.bump[m].peak[k][run.bump[m].ok])
+                    for m in METHODS for k in PERFORMANCE)
+        return ("Monte Carlo mean peaks under the bump", f"± {100 * width:.1f} % at most")
+    if finding_id == "absolute_level":
+        width = max(mean_halfwidth(run.random[c][m].rms[k][run.random[c][m].ok])
+                    / np.sqrt(np.mean(run.random[c][m].rms[k][run.random[c][m].ok] ** 2))
+                    for c in classes for m in METHODS for k in PERFORMANCE)
+        return ("Monte Carlo RMS (Table 3) against the paper's", f"± {100 * width:.1f} % at most")
+    if finding_id == "published_tables":
+        return ("the paper's Tables 3 and 4 alone", "none (no simulation)")
+    return ("the LQR design of Table 2's weights (Riccati)", "none (no simulation)")
+
+
+def _summary(run: ReproductionRun, found: Sequence[Finding]) -> list[str]:
+    rows = []
+    for i, f in enumerate(found, 1):
+        basis, interval = _basis(run, f.id)
+        rows.append([str(i), FINDING_TITLES.get(f.id, f.id), f"**{f.verdict}**", basis,
+                     interval])
+    n = run.settings.samples
+    return [
+        "## Summary of the findings",
+        "",
+        markdown_table(["#", "Claim of the paper", "Verdict", "Decided on",
+                        "95 % sampling interval"], rows),
+        "",
+        f"A sampling interval is that of a Monte Carlo mean over the {n} cars, 1.96 times "
+        "the cars' standard deviation over sqrt(cars), the largest over the cells a verdict "
+        "reads. A verdict whose margin to its threshold (stated under each finding) is "
+        "smaller than this interval can change with `--samples` or `--seed`; one that "
+        "rests on no simulation cannot.",
+        "",
+    ]
+
+
 def _findings(found: Sequence[Finding]) -> list[str]:
     md = ["## Findings", ""]
     for i, f in enumerate(found, 1):
-        md += [f"### {i}. {f.id}: {f.verdict}", "", f"- Paper: {f.claim}", f"- Ours: {f.ours}"]
+        md += [f"### {i}. {FINDING_TITLES.get(f.id, f.id)}: {f.verdict}", "",
+               f"- Key in results.json: `{f.id}`", f"- Paper: {f.claim}", f"- Ours: {f.ours}"]
         if f.why:
             md.append(f"- Why: {f.why}")
         md.append("")
@@ -201,6 +278,7 @@ def report_markdown(run: ReproductionRun, tabs: ReproductionTables, found: Seque
         f"({s.samples} sampled cars, seed {s.seed}).",
         "",
     ]
+    md += _summary(run, found)
     md += _settings(run)
     md += _exact_and_monte_carlo(run, tabs.table3)
     md += _tables(run, tabs)

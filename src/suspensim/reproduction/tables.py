@@ -31,7 +31,14 @@ __all__ = [
     "optimised_rms",
     "mass_effect",
     "mc_exact_gap",
+    "Z95",
+    "mean_halfwidth",
+    "improvement_halfwidth",
 ]
+
+#: The two-sided 95 % point of the normal distribution: a Monte Carlo mean of n cars lies
+#: within Z95 std / sqrt(n) of the value an infinite fleet gives, 19 times in 20.
+Z95 = 1.959963984540054
 
 #: What each cell of Table 3 holds: Monte Carlo (pooled) RMS, the paper's, the exact stationary RMS
 #: of the nominal car, and the spread over the sampled cars.
@@ -168,6 +175,28 @@ def mc_exact_gap(table3: list[dict]) -> float:
     """Largest relative difference between a Monte Carlo and an exact RMS of Table 3."""
     return max(abs(r[f"{table_column(m, c)}_ours"] / r[f"{table_column(m, c)}_exact"] - 1.0)
                for r in table3 for m in PERFORMANCE for c in TABLE_CLASSES)
+
+
+def mean_halfwidth(values) -> float:
+    """Half-width of the 95 % interval of the mean of ``values``, ``Z95 std / sqrt(n)``."""
+    values = np.asarray(values, dtype=float)
+    if values.size < 2:
+        return math.nan
+    return float(Z95 * np.std(values, ddof=1) / math.sqrt(values.size))
+
+
+def improvement_halfwidth(run: ReproductionRun, method: str, metric: str,
+                          road_class: str) -> float:
+    """95 % half-width, in points, of the mean per-car improvement over passive (Table 4).
+
+    Each car is set against passive on its own road with its own noise, as for Table 4's
+    5-95 % range; the interval is that of the mean over the cars, the sampling error of
+    the ``_ours`` value.
+    """
+    ours = run.random[road_class][method]
+    base = run.random[road_class]["Passive control"]
+    both = ours.ok & base.ok
+    return mean_halfwidth(improvement(ours.rms[metric][both], base.rms[metric][both]))
 
 
 @dataclass(frozen=True)
