@@ -38,7 +38,7 @@ def test_every_family_but_passive_has_a_described_setting():
     (gains,) = controller_parameters("pid")
     assert gains.default == PAPER_PID_GAINS
     # Kp on the acceleration, Ki on its integral (a velocity), Kd on its derivative (a jerk)
-    assert gains.units == ("N s²/m", "N s/m", "N s³/m")
+    assert gains.units == ("N/(m/s^2)", "N s/m", "N s^3/m")  # Kd multiplies a jerk
     with pytest.raises(SuspensionError, match="controller must be one of"):
         controller_parameters("bang-bang")
 
@@ -72,7 +72,7 @@ def test_a_description_checks_itself():
 
 def test_cli_help_and_validation_come_from_the_descriptions():
     out = " ".join(CliRunner().invoke(cli, ["simulate", "--help"]).output.split())
-    assert "Kp [N s²/m], Ki [N s/m], Kd [N s³/m] of pid" in out
+    assert "Kp [N/(m/s^2)], Ki [N s/m], Kd [N s^3/m] of pid" in out
     assert "lqr, fslqr, h2, robust, skyhook, lqg" in out and "fslqr 1,9990,2197,0" in out
     res = CliRunner().invoke(cli, ["analyze", "--controller", "pid", "--gains", "2e9,0,0"])
     assert res.exit_code != 0

@@ -191,7 +191,7 @@ def test_every_controller_is_tunable_and_the_page_offers_the_cli_s_analyses(
         for p in params:
             for j, default in enumerate(p["default"]):
                 assert float(page.input_value(f"#f-{name}-{p['name']}-{j}")) == default
-    assert "N s³/m" in page.inner_text("#params-pid")
+    assert "N s^3/m" in page.inner_text("#params-pid")
     # the Run button stays dark under the pointer, so its white label stays readable
     page.hover("#run")
     rgb = page.eval_on_selector("#run", "b => getComputedStyle(b).backgroundColor")

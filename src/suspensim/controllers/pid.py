@@ -13,10 +13,15 @@ from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .base import Controller
 from .parameters import Parameter
 
-__all__ = ["PID", "PAPER_PID_GAINS"]
+__all__ = ["PID", "PAPER_PID_GAINS", "PID_GAIN_UNITS"]
 
 #: Table 2: Kp, Ki, Kd.
 PAPER_PID_GAINS = (0.0, 80_000.0, 0.0)
+
+#: Units of Kp, Ki, Kd. The error is the body acceleration (m/s^2), so Kp is a force per
+#: acceleration, Ki per velocity (the integral of acceleration) and Kd per jerk; Table 2
+#: labels all three N s/m, which holds for Ki only.
+PID_GAIN_UNITS = ("N/(m/s^2)", "N s/m", "N s^3/m")
 
 
 @dataclass(frozen=True)
@@ -29,8 +34,8 @@ class PID(Controller):
     Parameters
     ----------
     kp, ki, kd : float
-        Gains; units N/(m/s^2), N s/m (Ki acts on the integral of acceleration, a
-        velocity) and N s^3/m (Kd acts on its derivative, a jerk).
+        Gains; units :data:`PID_GAIN_UNITS`: N/(m/s^2), N s/m (Ki acts on the integral
+        of acceleration, a velocity) and N s^3/m (Kd acts on its derivative, a jerk).
     leak_hz : float
         Corner frequency of the integrator's leak, Hz. A pure integrator of a measured
         acceleration has a mode at z = 1 that no feedback moves: any sensor noise or bias
@@ -52,7 +57,7 @@ class PID(Controller):
     @classmethod
     def parameters(cls) -> tuple[Parameter, ...]:
         # Kp on acc, Ki on its integral (a velocity), Kd on its derivative (a jerk)
-        return (Parameter("gains", ("Kp", "Ki", "Kd"), ("N s²/m", "N s/m", "N s³/m"),
+        return (Parameter("gains", ("Kp", "Ki", "Kd"), PID_GAIN_UNITS,
                           PAPER_PID_GAINS, -1e9, 1e9,
                           "Gains on the sprung-mass acceleration, set-point 0 (Table 2)."),)
 
