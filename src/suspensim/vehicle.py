@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -11,6 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._checks import SuspensionError, check_finite, check_nonnegative, check_positive
+from ._files import read_toml
 
 __all__ = [
     "QuarterCar",
@@ -252,12 +252,7 @@ def load_vehicle_toml(path: str | Path, base: QuarterCar = PAPER_VEHICLE) -> Qua
     ``cs``, ``z_max``, ``g``); missing keys keep the values of ``base``.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SuspensionError(f"vehicle file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SuspensionError(f"vehicle file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "vehicle file")
     table = data.get("vehicle", data)
     if not isinstance(table, dict):
         raise SuspensionError(f"vehicle file {str(path)!r}: [vehicle] must be a table")

@@ -7,11 +7,11 @@ import dataclasses
 import functools
 import hashlib
 import json
-import tomllib
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from .._files import read_toml
 from .._checks import (
     SuspensionError,
     check_choice,
@@ -612,14 +612,7 @@ def read_study_file(path: str | Path) -> StudySpec:
         A missing file, bad TOML, or a bad value (``FILE: key.path: ...``).
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SuspensionError(f"study file {str(path)!r} does not exist") from None
-    except IsADirectoryError:
-        raise SuspensionError(f"study file {str(path)!r} is a directory") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SuspensionError(f"study file {str(path)!r} is not valid TOML: {exc}") from None
+    raw = read_toml(path, "study file")
     try:
         return read_study(raw)
     except SuspensionError as exc:

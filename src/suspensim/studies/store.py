@@ -14,6 +14,7 @@ import numpy as np
 
 from .._version import __version__
 from .._checks import SuspensionError, optional_import
+from .._files import read_json
 from .scenarios import Chunk, Study
 from .schema import SCHEMA_VERSION, StudySpec
 
@@ -23,6 +24,8 @@ __all__ = ["MANIFEST", "read_results", "study_status", "read_run"]
 MANIFEST = "manifest.json"
 _CHUNKS = "chunks"
 _FORMAT = "suspensim-study-run"
+#: A manifest holds the normalised study file (at most 1 MiB), written with indentation.
+_MANIFEST_BYTES = 16 << 20
 
 
 def need_pyarrow():
@@ -73,10 +76,7 @@ def _read_manifest(out: Path) -> dict | None:
     path = out / MANIFEST
     if not path.exists():
         return None
-    try:
-        manifest = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise SuspensionError(f"{path}: not a study manifest ({exc})") from None
+    manifest = read_json(path, "study manifest", limit=_MANIFEST_BYTES)
     if not isinstance(manifest, dict) or manifest.get("format") != _FORMAT:
         raise SuspensionError(f"{path}: not a suspensim study manifest")
     return manifest
