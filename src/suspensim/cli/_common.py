@@ -4,15 +4,20 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
 
 import click
 
 from .._checks import to_jsonable
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, load_vehicle_toml
 
-__all__ = ["FloatList", "vehicle_options", "vehicle_from_options", "ranges_from_options",
-           "emit", "to_jsonable"]
+__all__ = ["FloatList", "OutputFile", "OutputError", "write_output", "vehicle_options",
+           "vehicle_from_options", "ranges_from_options", "emit", "to_jsonable"]
 
 
 class FloatList(click.ParamType):
@@ -40,6 +45,68 @@ class FloatList(click.ParamType):
         if not all(math.isfinite(x) for x in numbers):
             self.fail(f"numbers must be finite; got {value!r}", param, ctx)
         return numbers
+
+
+class OutputFile(click.ParamType):
+    """A file to write: its directory exists, and a figure's suffix is an image format.
+
+    Checked when the command line is parsed, so that a bad name is refused before any work.
+
+    Parameters
+    ----------
+    image : bool
+        A figure: the suffix must be one that matplotlib writes (none means PNG).
+    """
+
+    name = "file"
+
+    def __init__(self, *, image: bool = False):
+        self.image = image
+
+    def convert(self, value, param, ctx):
+        path = Path(value)
+        if not str(value).strip():
+            self.fail("must be a file name; got ''", param, ctx)
+        if path.is_dir():
+            self.fail(f"{str(value)!r} is a directory", param, ctx)
+        folder = path.parent
+        if not folder.is_dir():
+            self.fail(f"cannot write {str(value)!r}: directory {str(folder)!r} does not exist",
+                      param, ctx)
+        if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+            self.fail(f"cannot write {str(value)!r}: permission denied", param, ctx)
+        if self.image and path.suffix:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            formats = sorted(FigureCanvasBase.get_supported_filetypes())
+            if path.suffix[1:].lower() not in formats:
+                self.fail(f"{str(value)!r}: unknown image format {path.suffix!r}; use one of "
+                          f"{', '.join('.' + f for f in formats)}", param, ctx)
+        return str(value)
+
+
+class OutputError(click.ClickException):
+    """A result file that could not be written (exit status 2, as every refusal)."""
+
+    exit_code = 2
+
+
+def write_output(path: str, write: Callable[[str], object], *, image: bool = False) -> None:
+    """Write a result file through ``write(tmp)`` into a temporary file, then copy it to
+    ``path``, so that a failed write (a full disk, ``/dev/full``) is one line naming ``path``.
+
+    matplotlib ignores some errors of the file it writes; this copy does not. An ``image``
+    without a suffix is a PNG (matplotlib's default, which it would append to the name).
+    """
+    suffix = Path(path).suffix or (".png" if image else "")
+    with tempfile.TemporaryDirectory(prefix="suspensim-") as folder:
+        tmp = os.path.join(folder, "output" + suffix)
+        write(tmp)
+        try:
+            with open(tmp, "rb") as src, open(path, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        except OSError as exc:
+            raise OutputError(f"cannot write {path!r}: {exc.strerror or exc}") from None
 
 
 _VEHICLE_FIELDS = (

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import ipaddress
+import socket
 
 import click
 
@@ -19,6 +21,30 @@ def _is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def _check_listen(host: str, port: int) -> None:
+    """Refuse, before the server starts, a host that is no address of this machine or a port
+    that another program holds (uvicorn would log it and exit with a traceback or status 1)."""
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(
+            host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+    except (socket.gaierror, UnicodeError) as exc:
+        raise click.BadParameter(f"{host!r} is not a host name or address "
+                                 f"({getattr(exc, 'strerror', None) or exc})",
+                                 param_hint="'--host'") from None
+    with socket.socket(family, kind, proto) as sock:
+        # as uvicorn binds: a port in TIME_WAIT after a previous server is free
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind(address)
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise click.BadParameter(f"port {port} on {host} is in use by another "
+                                         "program; choose another --port",
+                                         param_hint="'--port'") from None
+            raise click.BadParameter(f"cannot listen on {host!r}: {exc.strerror or exc}",
+                                     param_hint="'--host'") from None
 
 
 @cli.command()
@@ -41,6 +67,7 @@ def app(host, port, max_work):
         from ..web import WebConfig, create_app
     except ImportError as exc:
         raise click.ClickException(str(exc)) from None
+    _check_listen(host, port)
     config = WebConfig() if max_work is None else WebConfig(max_work=max_work)
     shown = f"[{host}]" if ":" in host else host
     reach = ("loopback only: other machines cannot connect" if _is_loopback(host)

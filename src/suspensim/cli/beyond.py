@@ -21,10 +21,12 @@ from ..summaries import (
 from . import cli
 from ._common import (
     FloatList,
+    OutputFile,
     emit,
     ranges_from_options,
     vehicle_from_options,
     vehicle_options,
+    write_output,
 )
 from .design import design
 
@@ -144,9 +146,9 @@ def design_robust(weights, structure, outputs, road_class, speed_kmh, min_dampin
 @click.option("--points", type=click.IntRange(min=2), default=200, show_default=True,
               help="Log-spaced frequencies.")
 @click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--csv", "csv_path", type=OutputFile(), default=None,
               help="Write magnitude and phase of every output to this CSV file.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(image=True), default=None,
               help="Write a figure (SWSc, DTLc, acceleration) to this PNG file.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @vehicle_options
@@ -170,11 +172,11 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, csv_path, plo
         import pandas as pd
 
         frames = [r.to_pandas().assign(controller=n) for n, r in responses.items()]
-        pd.concat(frames).to_csv(csv_path, index=False)
+        write_output(csv_path, lambda tmp: pd.concat(frames).to_csv(tmp, index=False))
     if plot_path:
         from ..plots.frequency import save_frequency_figure
 
-        save_frequency_figure(responses, plot_path)
+        write_output(plot_path, lambda tmp: save_frequency_figure(responses, tmp), image=True)
     payload = frequency_summary(responses, car)
     peaks = [f"  {n:8s} peak |acc| {np.max(r.magnitude('acc')):.4g} at "
              f"{f[np.argmax(r.magnitude('acc'))]:.3g} Hz" for n, r in responses.items()]

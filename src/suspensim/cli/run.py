@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from ..controllers import CONTROLLER_NAMES, make_controller
@@ -15,11 +13,13 @@ from ..summaries import analysis_summary, simulation_summary
 from . import cli
 from ._common import (
     FloatList,
+    OutputFile,
     emit,
     ranges_from_options,
     stdout_is_terminal,
     vehicle_from_options,
     vehicle_options,
+    write_output,
 )
 
 __all__ = ["analyze", "simulate_cmd"]
@@ -123,10 +123,10 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @bandwidth_option
 @click.option("--comfort/--no-comfort", default=True, show_default=True,
               help="ISO 2631-1 aw, VDV, crest factor and category (needs dt <= 2.5 ms).")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--csv", "csv_path", type=OutputFile(), default=None,
               help="Write the time series to this CSV file.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
-              help="Write a figure of the time series to this PNG file.")
+@click.option("--plot", "plot_path", type=OutputFile(image=True), default=None,
+              help="Write a figure of the time series to this image file (.png, .svg, .pdf, ...).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_height,
@@ -168,11 +168,11 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
         if bar is not None:
             bar.close()
     if csv_path:
-        result.to_csv(csv_path)
+        write_output(csv_path, result.to_csv)
     if plot_path:
         from ..plots import save_time_series_figure
 
-        save_time_series_figure(result, Path(plot_path))
+        write_output(plot_path, lambda tmp: save_time_series_figure(result, tmp), image=True)
     payload = simulation_summary(controller, ctrl, result, road=road_obj, samples=samples,
                                  seed=seed, duration=duration, dt=dt, actuator=actuator,
                                  comfort=comfort)

@@ -106,6 +106,11 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
                 Client(cluster) as client:
             yield client
     else:
+        try:
+            distributed.comm.get_address_host_port(scheduler)
+        except (TypeError, ValueError) as exc:
+            raise SuspensionError(f"scheduler must be an address such as tcp://HOST:PORT; "
+                                  f"got {scheduler!r} ({exc})", argument="scheduler") from None
         with Client(scheduler, timeout="30s") as client:
             yield client
 
