@@ -105,3 +105,151 @@ def test_killed_run_resumes_to_the_same_table(tmp_path):
     pd.testing.assert_frame_equal(resumed, read_results(tmp_path / "clean"), check_exact=True)
     assert len(resumed) == study.total_vehicles
     assert not resumed.duplicated(["scenario", "vehicle"]).any()
+
+
+SMALL = """
+schema_version = 1
+name = "small"
+[[controllers]]
+name = "passive"
+[[roads]]
+kind = "bump"
+speed_kmh = 35
+duration = 0.3
+[simulation]
+samples = 6
+duration = 0.3
+chunk_size = 3
+[outputs]
+figures = false
+comfort = false
+"""
+
+
+@pytest.fixture
+def small(tmp_path):
+    return load_study(write(tmp_path, SMALL, "small.toml"))
+
+
+def test_a_second_run_is_refused_while_the_first_holds_the_directory(small, tmp_path):
+    out = tmp_path / "busy"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
+         "from suspensim.studies.store import run_lock\n"
+         "with run_lock(Path(sys.argv[1])):\n"
+         "    (Path(sys.argv[1]) / 'chunks').mkdir()\n"
+         "    (Path(sys.argv[1]) / 'chunks' / '.s00000-v000000000.parquet.x.tmp').touch()\n"
+         "    print('held', flush=True); time.sleep(60)", str(out)],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        for resume in (False, True):
+            with pytest.raises(SuspensionError, match=rf"{out} is in use by another study run "
+                                                      rf"\(process {holder.pid} on "):
+                run_study(small, out, resume=resume)
+        # the other run's temporary chunk is still there
+        assert (out / "chunks" / ".s00000-v000000000.parquet.x.tmp").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    # killed, its lock is stale: the kernel let go of it, and a rerun takes the directory
+    assert (out / ".lock").exists()
+    run = run_study(small, out)
+    assert run.computed == run.chunks == 2
+    assert not (out / ".lock").exists()
+
+
+def test_a_directory_killed_before_its_manifest_is_taken_as_empty(small, tmp_path):
+    for resume in (False, True):
+        out = tmp_path / f"early-{resume}"
+        (out / "chunks").mkdir(parents=True)
+        (out / ".manifest.json.1a2b3c.tmp").write_text('{"half')
+        (out / ".lock").write_text("12345 on elsewhere\n")
+        run = run_study(small, out, resume=resume)
+        assert run.computed == 2 and len(read_results(out)) == 6
+    (tmp_path / "theirs" / "chunks").mkdir(parents=True)
+    (tmp_path / "theirs" / "chunks" / "notes.txt").write_text("mine")
+    with pytest.raises(SuspensionError, match="exists and is not an empty directory"):
+        run_study(small, tmp_path / "theirs")
+    (tmp_path / "a-file").write_text("x")
+    with pytest.raises(SuspensionError, match="exists and is not a directory"):
+        run_study(small, tmp_path / "a-file")
+
+
+def test_a_finished_run_leaves_no_temporary_file_and_one_file_mode(small, tmp_path):
+    out = tmp_path / "clean"
+    run_study(small, out)
+    (out / ".results.parquet.abc.tmp").write_text("left by a killed run")
+    (out / "chunks" / ".s00000-v000000003.parquet.abc.tmp").write_text("half a chunk")
+    run_study(small, out, resume=True)
+    names = [p.relative_to(out).as_posix() for p in out.rglob("*")]
+    assert not [n for n in names if n.endswith(".tmp") or n.endswith(".lock")], names
+    umask = os.umask(0)
+    os.umask(umask)
+    modes = {p.relative_to(out).as_posix(): p.stat().st_mode & 0o777
+             for p in out.rglob("*") if p.is_file()}
+    assert set(modes.values()) == {0o666 & ~umask}, modes
+    assert {"manifest.json", "results.parquet", "summary.csv", "study.md"} <= set(modes)
+
+
+def _damage(out: Path, change) -> None:
+    manifest = json.loads((out / "manifest.json").read_text())
+    change(manifest)
+    (out / "manifest.json").write_text(json.dumps(manifest))
+
+
+def _rehash(manifest):
+    from suspensim.studies import study_hash
+
+    manifest["study_hash"] = study_hash(manifest["study"])
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda m: m.pop("study"), "damaged manifest: 'study' is missing"),
+    (lambda m: m.update(study_hash=7), "damaged manifest: 'study_hash' must be a str; got int"),
+    (lambda m: m.update(chunks="2"), "damaged manifest: 'chunks' must be an integer; got str"),
+    (lambda m: m["study"]["simulation"].update(vehicles=7),
+     "damaged manifest: its study does not match its study_hash"),
+    (lambda m: m["study"].pop("roads"), "damaged manifest: its study: roads: is required"),
+    (lambda m: m["study"].pop("controllers"),
+     "damaged manifest: its study: 'controllers' is missing"),
+    (lambda m: (m["study"]["simulation"].update(vehicles=10**15), _rehash(m)),
+     "damaged manifest: vehicles_per_scenario is 6, but its study has 1000000000000000"),
+    (lambda m: (m["study"]["simulation"].update(vehicles=-3), _rehash(m)),
+     "damaged manifest: its study: simulation.samples: samples must be an integer >= 1"),
+    (lambda m: (m["study"].update(controllers="passive"), _rehash(m)),
+     "damaged manifest: its study: "),
+])
+def test_a_damaged_manifest_is_one_line_naming_it(small, tmp_path, capsys, damage, message):
+    out = tmp_path / "damaged"
+    run_study(small, out)
+    _damage(out, damage)
+    start = time.perf_counter()
+    for argv in (["study", "show", str(out)],
+                 ["study", "run", str(tmp_path / "small.toml"), "--out", str(out), "--resume"]):
+        assert main_ok(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err, err
+        assert f"{out / 'manifest.json'}: " in err and message in err, err
+    assert time.perf_counter() - start < 30
+
+
+def test_a_manifest_not_utf8_and_chunks_damaged(small, tmp_path, capsys):
+    out = tmp_path / "damaged"
+    run_study(small, out)
+    chunk = out / "chunks" / "s00000-v000000003.parquet"
+    good = chunk.read_bytes()
+    for content, message in ((b"PAR1 not a table", "damaged chunk, not a readable Parquet"),
+                             (good[:len(good) // 2], "damaged chunk, not a readable Parquet")):
+        chunk.write_bytes(content)
+        assert main_ok(["study", "show", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"{chunk}: {message}" in err, err
+    table = pd.read_parquet(out / "chunks" / "s00000-v000000000.parquet")
+    table.drop(columns="rms_acc").to_parquet(chunk)
+    assert main_ok(["study", "show", str(out)]) == 2
+    assert "damaged chunk, column 'rms_acc' is missing" in capsys.readouterr().err
+    (out / "manifest.json").write_bytes(b'{"format": "\xff"}')
+    assert main_ok(["study", "show", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "study manifest" in err and "is not UTF-8 text" in err and err.count("\n") == 1

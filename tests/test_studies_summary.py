@@ -50,3 +50,69 @@ def test_overview_rows_and_the_summary_of_a_run(tiny, tmp_path):
         p.unlink()
     with pytest.raises(SuspensionError, match=r"no chunk finished yet \(0 of 30\)"):
         run_summary(tmp_path / "empty")
+
+
+UNSTABLE = """
+schema_version = 1
+name = "no valid car"
+[[controllers]]
+name = "passive"
+[[controllers]]
+name = "pid"
+label = "wild"
+gains = [0, 1e9, 0]
+[[roads]]
+kind = "{kind}"
+{road}
+duration = 0.3
+[simulation]
+samples = 4
+duration = 0.3
+[outputs]
+comfort = false
+"""
+
+
+@pytest.mark.parametrize("kind, road, only_wild", [
+    ("bump", "speed_kmh = 35", False),
+    ("bump", "speed_kmh = 35", True),
+    ("random", 'road_class = "C"\nspeed_kmh = [35, 70]', True),
+])
+def test_scenarios_without_a_valid_car_are_drawn_and_named(tmp_path, capsys, kind, road,
+                                                          only_wild):
+    from study_files import main_ok, write
+
+    text = UNSTABLE.format(kind=kind, road=road)
+    if only_wild:
+        text = text.replace('[[controllers]]\nname = "passive"\n', "", 1)
+    path = write(tmp_path, text)
+    out = tmp_path / "run"
+    for extra in ([], ["--resume"]):
+        assert main_ok(["study", "run", str(path), "--out", str(out), *extra]) == 0
+        err = capsys.readouterr().err
+        warnings = [line for line in err.splitlines() if line.startswith("suspensim: warning:")]
+        assert warnings and all("(wild, " in w and "4 of 4 cars unstable; the design does "
+                                "not stabilise them; no valid car" in w for w in warnings), err
+        assert "Traceback" not in err
+    md = (out / "study.md").read_text()
+    assert "## Cars that are not valid" in md
+    assert md.count("no valid car: its statistics are empty") == len(warnings)
+    assert "| no valid car |" in md
+    figures = sorted((out / "figures").glob("*.png"))
+    assert len(figures) == 8 and all(p.stat().st_size > 0 for p in figures)
+    if not only_wild:
+        assert "(passive, " not in md
+
+
+def test_problems_count_unstable_and_diverged_cars(tiny):
+    from suspensim.studies import problems
+
+    study, out, table = tiny
+    summary = summarise(table, study)
+    assert problems(summary) == []
+    broken = table.copy()
+    first = broken.index[broken["scenario"] == 3][:2]
+    broken.loc[first, "status"] = "diverged"
+    (line,) = problems(summarise(broken, study))
+    assert line.startswith("scenario 3 (") and "2 of 20 cars diverged; statistics over the " \
+        "18 valid cars" in line

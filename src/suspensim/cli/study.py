@@ -91,11 +91,13 @@ def study_run(study_file, out_dir, resume, workers, scheduler, as_json):
     payload = {"out": str(out), "study_hash": study_obj.hash, "chunks": run.chunks,
                "computed": run.computed, "skipped": run.skipped, "vehicles": run.vehicles,
                "seconds": run.seconds, "vehicles_per_second": run.vehicles_per_second,
-               "files": [str(p) for p in run.files]}
+               "files": [str(p) for p in run.files], "problems": list(run.problems)}
     text = [f"{study_obj.name}: {len(study_obj.scenarios)} scenarios x {study_obj.samples} "
             f"cars; computed {run.computed} of {run.chunks} chunks in {run.seconds:.1f} s"
             + (f" ({run.skipped} already on disk)" if run.skipped else "")]
     text += [f"wrote {p}" for p in run.files]
+    for line in run.problems:
+        click.echo(f"suspensim: warning: {line}", err=True)
     emit(payload, as_json, "\n".join(text))
 
 

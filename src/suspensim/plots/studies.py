@@ -16,6 +16,8 @@ __all__ = ["plot_vs_speed", "plot_boxes", "speed_figure", "boxplot_figure",
 _LEVELS = ("controller", "sensors", "uncertainty")
 #: The condition of the boxplots: the study's first road, class, speed and sensor grade.
 _REFERENCE = ("road", "road_class", "speed_kmh", "sensors")
+#: Said of a line or box whose cars all went unstable or diverged (it is empty).
+_NO_VALID_CAR = " (no valid car)"
 
 
 def plot_vs_speed(summary, quantity: str, *, road: str, road_class: str, ax):
@@ -41,6 +43,8 @@ def plot_vs_speed(summary, quantity: str, *, road: str, road_class: str, ax):
     for key, group in rows.groupby(varying, sort=False):
         group = group.sort_values("speed_kmh")
         label = " / ".join(map(str, key if isinstance(key, tuple) else (key,)))
+        if not (group["ok"] > 0).any():
+            label += _NO_VALID_CAR  # an empty line, named in the legend
         ax.plot(group["speed_kmh"], group["mean"], marker="o", label=label)
     title = road if not road_class else f"{road}, class {road_class}"
     ax.set_title(title)
@@ -58,11 +62,12 @@ def plot_boxes(table, quantity: str, *, uncertainty: str, ax):
     :func:`suspensim.studies.read_results`; ``uncertainty`` selects the mass-uncertainty
     level drawn.
     """
-    rows = table[(table["uncertainty"] == uncertainty) & (table["status"] == Status.OK)]
+    rows = table[table["uncertainty"] == uncertainty]
     labels, data = [], []
     for name, group in rows.groupby("controller", sort=False):
-        labels.append(name)
-        data.append(group[quantity].to_numpy())
+        ok = group[group["status"] == Status.OK]
+        labels.append(name if len(ok) else name + _NO_VALID_CAR)
+        data.append(ok[quantity].to_numpy())
     ax.boxplot(data, tick_labels=labels)
     ax.set_title(f"uncertainty {uncertainty}")
     ax.set_ylabel(quantity)

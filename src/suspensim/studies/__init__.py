@@ -18,7 +18,7 @@ from .schema import (
     study_hash,
 )
 from .store import read_results, read_run, study_status
-from .summary import overview, run_summary, summarise, write_study_md
+from .summary import overview, problems, run_summary, summarise, write_study_md
 
 __all__ = [
     "Study",
@@ -51,5 +51,6 @@ __all__ = [
     "summarise",
     "run_summary",
     "overview",
+    "problems",
     "write_study_md",
 ]

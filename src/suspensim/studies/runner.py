@@ -19,8 +19,15 @@ from ..simulation import simulate
 from ..vehicle import QuarterCar
 from .scenarios import Chunk, Study
 from .schema import ControllerSpec
-from .store import atomic_write, prepare, read_results, write_chunk
-from .summary import summarise, write_study_md
+from .store import (
+    atomic_write,
+    clean_temporaries,
+    prepare,
+    read_results,
+    run_lock,
+    write_chunk,
+)
+from .summary import problems, summarise, write_study_md
 
 __all__ = ["StudyRun", "FigureWriter", "run_chunk", "run_study", "dask_client"]
 
@@ -134,6 +141,9 @@ class StudyRun:
     files : tuple of Path
         The files written: ``results.parquet``, ``summary.csv``, ``study.md`` and the
         figures.
+    problems : tuple of str
+        One sentence per scenario with cars that went unstable or diverged
+        (:func:`~suspensim.studies.summary.problems`); study.md lists them too.
     """
 
     out: Path
@@ -144,6 +154,7 @@ class StudyRun:
     computed_vehicles: int
     seconds: float
     files: tuple
+    problems: tuple = ()
 
     @property
     def vehicles_per_second(self) -> float:
@@ -182,9 +193,15 @@ def run_study(
     Raises
     ------
     SuspensionError
-        ``out`` cannot take this run (:func:`~suspensim.studies.store.prepare` says why).
+        ``out`` cannot take this run (:func:`~suspensim.studies.store.prepare` says why),
+        or another process runs a study in it now (:func:`~suspensim.studies.store.run_lock`).
     """
     out = Path(out)
+    with run_lock(out):
+        return _run_locked(study, out, resume, client, progress, figures)
+
+
+def _run_locked(study: Study, out: Path, resume: bool, client, progress, figures) -> StudyRun:
     done = prepare(study, out, resume)
     chunks = study.chunks()
     todo = [c for c in chunks if c.name not in done]
@@ -208,8 +225,9 @@ def run_study(
     run = StudyRun(out=out, chunks=len(chunks), skipped=len(chunks) - len(todo),
                    computed=len(todo), vehicles=len(table),
                    computed_vehicles=sum(c.vehicles for c in todo), seconds=seconds,
-                   files=(results, summary_path))
+                   files=(results, summary_path), problems=tuple(problems(summary)))
     md = write_study_md(out, study, run, summary, drawn)
+    clean_temporaries(out)
     return dataclasses.replace(run, files=(results, summary_path, md, *drawn))
 
 

@@ -13,7 +13,7 @@ from ..signals import Status
 from .scenarios import Study
 from .store import need_pandas, read_results, study_status
 
-__all__ = ["summarise", "run_summary", "overview", "write_study_md"]
+__all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md"]
 
 
 def _quantities(study: Study) -> list[str]:
@@ -104,12 +104,44 @@ def overview(summary, metrics: Sequence[str]) -> tuple[list[str], list[list[str]
                f"{first['ok']}/{first['vehicles']}"]
         for m in metrics:
             r = group[group["quantity"] == f"rms_{m}"].iloc[0]
+            if not first[Status.OK.value]:
+                row.append("no valid car")
+                continue
             cell = f"{r['mean']:.4g} ± {r['std']:.2g}"
             if np.isfinite(r["improvement_pct"]) and first["controller_name"] != "passive":
                 cell += f" ({r['improvement_pct']:+.1f} %)"
             row.append(cell)
         rows.append(row)
     return header, rows
+
+
+def _scenario_name(first) -> str:
+    road = first["road"] + (f" class {first['road_class']}" if first["road_class"] else "")
+    return (f"scenario {first['scenario']} ({first['controller']}, {road} at "
+            f"{first['speed_kmh']:g} km/h, sensors {first['sensors']}, "
+            f"uncertainty {first['uncertainty']})")
+
+
+def problems(summary) -> list[str]:
+    """One sentence per scenario with cars that went unstable or diverged.
+
+    A scenario with no valid car has empty statistics (NaN) in every table and figure;
+    its sentence says so. An unstable car means the scenario's design does not stabilise
+    it: the study simulated it because a study keeps every car (status ``unstable``).
+    """
+    lines = []
+    for _, group in summary.groupby("scenario", sort=True):
+        first = group.iloc[0]
+        counts = [f"{first[status.value]} of {first['vehicles']} cars {status.value}"
+                  for status in (Status.UNSTABLE, Status.DIVERGED) if first[status.value]]
+        if not counts:
+            continue
+        why = ("; the design does not stabilise them" if first[Status.UNSTABLE.value]
+               else "")
+        valid = ("no valid car: its statistics are empty" if not first[Status.OK.value]
+                 else f"statistics over the {first[Status.OK.value]} valid cars")
+        lines.append(f"{_scenario_name(first)}: {', '.join(counts)}{why}; {valid}")
+    return lines
 
 
 def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path]) -> Path:
@@ -138,8 +170,14 @@ def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path
         "On each road and speed, every controller, sensor grade and uncertainty level meets "
         "the same sampled cars, road profile and unit noise draws (common random numbers); "
         "roads and speeds get independent streams spawned from the study seed.", "",
-        "## Figures", "",
     ]
+    invalid = problems(summary)
+    if invalid:
+        lines += ["## Cars that are not valid", "",
+                  "These scenarios have cars that went unstable or diverged; they are rows of "
+                  "`results.parquet` with their status, left out of every statistic.", ""]
+        lines += [f"- {line}" for line in invalid] + [""]
+    lines += ["## Figures", ""]
     lines += [f"![{p.stem}](figures/{p.name})" for p in figures]
     path = out / "study.md"
     path.write_text("\n".join(lines) + "\n")
