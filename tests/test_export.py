@@ -322,3 +322,74 @@ def test_every_registered_sensor_law_exports_and_full_state_laws_are_refused(tmp
         write_c(ctrl, tmp_path / name)
         force = CLaw(tmp_path / name).run(_trace(res))
         assert _rel(force, res.signals["force"][0]) <= 1e-12, name
+
+
+#: Dates that, pasted into a C comment, would end it and declare something that compiles.
+CRAFTED_DATES = [
+    "2024-01-01 */ int injected = 1; /*",
+    "2024-01-01\n */ int injected = 1; /*",
+    "*/ int injected = 1; /*",
+    "2024-01-01 */\n#define CONTROLLER_DT 0.5\n/*",
+]
+
+
+@needs_cc
+@pytest.mark.parametrize("date", CRAFTED_DATES)
+def test_a_crafted_date_cannot_inject_code(tmp_path, date, capsys):
+    with pytest.raises(SuspensionError, match="date must be an ISO date YYYY-MM-DD"):
+        c_sources(LAWS["fslqr"], date=date)
+    with pytest.raises(SuspensionError, match="date must be an ISO date"):
+        design_record(LAWS["fslqr"], date=date)
+    code, _, err = _cli(["export", "c", "--controller", "fslqr", "--out", str(tmp_path / "o"),
+                         "--date", date], capsys)
+    assert code == 2 and "date must be an ISO date YYYY-MM-DD" in err
+    assert not (tmp_path / "o").exists()
+
+
+@needs_cc
+def test_no_comment_of_the_generated_code_can_be_ended_by_its_text(tmp_path, monkeypatch):
+    """Even a text that reached a comment unchecked stays inside it: compile and look."""
+    import suspensim.export as export
+
+    def crafted(controller, car):
+        return ["Controller: x */ int injected = 1; /* y", "*/ int injected2 = 2; /*"]
+
+    monkeypatch.setattr(export, "_design_lines", crafted)
+    write_c(LAWS["fslqr"], tmp_path, date="2024-01-01")
+    obj = tmp_path / "controller.o"
+    subprocess.run([CC, *FLAGS, "-c", str(tmp_path / "controller.c"), "-o", str(obj)],
+                   check=True, capture_output=True, text=True)
+    (tmp_path / "probe.c").write_text('#include "controller.h"\n'
+                                      "int probe(void) { return injected + injected2; }\n")
+    probe = subprocess.run([CC, *FLAGS, "-c", str(tmp_path / "probe.c"), "-o",
+                            str(tmp_path / "probe.o")], capture_output=True, text=True)
+    assert probe.returncode != 0 and "injected" in probe.stderr
+    symbols = subprocess.run(["nm", str(obj)], check=True, capture_output=True,
+                             text=True).stdout
+    assert "injected" not in symbols
+
+
+@pytest.mark.parametrize("date, normal", [("2024-01-01", "2024-01-01"),
+                                          ("1999-12-31", "1999-12-31")])
+def test_a_plain_date_is_written(date, normal):
+    assert f"on {normal}." in c_sources(LAWS["pid"], date=date)["controller.h"]
+    assert design_record(LAWS["pid"], date=date)["date"] == normal
+
+
+@pytest.mark.parametrize("date", ["2024-02-30", "24-01-01", "2024-1-1", "20240101", "", 20240101])
+def test_a_date_that_is_not_iso_is_refused(date):
+    with pytest.raises(SuspensionError, match="date must be an ISO date YYYY-MM-DD"):
+        c_sources(LAWS["pid"], date=date)
+
+
+@pytest.mark.parametrize("argv", [
+    ["export", "c", "--controller", "pid", "--out", ""],
+    ["export", "json", "--controller", "pid", "--out", ""],
+])
+def test_an_empty_out_is_refused(argv, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _cli(argv, capsys)
+    assert code == 2 and err.count("\n") == 1 and "Invalid value for '--out'" in err
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(SuspensionError, match="the output path must not be empty"):
+        (write_c if argv[1] == "c" else write_json)(LAWS["pid"], "")

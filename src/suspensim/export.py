@@ -38,6 +38,7 @@ PRECISIONS = ("double", "float32")
 JSON_FORMAT = ("suspensim-controller", 1)
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,30}")
+_ISO_DATE = re.compile(r"[0-9]{4}-[0-9]{2}-[0-9]{2}")
 _TIMING = (
     "Timing, at sample k (every DT seconds): travel[k] = zs - zu (m, positive when the\n"
     "suspension extends) and acceleration[k] = zs'' (m/s^2, body, positive up) are sampled\n"
@@ -126,6 +127,28 @@ def _check_prefix(prefix: str) -> str:
     return prefix
 
 
+def _check_date(date) -> str:
+    """``date`` as ``YYYY-MM-DD`` (today if None): a real calendar date and nothing else,
+    since it is written into the generated code's comments."""
+    if date is None:
+        return datetime.date.today().isoformat()
+    text = date.isoformat() if isinstance(date, datetime.date) else date
+    try:
+        if isinstance(text, str) and _ISO_DATE.fullmatch(text):
+            return datetime.date.fromisoformat(text).isoformat()
+    except ValueError:
+        pass
+    raise SuspensionError(f"date must be an ISO date YYYY-MM-DD; got {date!r}",
+                          argument="date")
+
+
+def _check_out(out) -> Path:
+    if not str(out).strip():
+        raise SuspensionError(f"the output path must not be empty; got {str(out)!r}",
+                              argument="out")
+    return Path(out)
+
+
 def _design_lines(controller: Controller, car: QuarterCar) -> list[str]:
     desc = controller.describe()
     lines = [f"Controller: {desc['controller']}"]
@@ -176,7 +199,10 @@ class _Writer:
 
 
 def _comment(lines: list[str]) -> str:
-    body = "\n".join(f" * {line}".rstrip() for text in lines for line in text.split("\n"))
+    """A C block comment of ``lines``: a ``*/`` inside them cannot end it early, nor a ``/*``
+    draw the compiler's warning."""
+    body = "\n".join(f" * {line}".rstrip().replace("*/", "* /").replace("/*", "/ *")
+                     for text in lines for line in text.split("\n"))
     return f"/*\n{body}\n */\n"
 
 
@@ -210,7 +236,8 @@ def c_sources(
     prefix : str
         Prefix of every name and of the file names (``controller.h``, ``controller.c``).
     date : str, optional
-        ISO date written in the header comment; default today.
+        ISO date ``YYYY-MM-DD`` written in the header comment; default today. Anything
+        else is refused: it would be pasted into the generated code.
 
     Raises
     ------
@@ -230,7 +257,7 @@ def c_sources(
     prefix = _check_prefix(prefix)
     law, rho = exportable_law(controller, car=car, dt=dt, precision=precision)
     dt = law.dt
-    date = datetime.date.today().isoformat() if date is None else str(date)
+    date = _check_date(date)
     w = _Writer(prefix, precision)
     P, p, real = w.P, w.p, w.real
     is_fslqr = isinstance(controller, FSLQR)
@@ -410,8 +437,8 @@ void {p}_init({p}_state *state)
 
 def write_c(controller: Controller, out_dir, **options) -> list[Path]:
     """Write :func:`c_sources` into ``out_dir`` (created if missing); the paths written."""
+    out = _check_out(out_dir)
     files = c_sources(controller, **options)
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, text in files.items():
@@ -447,7 +474,7 @@ def design_record(
         "format": JSON_FORMAT[0],
         "format_version": JSON_FORMAT[1],
         "suspensim_version": __version__,
-        "date": datetime.date.today().isoformat() if date is None else str(date),
+        "date": _check_date(date),
         "design": controller.describe(),
         "vehicle": car.to_dict(),
         "dt": law.dt,
@@ -478,7 +505,7 @@ def design_record(
 
 def write_json(controller: Controller, path, **options) -> Path:
     """Write :func:`design_record` to ``path`` as JSON; the path."""
-    path = Path(path)
+    path = _check_out(path)
     path.write_text(json.dumps(design_record(controller, **options), indent=2) + "\n",
                     encoding="utf-8")
     return path

@@ -9,7 +9,14 @@ import click
 from .._checks import SuspensionError
 from ..controllers import DEFAULT_LOWER, DEFAULT_UPPER, FSLQR, make_controller
 from . import cli
-from ._common import FloatList, emit, to_jsonable, vehicle_from_options, vehicle_options
+from ._common import (
+    FloatList,
+    OutputFile,
+    emit,
+    to_jsonable,
+    vehicle_from_options,
+    vehicle_options,
+)
 from .run import controller_options
 
 __all__ = ["export"]
@@ -42,6 +49,13 @@ def _controller(car, controller, weights, gains, optimise, lower, upper, seed, s
     return make_controller(controller, car, weights=weights, gains=gains)
 
 
+def _named(ctx, param, value):
+    """An output directory that is named: ``--out ''`` would mean the current directory."""
+    if value is not None and not value.strip():
+        raise click.BadParameter("must name a directory; got ''")
+    return value
+
+
 @cli.group()
 def export():
     """Export a designed law: C99 code for a controller, or JSON for other tools."""
@@ -50,12 +64,14 @@ def export():
 @export.command("c")
 @design_options
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
-              help="Directory for <prefix>.h and <prefix>.c (created if missing).")
+              callback=_named, help="Directory for <prefix>.h and <prefix>.c (created if "
+              "missing).")
 @click.option("--float32", "float32", is_flag=True,
               help="Single-precision arithmetic (default double).")
 @click.option("--prefix", default="controller", show_default=True,
               help="Prefix of the file names and of every C name.")
-@click.option("--date", default=None, help="Date for the header comment (default today).")
+@click.option("--date", default=None, metavar="YYYY-MM-DD",
+              help="Date for the header comment (default today).")
 @click.option("--json", "as_json", is_flag=True, help="Print what was written as JSON.")
 @vehicle_options
 def export_c(controller, weights, gains, optimise, lower, upper, seed, starts, dt, out_dir,
@@ -86,9 +102,10 @@ def export_c(controller, weights, gains, optimise, lower, upper, seed, starts, d
 
 @export.command("json")
 @design_options
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--out", "out_path", type=OutputFile(), default=None,
               help="Write the JSON to this file (default: print it).")
-@click.option("--date", default=None, help="Date recorded in the JSON (default today).")
+@click.option("--date", default=None, metavar="YYYY-MM-DD",
+              help="Date recorded in the JSON (default today).")
 @vehicle_options
 def export_json(controller, weights, gains, optimise, lower, upper, seed, starts, dt,
                 out_path, date, **opts):
