@@ -21,7 +21,7 @@ from suspensim.summaries import (
     pole_pairs,
     simulation_summary,
 )
-from suspensim.vehicle import PAPER_RANGES
+from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
 
 #: A box with q1 and q4 fixed at their optimal faces: the same optimum, found fast.
 FAST_BOX = {"lower": [1, 1, 1, 0], "upper": [1, 1e4, 1e4, 0]}
@@ -151,3 +151,24 @@ def test_simulate_is_the_same_from_cli_and_web(capsys, client, road):
     assert web.pop("series_stride") == 1 and web.pop("time") is None
     assert web.pop("series") is None and web.pop("closed_loop_poles")
     assert cli == web
+
+
+def test_lqg_keeps_the_noise_flag_and_its_design_noise(capsys, client):
+    """LQG describes the noise std it was designed for as ``noise``; the payload's ``noise``
+    (were the sensors noisy) stays a flag, the design's is ``design_noise``."""
+    lqg = make_controller("lqg", PAPER_VEHICLE)
+    design_noise = lqg.describe()["noise"]
+    for noise in (SensorNoise(), SensorNoise(enabled=False)):
+        payload = analysis_summary("lqg", lqg, RandomRoad("C", 35.0), car=PAPER_VEHICLE,
+                                   noise=noise, dt=1e-3)
+        assert payload["noise"] is noise.enabled
+        assert payload["design_noise"] == design_noise
+    cli = cli_json(["analyze", "--controller", "lqg"], capsys)
+    assert cli["noise"] is True and cli["design_noise"] == pytest.approx(design_noise)
+    web = client.post("/api/analyze", json={"controller": "lqg"})
+    assert web.status_code == 200, web.text
+    assert web.json()["noise"] is True
+    assert web.json()["design_noise"] == pytest.approx(design_noise)
+    # a description that agrees with the payload adds nothing
+    fslqr = cli_json(["analyze", "--controller", "fslqr"], capsys)
+    assert not [k for k in fslqr if k.startswith("design_")]

@@ -118,6 +118,20 @@ def robust_margins(controller: Controller, car: QuarterCar, ranges: ParameterRan
     return margins
 
 
+def _describe_into(payload: dict, controller: Controller) -> None:
+    """Add the controller's description to ``payload`` without overwriting its own keys.
+
+    A description key the payload already has with another value becomes ``design_<key>``:
+    LQG's ``noise`` (the sensor noise std it was designed for) is ``design_noise``, and
+    ``noise`` stays the payload's flag (whether the sensors were noisy).
+    """
+    for key, value in controller.describe().items():
+        if key not in payload:
+            payload[key] = value
+        elif payload[key] != value:
+            payload[f"design_{key}"] = value
+
+
 def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
                      car: QuarterCar, noise: SensorNoise, dt: float,
                      actuator: Actuator = _IDEAL, poles: bool = False) -> dict:
@@ -151,8 +165,8 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         "controller": name, "road_class": road.road_class, "speed_kmh": road.speed_kmh,
         "noise": noise.enabled, "rms": {k: stats[k] for k in METRICS},
         "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in PERFORMANCE},
-        **controller.describe(),
     }
+    _describe_into(payload, controller)
     if not actuator.ideal:  # the paper's ideal actuator keeps the payload as it was
         payload["actuator"] = actuator.describe()
     if poles:
@@ -192,8 +206,8 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         "within_limits": within_limits(result.peak["swsc"][result.ok],
                                        result.peak["dtlc"][result.ok]),
         "diverged": int((~result.ok).sum()),
-        **controller.describe(),
     }
+    _describe_into(payload, controller)
     if isinstance(road, RandomRoad):
         payload.update(road_class=road.road_class, speed_kmh=road.speed_kmh)
     if not actuator.ideal:
