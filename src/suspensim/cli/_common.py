@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
 
 import click
 
@@ -13,8 +18,8 @@ from ..controllers import CONTROLLER_PARAMETERS
 from ..vehicle import (PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
                        load_vehicle_toml, mass_ranges)
 
-__all__ = ["FloatList", "setting_option", "vehicle_options", "vehicle_from_options",
-           "ranges_given", "ranges_from_options",
+__all__ = ["FloatList", "OutputFile", "OutputError", "write_output", "setting_option",
+           "vehicle_options", "vehicle_from_options", "ranges_given", "ranges_from_options",
            "emit", "to_jsonable"]
 
 
@@ -58,6 +63,68 @@ def setting_option(setting: str):
         metavar=",".join(label.split()[0].upper() for label in first.labels),
         help=f"{components} of {', '.join(name for name, _ in taking)}, each between "
              f"{first.minimum:g} and {first.maximum:g} (default {defaults}).")
+
+
+class OutputFile(click.ParamType):
+    """A file to write: its directory exists, and a figure's suffix is an image format.
+
+    Checked when the command line is parsed, so that a bad name is refused before any work.
+
+    Parameters
+    ----------
+    image : bool
+        A figure: the suffix must be one that matplotlib writes (none means PNG).
+    """
+
+    name = "file"
+
+    def __init__(self, *, image: bool = False):
+        self.image = image
+
+    def convert(self, value, param, ctx):
+        path = Path(value)
+        if not str(value).strip():
+            self.fail("must be a file name; got ''", param, ctx)
+        if path.is_dir():
+            self.fail(f"{str(value)!r} is a directory", param, ctx)
+        folder = path.parent
+        if not folder.is_dir():
+            self.fail(f"cannot write {str(value)!r}: directory {str(folder)!r} does not exist",
+                      param, ctx)
+        if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+            self.fail(f"cannot write {str(value)!r}: permission denied", param, ctx)
+        if self.image and path.suffix:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            formats = sorted(FigureCanvasBase.get_supported_filetypes())
+            if path.suffix[1:].lower() not in formats:
+                self.fail(f"{str(value)!r}: unknown image format {path.suffix!r}; use one of "
+                          f"{', '.join('.' + f for f in formats)}", param, ctx)
+        return str(value)
+
+
+class OutputError(click.ClickException):
+    """A result file that could not be written (exit status 2, as every refusal)."""
+
+    exit_code = 2
+
+
+def write_output(path: str, write: Callable[[str], object], *, image: bool = False) -> None:
+    """Write a result file through ``write(tmp)`` into a temporary file, then copy it to
+    ``path``, so that a failed write (a full disk, ``/dev/full``) is one line naming ``path``.
+
+    matplotlib ignores some errors of the file it writes; this copy does not. An ``image``
+    without a suffix is a PNG (matplotlib's default, which it would append to the name).
+    """
+    suffix = Path(path).suffix or (".png" if image else "")
+    with tempfile.TemporaryDirectory(prefix="suspensim-") as folder:
+        tmp = os.path.join(folder, "output" + suffix)
+        write(tmp)
+        try:
+            with open(tmp, "rb") as src, open(path, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        except OSError as exc:
+            raise OutputError(f"cannot write {path!r}: {exc.strerror or exc}") from None
 
 
 _VEHICLE_FIELDS = (
