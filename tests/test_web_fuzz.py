@@ -29,7 +29,9 @@ def _validate(case):
     from schemathesis.checks import CHECKS
 
     checks = [c for c in CHECKS.get_all() if c.__name__ not in EXCLUDED]
-    response = case.call_and_validate(checks=checks)
+    # a default FSLQR on a fuzzed car is designed for that car (about 1-5 s of SLSQP):
+    # the 10 s default read timeout is too tight for that on a loaded machine
+    response = case.call_and_validate(checks=checks, timeout=60)
     assert response.status_code < 500
 
 
