@@ -1,4 +1,4 @@
-"""A default design is made for the car it runs on, and says where it comes from (issue 11, item 2)."""
+"""A default design is made for the car it runs on and says where it comes from (issue 11)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Controllers by name, designed for the given car from the paper's Table 2 unless told otherwise."""
+"""Controllers by name, designed for the given car from Table 2 unless told otherwise."""
 
 from __future__ import annotations
 
@@ -76,8 +76,8 @@ def make_controller(name: str, car: QuarterCar, *, weights=None, gains=None) -> 
         (Kp, Ki, Kd) for "pid"; default Table 2's, whatever the car.
 
     The FSLQR-family laws ("fslqr", "h2", "robust") say where their weights come from in
-    ``describe()["weights_source"]``: :data:`~suspensim.controllers.fslqr.PAPER_WEIGHTS`, ``OPTIMISED_WEIGHTS`` or
-    ``GIVEN_WEIGHTS``.
+    ``describe()["weights_source"]``: ``PAPER_WEIGHTS``, ``OPTIMISED_WEIGHTS``,
+    ``PAPER_FALLBACK`` or ``GIVEN_WEIGHTS`` of :mod:`suspensim.controllers.fslqr`.
     """
     weights, gains = check_settings(name, weights=weights, gains=gains)
     family = _FAMILIES[name]
