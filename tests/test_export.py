@@ -86,7 +86,7 @@ def _rel(a, b):
 @pytest.fixture(scope="module")
 def recorded():
     """One second of a sampled car on a class C road with sensor noise, per law."""
-    return {name: simulate(ctrl, ROAD, duration=1.0, samples=1, seed=5)
+    return {name: simulate(ctrl, ROAD, duration=1.0, samples=1, seed=5, start="rest")
             for name, ctrl in LAWS.items()}
 
 
@@ -126,12 +126,14 @@ def test_c_law_driving_the_simulated_car_gives_the_python_rms(name, tmp_path):
     write_c(LAWS[name], tmp_path)
     claw = CLaw(tmp_path)
     out = drive(claw.step, ROAD, output=claw.output, duration=2.0, seed=9, vehicle=3)
-    res = simulate(LAWS[name], ROAD, duration=2.0, samples=4, seed=9, record="stats")
+    res = simulate(LAWS[name], ROAD, duration=2.0, samples=4, seed=9, start="rest",
+                   record="stats")
     for key in OUTPUTS:
         rms = np.sqrt(np.mean(out[key] ** 2))
         assert rms == pytest.approx(res.rms[key][3], rel=1e-12), key
     assert np.sqrt(np.mean(out["acc"] ** 2)) < 0.9 * simulate(
-        Passive(), ROAD, duration=2.0, samples=4, seed=9, record="stats").rms["acc"][3]
+        Passive(), ROAD, duration=2.0, samples=4, seed=9, start="rest",
+        record="stats").rms["acc"][3]
 
 
 def test_source_is_self_contained_c99_without_dynamic_memory():
@@ -318,7 +320,7 @@ def test_every_registered_sensor_law_exports_and_full_state_laws_are_refused(tmp
             with pytest.raises(SuspensionError, match="reads the full plant state"):
                 c_sources(ctrl)
             continue
-        res = simulate(ctrl, ROAD, duration=0.3, samples=1, seed=2)
+        res = simulate(ctrl, ROAD, duration=0.3, samples=1, seed=2, start="rest")
         write_c(ctrl, tmp_path / name)
         force = CLaw(tmp_path / name).run(_trace(res))
         assert _rel(force, res.signals["force"][0]) <= 1e-12, name

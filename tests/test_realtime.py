@@ -36,7 +36,7 @@ def _rel(a, b):
 @pytest.fixture(scope="module", params=sorted(SENSOR_LAWS))
 def recorded(request):
     ctrl = SENSOR_LAWS[request.param]
-    res = simulate(ctrl, ROADS["random"], duration=1.0, samples=2, seed=7)
+    res = simulate(ctrl, ROADS["random"], duration=1.0, samples=2, seed=7, start="rest")
     return ctrl, res
 
 
@@ -67,7 +67,7 @@ def test_fslqr_step_is_eq22_written_from_the_gain():
 @pytest.mark.parametrize("name", ["fslqr", "pid", "passive", "lqr"])
 def test_real_time_law_driving_the_car_reproduces_the_simulator(name, road):
     ctrl = FullStateLQR.designed(CAR) if name == "lqr" else SENSOR_LAWS[name]
-    res = simulate(ctrl, ROADS[road], duration=1.0, samples=2, seed=11)
+    res = simulate(ctrl, ROADS[road], duration=1.0, samples=2, seed=11, start="rest")
     rt = RealTimeController(ctrl)
     out = drive(rt.step, ROADS[road], output=rt.output if rt.measures == "sensors" else None,
                 measures=rt.measures, duration=1.0, seed=11, vehicle=1)

@@ -206,7 +206,8 @@ def _kernel_args(name, road, n, steps, seed=5):
     zr0 = 0.0 if random_road else float(road.profile(np.array([0.0]))[0])
     std = road.height_std if random_road else 0.0
     return (loop.F, loop.G, loop.H, loop.J, _kernel.seed_words(seed), 0,
-            np.array([1, 2], dtype=np.uint64), random_road, zr0, std, True, w, 0, steps)
+            np.array([1, 2], dtype=np.uint64), random_road, zr0, std, np.zeros((0, 0)), True, w,
+            0, steps)
 
 
 def _run(kernel, args, n, steps, series):

@@ -253,13 +253,15 @@ def _draw_block(road_st, noise_st, random_road, noisy, w, k0, nk, buf, lane):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std):
+def _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, x0):
     """Cars b0 .. b0+width side by side, the car innermost.
 
     Returns the number of real lanes, ``M = [F G]`` (ns, ns+3, width), ``N = [H J]``
     (ny, ns+3, width), ``z = [xi; d]`` (ns+3, width) at the initial state, and the PCG64
     states (width, 2, 4) of each lane's road and noise streams. Lanes past the batch
-    keep zero matrices and inputs, so they stay at rest.
+    keep zero matrices and inputs, so they stay at rest. The initial state is at rest
+    but for the road (its stationary height, or ``zr0``), or ``x0[b]`` when ``x0`` has
+    rows; the road stream's first draw is made either way, so the road is the same.
     """
     nb, ns, _ = F.shape
     ny = H.shape[1]
@@ -287,6 +289,9 @@ def _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_s
             z[4, lane] = road_std * _standard_normal(st[lane, 0])
         else:
             z[4, lane] = zr0
+        if x0.shape[0] > 0:
+            for i in range(ns):
+                z[i, lane] = x0[b, i]
     return nl, M, N, z, st
 
 
@@ -468,7 +473,8 @@ def _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite):
 
 
 @njit(cache=True, nogil=True)
-def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, noisy, w,
+def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, x0,
+               noisy, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
                k_idx, out, sumsq, peak, sum4, finite):
     """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
@@ -477,7 +483,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
     keep = out.shape[0] > 0
     saturating = limit < np.inf
     nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0,
-                             road_std)
+                             road_std, x0)
     if saturating:
         Kl = _lanes_of(K, b0, nl, width)
         Bl = _lanes_of(Bo, b0, nl, width)
@@ -558,12 +564,13 @@ def _slp_vectorised(kernel):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, x0, noisy, w,
               warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
-    deterministic road (ignored for a random one). Steps ``warm .. warm+T`` are recorded,
+    deterministic road (ignored for a random one). ``x0`` (n, ns) is each car's initial
+    state, or has no rows for a start at rest (see :func:`_group`). Steps ``warm .. warm+T`` are recorded,
     and stored in ``out`` (n, ny, T) unless it is empty. ``limit`` < inf clips the
     command ``K [xi; d]`` (n, 1, ns+3) at +-limit; the clipped part enters the states
     through ``Bo`` (n, ns, 1) and the outputs through ``Do`` (n, ny, 1), and output
@@ -578,12 +585,12 @@ def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noi
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     for g in prange((F.shape[0] + LANES - 1) // LANES):
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, random_road, zr0,
-                   road_std, noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
+                   road_std, x0, noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
                    m_idx, n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
 
 
 @njit(cache=True, nogil=True)
-def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
+def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, x0, noisy, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
@@ -595,7 +602,7 @@ def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, no
     n_ptr, n_idx = _pattern(H, J)
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     for b in range(F.shape[0]):
-        _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std,
+        _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std, x0,
                    noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
                    n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
 

@@ -29,9 +29,10 @@ __all__ = [
 ]
 
 #: The named blocks of the closed loop's state, in order.
-STATE_BLOCKS = ("plant", "road", "controller", "actuator", "filters")
+STATE_BLOCKS = ("plant", "road", "controller", "actuator", "noise", "filters")
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
-#: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
+#: random road, zr' for a deterministic one), then the unit normals that drive the two
+#: sensors' noise.
 N_INPUTS = 3
 
 
@@ -68,8 +69,9 @@ class ClosedLoop:
     """``xi[k+1] = F xi[k] + G d[k]``, ``y[k] = H xi[k] + J d[k]`` for each car.
 
     ``xi = [x (4), zr, c (controller states), Fa (actual force, with an actuator lag),
-    q (8 Wk filter states, with comfort)]``, named by ``states`` (:data:`STATE_BLOCKS`:
-    "plant", "road", "controller", "actuator", "filters", each a slice of ``xi``);
+    n (the two sensors' noise, when there is any), q (8 Wk filter states, with
+    comfort)]``, named by ``states`` (:data:`STATE_BLOCKS`: "plant", "road",
+    "controller", "actuator", "noise", "filters", each a slice of ``xi``);
     ``d`` as :data:`N_INPUTS`; ``y`` as ``outputs`` (:data:`~suspensim.signals.OUTPUTS`,
     or :data:`~suspensim.signals.COMFORT_OUTPUTS` with comfort). Arrays have a leading
     batch axis.
@@ -128,6 +130,37 @@ class ClosedLoop:
         """Largest |pole| of car, controller and actuator, per car (< 1 is stable)."""
         return np.max(np.abs(self.car_poles()), axis=-1)
 
+    def stationary_covariance(self) -> np.ndarray:
+        """Stationary covariance of ``xi`` per car, ``S = F S F^T + G G^T``, (n, ns, ns).
+
+        Smith's doubling, all cars at once: ``S_{j+1} = S_j + A_j S_j A_j^T`` with
+        ``A_{j+1} = A_j^2`` sums the series ``sum_k F^k G G^T F^kT`` 2^j terms at a
+        time, so a pole at 1 - 1e-6 needs about 25 batched products instead of one
+        Kronecker solve of size ns^2 per car. Every term is positive semi-definite, so
+        the sum cannot lose its definiteness. A car whose loop has no stationary state
+        (a pole on or outside the unit circle, or a deterministic road's integrator) gets
+        NaN.
+        """
+        A = self.F.copy()
+        S = self.G @ np.swapaxes(self.G, 1, 2)
+        todo = np.arange(len(A))
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(64):
+                At = A[todo]
+                step = At @ S[todo] @ np.swapaxes(At, 1, 2)
+                S[todo] += step
+                d = np.diagonal(S[todo], axis1=1, axis2=2)
+                small = np.diagonal(step, axis1=1, axis2=2) <= 1e-17 * d
+                finite = np.isfinite(d).all(axis=1)
+                done = small.all(axis=1) | ~finite
+                S[todo[~finite]] = np.nan
+                todo = todo[~done]
+                if not len(todo):
+                    break
+                A[todo] = A[todo] @ A[todo]
+        S[todo] = np.nan
+        return 0.5 * (S + np.swapaxes(S, 1, 2))
+
 
 def _discretise_with_lag(batch: VehicleBatch, dt: float, bandwidth_hz: float):
     """Exact ZOH discretisation of the car with the actuator lag as a fifth state.
@@ -183,13 +216,17 @@ def closed_loop(
     m = batch.matrices()
     lag = actuator.bandwidth_hz is not None
     nc = law.n_states
-    ns = 5 + nc + lag
-    states = _blocks(4, nc, int(lag), 0)
+    # the sensors' noise is two states (their low-pass), absent when there is none
+    nn = 2 if noise.active else 0
+    ns = 5 + nc + lag + nn
+    states = _blocks(4, nc, int(lag), nn, 0)
     sx, sc = states["plant"], states["controller"]
     sr = states["road"].start
     # the states the car's discretisation updates: x, and the actual force with a lag
     sp = np.r_[sx, states["actuator"]] if lag else sx
-    std = np.array(noise.std)
+    # the noise on each sensor as a function of xi: the state of its low-pass
+    Nz = np.zeros((n, 2, ns))
+    Nz[:, :, states["noise"]] = np.eye(nn)
     if lag:
         Phi, Gu, Gw = _discretise_with_lag(batch, dt, actuator.bandwidth_hz)
     else:
@@ -208,9 +245,8 @@ def closed_loop(
     elif lag:
         # the accelerometer sees the lag's state, not the command: no algebraic loop
         Ku[:, :, sx] = law.Dc[None] @ m.Cs
-        Ku = Ku + law.Dc[None] @ m.Ds @ Sf
+        Ku = Ku + law.Dc[None] @ (m.Ds @ Sf + Nz)
         Ku[:, :, sc] = law.Cc[None]
-        Kd[:, :, 1:3] = (law.Dc * std)[None]
     else:
         loop = 1.0 - (law.Dc[None, :, :] @ m.Ds)[:, 0, 0]
         if np.any(np.abs(loop) < 1e-12):
@@ -218,17 +254,15 @@ def closed_loop(
                                   "algebraic loop singular (1 - Dc Ds = 0)")
         g = (1.0 / loop)[:, None, None]
         Ku[:, :, sx] = g * (law.Dc[None] @ m.Cs)
+        Ku = Ku + g * (law.Dc[None] @ Nz)
         Ku[:, :, sc] = g * law.Cc[None]
-        Kd[:, :, 1:3] = g * (law.Dc * std)[None]
     # the force on the car, and how the outputs and states move with it
     Fu, Fd = (Sf, np.zeros((n, 1, N_INPUTS))) if lag else (Ku, Kd)
     # sensor outputs ys = Cs x + Ds u + v (eq. 7 plus noise)
     Ys = np.zeros((n, 2, ns))
     Ys[:, :, sx] = m.Cs
-    Ys = Ys + m.Ds @ Fu
+    Ys = Ys + m.Ds @ Fu + Nz
     Yd = m.Ds @ Fd
-    Yd[:, 0, 1] += std[0]
-    Yd[:, 1, 2] += std[1]
     # what the law reads
     if law.measures == "state":
         Mx = np.zeros((n, 4, ns))
@@ -261,6 +295,12 @@ def closed_loop(
     G[:, sp, :] = Gu @ Kd + Gw @ Wd
     F[:, sr:sr + 1, :] = R
     G[:, sr:sr + 1, :] = Rd
+    if nn:
+        # each sensor's low-pass, sampled exactly: n[k+1] = a n[k] + b e[k]
+        a, b = noise.sampled(dt)
+        sn = states["noise"]
+        F[:, sn, sn] = a * np.eye(2)
+        G[:, sn, 1:3] = np.diag(b)
     if nc:
         Cx = np.zeros((n, nc, ns))
         Cx[:, :, sc] = law.Ac
@@ -300,16 +340,17 @@ def closed_loop(
     K = np.concatenate([Ku, Kd], axis=2)
     if comfort:
         F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
-        states = _blocks(4, nc, int(lag), F.shape[1] - ns)
+        states = _blocks(4, nc, int(lag), nn, F.shape[1] - ns)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                       command_input=Bo, command_output=Do,
                       force_output=-1 if lag else OUTPUTS.index("force"),
                       outputs=COMFORT_OUTPUTS if comfort else OUTPUTS, states=states)
 
 
-def _blocks(plant: int, controller: int, actuator: int, filters: int) -> dict[str, slice]:
+def _blocks(plant: int, controller: int, actuator: int, noise: int,
+            filters: int) -> dict[str, slice]:
     """The slices of :data:`STATE_BLOCKS` for blocks of these sizes (one road state)."""
-    sizes = dict(zip(STATE_BLOCKS, (plant, 1, controller, actuator, filters)))
+    sizes = dict(zip(STATE_BLOCKS, (plant, 1, controller, actuator, noise, filters)))
     out, start = {}, 0
     for name in STATE_BLOCKS:
         out[name] = slice(start, start + sizes[name])

@@ -167,8 +167,8 @@ def drive(
     """Software in the loop: an outside law drives one simulated car, sample by sample.
 
     The car, its road and its sensor noise are those that :func:`~suspensim.simulate`
-    gives car ``vehicle`` of ``seed``, so the signals equal the simulator's when the law
-    is the same. At each sample the plant is stepped in the order of a real ECU: the
+    gives car ``vehicle`` of ``seed`` started at rest (``start="rest"``), so the signals
+    equal the simulator's when the law is the same. At each sample the plant is stepped in the order of a real ECU: the
     force ``u[k] = output()`` is applied, the sensors are sampled with it acting, then
     ``step(m[k])`` runs (and must return that same ``u[k]``). A full-state law
     (``measures="state"``) is given the plant state and returns ``u[k]`` directly.
@@ -225,8 +225,13 @@ def drive(
     else:
         w = road.velocity_input(dt, steps)
         zr = road.profile(np.array([0.0]))[0] + dt * np.concatenate([[0.0], np.cumsum(w)])
-    std = np.array(noise.std)
-    v = noise_rng.standard_normal((steps, 2)) * std if any(noise.std) else np.zeros((steps, 2))
+    # each sensor's noise through its low-pass, from rest: n[k+1] = a n[k] + b e[k]
+    v = np.zeros((steps, 2))
+    if noise.active:
+        a, b = noise.sampled(dt)
+        e = noise_rng.standard_normal((steps, 2))
+        for k in range(steps - 1):
+            v[k + 1] = a * v[k] + b * e[k]
 
     out = {name: np.empty(steps) for name in OUTPUTS}
     x = np.zeros(4)

@@ -6,13 +6,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._kernel import seed_words, uniforms
+from ._kernel import normals, seed_words, uniforms
 from .vehicle import ParameterRanges, QuarterCar, VehicleBatch
 
-__all__ = ["vehicle_streams", "sample_batch", "MASS_STREAM", "ROAD_STREAM", "NOISE_STREAM"]
+__all__ = ["vehicle_streams", "sample_batch", "stationary_states", "MASS_STREAM",
+           "ROAD_STREAM", "NOISE_STREAM", "START_STREAM"]
 
-#: Sub-streams of each car's seed: its masses, its road, its sensor noise.
-MASS_STREAM, ROAD_STREAM, NOISE_STREAM = 0, 1, 2
+#: Sub-streams of each car's seed: its masses, its road, its sensor noise, and the
+#: state it starts in (a stationary start).
+MASS_STREAM, ROAD_STREAM, NOISE_STREAM, START_STREAM = 0, 1, 2, 3
 
 
 def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
@@ -39,3 +41,58 @@ def sample_batch(
     idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
     u = uniforms(seed_words(seed), idx, MASS_STREAM, 2)
     return VehicleBatch.sample(car, ranges, u)
+
+
+def stationary_states(
+    covariance: np.ndarray, seed: int, indices: Sequence[int], road_state: int, road_std: float
+) -> np.ndarray:
+    """Initial states of cars ``indices`` drawn from their loops' stationary ``covariance``.
+
+    The road's height is the one the simulator starts it at anyway, ``road_std`` times
+    the first normal of the car's road stream, so the road is the same whatever the
+    start; the other states are drawn given it (the Gaussian conditional) from the car's
+    own start stream. A car depends on (seed, index) and its covariance only. A car whose
+    covariance is not finite (a loop without a stationary state) starts at rest.
+
+    Parameters
+    ----------
+    covariance : ndarray, shape (n, ns, ns)
+        Stationary covariance of each car's closed-loop state (``road_std**2`` at
+        ``[road_state, road_state]``).
+    road_state : int
+        Index of the road's height in the state.
+
+    Returns
+    -------
+    ndarray, shape (n, ns)
+    """
+    S = np.asarray(covariance, dtype=float)
+    n, ns, _ = S.shape
+    idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
+    words = seed_words(seed)
+    zr = road_std * normals(words, idx, ROAD_STREAM, 1)[:, 0]
+    out = np.zeros((n, ns))
+    out[:, road_state] = zr
+    ok = np.all(np.isfinite(S.reshape(n, -1)), axis=1)
+    if not ok.any():
+        return out
+    S = S[ok]
+    rest = np.delete(np.arange(ns), road_state)
+    src = S[:, rest, road_state]
+    C = S[:, rest][:, :, rest] - src[:, :, None] * src[:, None, :] / S[:, road_state,
+                                                                       road_state, None, None]
+    # the Cholesky factor of the correlation matrix: unique, so the same on any machine;
+    # a state that never moves (zero variance) stays at its mean, and a relative
+    # jitter of 1e-12 lets a singular covariance (a state fixed by the others) through
+    var = np.clip(np.diagonal(C, axis1=1, axis2=2), 0.0, None)
+    moves = var > 0.0
+    scale = np.where(moves, np.sqrt(var), 0.0)
+    inv = np.where(moves, 1.0 / np.where(moves, scale, 1.0), 0.0)
+    R = C * inv[:, :, None] * inv[:, None, :]
+    eye = np.eye(len(rest))
+    R = np.where(moves[:, :, None] & moves[:, None, :], R, eye) + 1e-12 * eye
+    L = scale[:, :, None] * np.linalg.cholesky(R)
+    e = normals(words, idx[ok], START_STREAM, len(rest))
+    out[np.ix_(ok, rest)] = src / S[:, road_state, road_state, None] * zr[ok, None] + (
+        L @ e[:, :, None])[:, :, 0]
+    return out

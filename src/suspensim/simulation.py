@@ -27,19 +27,24 @@ from .actuator import IDEAL_ACTUATOR, Actuator
 from .comfort import WK_MAX_DT, Comfort, comfort_category
 from .controllers.base import Controller
 from .roads import RandomRoad
-from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch
+from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch, stationary_states
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import COMFORT_OUTPUTS, OUTPUTS, Status
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 
-__all__ = ["SimulationResult", "simulate", "compare"]
+__all__ = ["SimulationResult", "simulate", "compare", "Start", "STARTS"]
 
 Record = Literal["series", "stats"]
+#: Where each car starts: in the stationary state of its closed loop on a random road
+#: (no warm-up bias), or at rest.
+Start = Literal["stationary", "rest"]
+STARTS = ("stationary", "rest")
 
 #: Chunks of up to this many cars run one car at a time (``_kernel.run_narrow``): below
 #: it, padding to eight lanes and waking the thread pool cost more than they give.
 NARROW = 4
 _NO_SERIES = np.empty((0, 0, 0))
+_NO_START = np.empty((0, 0))
 _NO_LIMIT = (np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), -1)
 
 
@@ -103,8 +108,9 @@ class SimulationResult:
     def comfort(self) -> Comfort:
         """ISO 2631-1 aw, VDV, crest factor and Annex C categories of each car.
 
-        Streamed during the simulation (``comfort=True``); the Wk filter starts at rest at
-        the first step, warm-up included, so with ``warmup=0`` these are
+        Streamed during the simulation (``comfort=True``); the Wk filter starts with the
+        car (stationary, or at rest at the first step, warm-up included), so with
+        ``start="rest"`` and ``warmup=0`` these are
         :func:`~suspensim.comfort.comfort_of_signal` of the recorded "acc" series.
 
         Raises
@@ -191,6 +197,7 @@ def simulate(
     progress: Callable[[int], None] | None = None,
     actuator: Actuator = IDEAL_ACTUATOR,
     comfort: bool = False,
+    start: Start = "stationary",
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
@@ -229,6 +236,16 @@ def simulate(
         through the digital Wk filter appended to the closed loop; needs dt <= 2.5 ms.
         Off by default: the filter's eight states per car cost about 1.7x the time of
         the FSLQR loop without them (the CLI and studies switch it on).
+    start : {"stationary", "rest"}
+        On a random road each car starts in the stationary state of its closed loop
+        (default): its state is drawn from the exact stationary covariance (the discrete
+        Lyapunov equation of that car's loop, with its sensors' noise and the Wk filter)
+        from the car's own start stream, so a run of any length has no warm-up bias and
+        its RMS estimates the exact one. ``"rest"`` starts the car at rest on the
+        stationary road, as releases before it did. A deterministic road always starts
+        at rest (the car on the profile's height). With a force limit the start is the
+        stationary state of the unclipped loop; a car without one (unstable, with
+        ``allow_unstable``) starts at rest.
 
     Raises
     ------
@@ -255,6 +272,7 @@ def simulate(
     if not isinstance(comfort, bool):
         raise SuspensionError(f"comfort must be True or False; got {comfort!r}",
                               argument="comfort")
+    check_choice("start", start, STARTS)
     if comfort and dt > WK_MAX_DT:
         raise SuspensionError(f"comfort needs dt <= 2.5 ms to resolve the Wk band (100 Hz); "
                               f"got dt = {dt!r}; switch comfort off (comfort=False)",
@@ -267,7 +285,8 @@ def simulate(
         w = road.velocity_input(dt, warm + steps, start=-warm * dt)
         zr0 = float(road.profile(np.array([-warm * dt]))[0])
     road_std = road.height_std if random_road else 0.0
-    noisy = bool(any(noise.std))
+    noisy = noise.active
+    stationary = random_road and start == "stationary"
     words = seed_words(seed)
     streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
     outputs = COMFORT_OUTPUTS if comfort else OUTPUTS
@@ -297,9 +316,14 @@ def simulate(
         limit = _NO_LIMIT if actuator.linear else (
             actuator.limit, loop.command, loop.command_input,
             loop.command_output, loop.force_output)
+        x0 = _NO_START
+        if stationary:
+            x0 = stationary_states(loop.stationary_covariance(), seed,
+                                   range(first_vehicle + lo, first_vehicle + hi),
+                                   loop.states["road"].start, road_std)
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-               random_road, zr0, road_std, noisy, w, warm, steps, *limit, fourth, out, sq,
-               peak[lo:hi], sum4[lo:hi], finite[lo:hi])
+               random_road, zr0, road_std, x0, noisy, w, warm, steps, *limit, fourth, out,
+               sq, peak[lo:hi], sum4[lo:hi], finite[lo:hi])
         rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
             progress(hi - lo)
@@ -318,7 +342,7 @@ def simulate(
         first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
                   "noise": noise, "ranges": ranges, "car": car, "actuator": actuator,
-                  "comfort": comfort},
+                  "comfort": comfort, "start": "stationary" if stationary else "rest"},
         vdv=(sum4 * dt) ** 0.25 if comfort else None,
     )
 

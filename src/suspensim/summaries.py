@@ -22,7 +22,7 @@ from .metrics import improvement, within_limits
 from .roads import RandomRoad
 from .sensors import SensorNoise
 from .signals import METRICS, PERFORMANCE
-from .vehicle import ParameterRanges, QuarterCar
+from .vehicle import ParameterRanges, QuarterCar, VehicleBatch
 
 __all__ = [
     "pole_pairs",
@@ -181,13 +181,17 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         ``controller``, ``road``, ``samples``, ``seed``, ``duration``, ``dt``, ``rms`` and
         ``peak`` (of :data:`~suspensim.signals.METRICS`), ``within_limits`` (SWSc and DTLc
         below 1 on every car that did not diverge), ``diverged``, the controller's
-        description; ``road_class`` and ``speed_kmh`` on a random road, ``actuator`` when
-        not ideal, ``comfort`` (ISO 2631-1) when computed.
+        description, ``start`` ("stationary" or "rest"); on a random road
+        ``road_class``, ``speed_kmh``, and, when the loop is linear and stable for every
+        car, ``exact_rms`` (the mean over the same cars of their exact stationary RMS)
+        and ``relative_error`` (``rms / exact_rms - 1``: the Monte Carlo's sampling
+        error, plus the warm-up bias of a start at rest); ``actuator`` when not ideal,
+        ``comfort`` (ISO 2631-1) when computed.
     """
     rms, peak = result.mean_rms(), result.mean_peak()
     payload = {
         "controller": name, "road": road.kind, "samples": samples, "seed": seed,
-        "duration": duration, "dt": dt,
+        "duration": duration, "dt": dt, "start": result.settings.get("start", "rest"),
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
         "within_limits": within_limits(result.peak["swsc"][result.ok],
                                        result.peak["dtlc"][result.ok]),
@@ -196,6 +200,11 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     }
     if isinstance(road, RandomRoad):
         payload.update(road_class=road.road_class, speed_kmh=road.speed_kmh)
+        exact = _exact_rms(controller, result, road)
+        if exact is not None:
+            payload["exact_rms"] = {k: exact[k] for k in METRICS}
+            payload["relative_error"] = {k: rms[k] / exact[k] - 1.0 if exact[k] > 0 else 0.0
+                                         for k in METRICS}
     if not actuator.ideal:
         payload["actuator"] = actuator.describe()
     if comfort:
@@ -203,6 +212,20 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     if car is not None:
         payload["closed_loop_poles"] = _loop_poles(controller, car, dt)
     return payload
+
+
+def _exact_rms(controller: Controller, result, road: RandomRoad) -> dict[str, float] | None:
+    """Mean over the simulated cars of their exact stationary RMS, where one exists.
+
+    None when the loop is not linear (a force limit) or some car is not stable: then the
+    Monte Carlo estimate has nothing exact to be compared with.
+    """
+    s = result.settings
+    if not s["actuator"].linear or not np.all(result.spectral_radius < 1.0):
+        return None
+    batch = VehicleBatch(s["car"], result.ms, result.mu)
+    return stationary_stats(controller, road, car=s["car"], batch=batch, noise=s["noise"],
+                            dt=s["dt"], actuator=s["actuator"]).mean_rms()
 
 
 def frequency_responses(names: Sequence[str], frequency_hz, *, car: QuarterCar, dt: float,

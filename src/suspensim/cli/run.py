@@ -6,11 +6,12 @@ from pathlib import Path
 
 import click
 
+from .._checks import check_nonnegative
 from ..controllers import CONTROLLER_NAMES, make_controller
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
 from ..signals import METRICS
-from ..simulation import simulate
+from ..simulation import STARTS, simulate
 from ..summaries import analysis_summary, simulation_summary
 from . import cli
 from ._common import (
@@ -36,10 +37,22 @@ def controller_options(func):
 
 
 def noise_options(func):
-    func = click.option("--acc-noise", type=float, default=DEFAULT_NOISE.acc_noise,
-                        show_default=True, help="Accelerometer noise std, m/s^2.")(func)
-    func = click.option("--travel-noise", type=float, default=DEFAULT_NOISE.travel_noise,
-                        show_default=True, help="Travel sensor noise std, m.")(func)
+    travel, acc = DEFAULT_NOISE.std
+    func = click.option("--sensor-bandwidth", type=float, default=DEFAULT_NOISE.bandwidth_hz,
+                        show_default=True, metavar="HZ",
+                        help="Corner of each sensor's first-order low-pass, Hz.")(func)
+    func = click.option("--acc-noise-density", type=float, default=None, metavar="DENSITY",
+                        help="Accelerometer noise density, (m/s^2)/sqrt(Hz) (instead of "
+                             f"--acc-noise; default {DEFAULT_NOISE.acc_density:.4g}).")(func)
+    func = click.option("--travel-noise-density", type=float, default=None, metavar="DENSITY",
+                        help="Travel sensor noise density, m/sqrt(Hz) (instead of "
+                             f"--travel-noise; default {DEFAULT_NOISE.travel_density:.4g}).")(func)
+    func = click.option("--acc-noise", type=float, default=None, metavar="RMS",
+                        help=f"Accelerometer noise RMS over the sensor bandwidth (the std of "
+                             f"every sample, at any --dt), m/s^2 [default: {acc:g}].")(func)
+    func = click.option("--travel-noise", type=float, default=None, metavar="RMS",
+                        help=f"Travel sensor noise RMS over the sensor bandwidth (the std of "
+                             f"every sample, at any --dt), m [default: {travel:g}].")(func)
     func = click.option("--no-noise", is_flag=True, help="Ideal sensors.")(func)
     return func
 
@@ -57,9 +70,21 @@ def _actuator(force_limit=None, bandwidth=None):
 
 
 def _noise(opts):
-    from ..sensors import SensorNoise
+    """The sensors' noise from a density or an RMS per sensor (not both)."""
+    from ..sensors import noise_density, SensorNoise
 
-    return SensorNoise(opts["travel_noise"], opts["acc_noise"], enabled=not opts["no_noise"])
+    band = SensorNoise(bandwidth_hz=opts["sensor_bandwidth"]).bandwidth_hz
+    density = {}
+    for sensor, std in zip(("travel", "acc"), DEFAULT_NOISE.std):
+        rms, given = opts[f"{sensor}_noise"], opts[f"{sensor}_noise_density"]
+        if rms is not None and given is not None:
+            raise click.UsageError(f"give --{sensor}-noise or --{sensor}-noise-density, "
+                                   "not both")
+        if given is None:
+            given = noise_density(check_nonnegative(f"{sensor}_std",
+                                                    std if rms is None else rms), band)
+        density[f"{sensor}_density"] = given
+    return SensorNoise(**density, bandwidth_hz=band, enabled=not opts["no_noise"])
 
 
 @cli.command()
@@ -111,6 +136,9 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
               help="Simulated time, s (default 3 for the bump, 10 for the random road).")
 @click.option("--warmup", type=float, default=0.0, show_default=True,
               help="Time simulated before recording, s.")
+@click.option("--start", type=click.Choice(STARTS), default="stationary", show_default=True,
+              help="Each car starts in its loop's stationary state on a random road (no "
+                   "warm-up bias), or at rest.")
 @click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
 @click.option("--samples", type=int, default=1, show_default=True,
               help="Number of sampled cars.")
@@ -130,7 +158,7 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_height,
-                 bump_length, duration, warmup, dt, samples, seed, no_uncertainty,
+                 bump_length, duration, warmup, start, dt, samples, seed, no_uncertainty,
                  allow_unstable, force_limit, actuator_bandwidth, comfort, csv_path,
                  plot_path, as_json, **opts):
     """Simulate a batch of sampled cars and print mean RMS and peaks.
@@ -162,7 +190,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
             ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples, seed=seed,
             noise=_noise(opts), ranges=ranges, warmup=warmup, record=record,
             allow_unstable=allow_unstable, progress=None if bar is None else bar.update,
-            actuator=actuator, comfort=comfort,
+            actuator=actuator, comfort=comfort, start=start,
         )
     finally:
         if bar is not None:
@@ -178,8 +206,17 @@ def simulate_cmd(controller, weights, gains, road, road_class, speed_kmh, bump_h
                                  comfort=comfort)
     rms, peak = payload["rms"], payload["peak"]
     lines = [f"{controller} on {'the bump' if road == 'bump' else f'class {road_class}'} at "
-             f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s:"]
-    lines += [f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}" for k in METRICS]
+             f"{speed_kmh:g} km/h, {samples} car(s), {duration:g} s, started "
+             f"{'stationary' if payload['start'] == 'stationary' else 'at rest'}:"]
+    exact = payload.get("exact_rms")
+    for k in METRICS:
+        line = f"  {k:6s} RMS {rms[k]:.6g}   peak {peak[k]:.6g}"
+        if exact is not None and exact[k] > 0:
+            line += (f"   exact RMS {exact[k]:.6g} "
+                     f"({100 * payload['relative_error'][k]:+.1f} %)")
+        lines.append(line)
+    if exact is None and isinstance(road_obj, RandomRoad):
+        lines.append("  (no exact RMS: the loop is not linear, or not stable for every car)")
     lines.append(f"  SWSc and DTLc below 1: {'yes' if payload['within_limits'] else 'NO'}")
     if comfort:
         c = payload["comfort"]
