@@ -147,8 +147,16 @@ def reference_simulation(controller, road, *, nominal: QuarterCar, ms, mu, noise
             zr[k + 1] = phi * zr[k] + math.sqrt(var * (1 - phi * phi)) * e[k + 1]
     else:
         zr = road.profile(dt * np.arange(steps + 1))
-    std = np.array(noise.std)
-    v = noise_rng.standard_normal((steps, 2)) * std if any(noise.std) else np.zeros((steps, 2))
+    # each sensor's noise: white of its density through a first-order low-pass at its
+    # bandwidth, sampled exactly (an Ornstein-Uhlenbeck process), from rest
+    v = np.zeros((steps, 2))
+    if noise.enabled:
+        a = math.exp(-2 * math.pi * noise.bandwidth_hz * dt)
+        rms = np.array([noise.travel_density, noise.acc_density]) * math.sqrt(
+            math.pi * noise.bandwidth_hz / 2)
+        e = noise_rng.standard_normal((steps, 2))
+        for k in range(steps - 1):
+            v[k + 1] = a * v[k] + rms * math.sqrt(1 - a * a) * e[k]
     law = _HandLaw(controller, nominal, dt)
     x = np.zeros(4)
     out = {k: np.empty(steps) for k in ("swsc", "dtlc", "acc", "force", "travel_measured",

@@ -1,5 +1,7 @@
 """The assembled discrete closed loop against a hand-stepped simulation and continuous theory."""
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -42,10 +44,10 @@ def test_closed_loop_matches_hand_stepped_simulation(car, controllers, name, roa
     """simulate() vs a plain loop (cont2discrete ZOH, AR(1) road, the law's equations,
     noisy sensors) on two sampled cars, same random numbers: equal to 1e-9 relative."""
     ctrl, road = controllers[name], ROADS[road_name]
-    noise = SensorNoise(travel_noise=2e-4, acc_noise=0.05)
+    noise = SensorNoise.from_std(2e-4, 0.05, bandwidth_hz=200.0)
     dt, steps, seed = 1e-3, 1200, 21
     res = simulate(ctrl, road, car=car, duration=steps * dt, dt=dt, samples=2, seed=seed,
-                   noise=noise)
+                   noise=noise, start="rest")
     assert not np.allclose(res.ms, car.ms)  # the cars differ from the design car
     for i in range(2):
         ref = reference_simulation(ctrl, road, nominal=car, ms=res.ms[i], mu=res.mu[i],
@@ -114,8 +116,20 @@ def test_structure_of_the_loop(car, controllers):
     for name, ctrl in controllers.items():
         law = ctrl.law(dt)
         loop = closed_loop(batch, law, RandomRoad(), SensorNoise(), dt)
-        ns = 5 + law.n_states
+        ns = 5 + law.n_states + 2  # two states: each sensor's noise low-pass
         assert loop.F.shape == (3, ns, ns) and loop.G.shape == (3, ns, 3)
+        # each sensor's noise: an AR(1) sampling of its first-order low-pass at 500 Hz,
+        # driven by its own normal only, stationary at the standard deviation per sample
+        sn = loop.states["noise"]
+        assert sn == slice(ns - 2, ns)
+        a = math.exp(-2 * math.pi * 500.0 * dt)
+        np.testing.assert_allclose(loop.F[0, sn, sn], a * np.eye(2), rtol=1e-15)
+        np.testing.assert_array_equal(loop.F[0, sn, :sn.start], 0.0)
+        np.testing.assert_allclose(loop.G[0, sn, 1:], np.diag([1e-4, 0.03]) * math.sqrt(1 - a * a),
+                                   rtol=1e-12)
+        np.testing.assert_array_equal(loop.G[0, sn, 0], 0.0)
+        # the sensors read the states, not a fresh normal: no direct feed-through of noise
+        np.testing.assert_array_equal(loop.J[:, :, 1:], 0.0)
         assert loop.H.shape == (3, len(OUTPUTS), ns) and loop.J.shape == (3, len(OUTPUTS), 3)
         # the road state is driven only by its own normal and never by the car
         phi, sigma = RandomRoad().ar1(dt)

@@ -10,7 +10,7 @@ from suspensim.signals import COMFORT_OUTPUTS, OUTPUTS
 from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
-from suspensim.sampling import sample_batch, vehicle_streams
+from suspensim.sampling import sample_batch, stationary_states, vehicle_streams
 from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
 
@@ -49,19 +49,30 @@ def test_compiled_draws_equal_numpy_generator():
     assert np.abs(z).max() > _kernel._ZIG_R  # the tail branch was exercised
 
 
-def _reference(controller, road, noise, n, steps, seed):
-    """python-control forced_response on each car's closed loop, inputs from NumPy streams."""
+def _reference(controller, road, noise, n, steps, seed, start="rest"):
+    """python-control forced_response on each car's closed loop, inputs from NumPy streams.
+
+    A stationary start takes the initial states of :func:`stationary_states` (checked
+    against SciPy's Lyapunov solution in tests/test_sampling.py).
+    """
     batch = sample_batch(PAPER_VEHICLE, PAPER_RANGES, seed, range(n))
     loop = closed_loop(batch, controller.law(DT), road, noise, DT)
     random_road = isinstance(road, RandomRoad)
     w = None if random_road else road.velocity_input(DT, steps)
     out = np.empty((n, len(OUTPUTS), steps))
+    starts = None
+    if random_road and start == "stationary":
+        starts = stationary_states(loop.stationary_covariance(), seed, range(n), 4,
+                                   road.height_std)
     for b in range(n):
         _, g_road, g_noise = vehicle_streams(seed, b)
         x0 = np.zeros(loop.n_states)
         if random_road:
             e = g_road.standard_normal(steps + 1)
             x0[4] = road.height_std * e[0]
+            if starts is not None:
+                assert starts[b, 4] == x0[4]  # the road is the same whatever the start
+                x0 = starts[b]
             d0 = e[1:]
         else:
             x0[4] = road.profile(np.array([0.0]))[0]
@@ -74,12 +85,14 @@ def _reference(controller, road, noise, n, steps, seed):
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
-@pytest.mark.parametrize("road", [RandomRoad("C", 35.0), Bump()], ids=["random", "bump"])
-def test_responses_equal_python_control(name, road):
+@pytest.mark.parametrize("road, start", [(RandomRoad("C", 35.0), "stationary"),
+                                         (RandomRoad("C", 35.0), "rest"), (Bump(), "rest")],
+                         ids=["random", "random-rest", "bump"])
+def test_responses_equal_python_control(name, road, start):
     controller = make_controller(name, PAPER_VEHICLE)
     n, steps = 3, 1500
-    ref = _reference(controller, road, DEFAULT_NOISE, n, steps, seed=11)
-    res = simulate(controller, road, duration=steps * DT, samples=n, seed=11)
+    ref = _reference(controller, road, DEFAULT_NOISE, n, steps, seed=11, start=start)
+    res = simulate(controller, road, duration=steps * DT, samples=n, seed=11, start=start)
     for i, key in enumerate(OUTPUTS):
         scale = np.max(np.abs(ref[:, i]), axis=1, keepdims=True)
         scale[scale == 0] = 1.0  # the passive car's force is exactly zero
@@ -91,7 +104,7 @@ def test_noise_free_random_road_equals_python_control():
     controller = make_controller("fslqr", PAPER_VEHICLE)
     ref = _reference(controller, RandomRoad("E", 60.0), NO_NOISE, 2, 800, seed=4)
     res = simulate(controller, RandomRoad("E", 60.0), duration=0.8, samples=2, seed=4,
-                   noise=NO_NOISE)
+                   noise=NO_NOISE, start="rest")
     got = np.stack([res.signals[k] for k in OUTPUTS], axis=1)
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
 

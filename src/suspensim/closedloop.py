@@ -226,7 +226,8 @@ def closed_loop(
     sp = np.r_[sx, states["actuator"]] if lag else sx
     # the noise on each sensor as a function of xi: the state of its low-pass
     Nz = np.zeros((n, 2, ns))
-    Nz[:, :, states["noise"]] = np.eye(nn)
+    if nn:
+        Nz[:, :, states["noise"]] = np.eye(2)
     if lag:
         Phi, Gu, Gw = _discretise_with_lag(batch, dt, actuator.bandwidth_hz)
     else:

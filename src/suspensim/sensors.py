@@ -157,20 +157,50 @@ class SensorNoise:
                    acc_density=noise_density(check_nonnegative("acc_std", acc_std), band),
                    bandwidth_hz=band, enabled=enabled)
 
+    @classmethod
+    def of(cls, *, travel_std: float | None = None, acc_std: float | None = None,
+           travel_density: float | None = None, acc_density: float | None = None,
+           bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ, enabled: bool = True) -> SensorNoise:
+        """Each sensor's noise by its density or by its RMS (not both; neither: default).
+
+        The faces offer both: a data sheet gives the density, and an RMS (the standard
+        deviation of every sample) is what earlier releases took, per sample at 1 ms.
+
+        >>> SensorNoise.of(acc_std=0.03) == SensorNoise()
+        True
+        """
+        band = cls(bandwidth_hz=bandwidth_hz).bandwidth_hz
+        density = {}
+        for sensor, std, given in (("travel", travel_std, travel_density),
+                                   ("acc", acc_std, acc_density)):
+            if std is not None and given is not None:
+                raise SuspensionError(f"give the {sensor} sensor's noise as a density or as "
+                                      f"an RMS ({sensor}_std), not both",
+                                      argument=f"{sensor}_density")
+            if std is not None:
+                given = noise_density(check_nonnegative(f"{sensor}_std", std), band)
+            elif given is None:
+                given = getattr(DEFAULT_NOISE, f"{sensor}_density")
+            density[f"{sensor}_density"] = given
+        return cls(**density, bandwidth_hz=band, enabled=enabled)
+
     @property
     def active(self) -> bool:
         """Whether any noise reaches the sensors."""
         return self.enabled and (self.travel_density > 0.0 or self.acc_density > 0.0)
 
     @property
-    def std(self) -> tuple[float, float]:
-        """RMS of each sensor's noise, the standard deviation of every sample, in the
-        order of ``ys`` (travel m, acceleration m/s^2); zeros when disabled."""
-        if not self.enabled:
-            return (0.0, 0.0)
+    def rms(self) -> tuple[float, float]:
+        """RMS of each sensor's noise over its bandwidth, as specified (kept when
+        disabled), in the order of ``ys`` (travel m, acceleration m/s^2)."""
         scale = math.sqrt(0.5 * math.pi * self.bandwidth_hz)
-        return (float(np.float64(self.travel_density) * scale),
-                float(np.float64(self.acc_density) * scale))
+        return (self.travel_density * scale, self.acc_density * scale)
+
+    @property
+    def std(self) -> tuple[float, float]:
+        """Standard deviation of every sample of each sensor's noise, at any dt: the
+        :attr:`rms`, or zeros when disabled."""
+        return self.rms if self.enabled else (0.0, 0.0)
 
     def covariance(self) -> np.ndarray:
         """Covariance of one sample of the two sensors' noise (they are independent)."""

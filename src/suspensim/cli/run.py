@@ -6,7 +6,6 @@ from pathlib import Path
 
 import click
 
-from .._checks import check_nonnegative
 from ..controllers import CONTROLLER_NAMES, make_controller
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
@@ -70,21 +69,12 @@ def _actuator(force_limit=None, bandwidth=None):
 
 
 def _noise(opts):
-    """The sensors' noise from a density or an RMS per sensor (not both)."""
-    from ..sensors import noise_density, SensorNoise
+    from ..sensors import SensorNoise
 
-    band = SensorNoise(bandwidth_hz=opts["sensor_bandwidth"]).bandwidth_hz
-    density = {}
-    for sensor, std in zip(("travel", "acc"), DEFAULT_NOISE.std):
-        rms, given = opts[f"{sensor}_noise"], opts[f"{sensor}_noise_density"]
-        if rms is not None and given is not None:
-            raise click.UsageError(f"give --{sensor}-noise or --{sensor}-noise-density, "
-                                   "not both")
-        if given is None:
-            given = noise_density(check_nonnegative(f"{sensor}_std",
-                                                    std if rms is None else rms), band)
-        density[f"{sensor}_density"] = given
-    return SensorNoise(**density, bandwidth_hz=band, enabled=not opts["no_noise"])
+    return SensorNoise.of(travel_std=opts["travel_noise"], acc_std=opts["acc_noise"],
+                          travel_density=opts["travel_noise_density"],
+                          acc_density=opts["acc_noise_density"],
+                          bandwidth_hz=opts["sensor_bandwidth"], enabled=not opts["no_noise"])
 
 
 @cli.command()

@@ -49,7 +49,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
             dt=chunk.dt, samples=chunk.vehicles, seed=sc.seed, noise=sc.sensors.noise,
             ranges=sc.uncertainty.ranges, warmup=sc.warmup, record="stats",
             allow_unstable=True, first_vehicle=chunk.first_vehicle,
-            chunk_size=chunk.vehicles, comfort=chunk.comfort,
+            chunk_size=chunk.vehicles, comfort=chunk.comfort, start=sc.start,
         )
     status = np.where(result.spectral_radius >= 1.0, Status.UNSTABLE.value, result.status)
     n = chunk.vehicles

@@ -68,6 +68,8 @@ class Scenario:
         ``SeedSequence(seed, spawn_key=(i, j))`` of :func:`~suspensim.sampling.vehicle_streams`.
     duration, warmup : float
         Recorded and warm-up time of this scenario, s.
+    start : {"stationary", "rest"}
+        Where its cars start (:func:`~suspensim.simulate`).
     """
 
     index: int
@@ -79,6 +81,7 @@ class Scenario:
     seed: int
     duration: float
     warmup: float
+    start: str = "stationary"
 
     def columns(self) -> dict:
         """This scenario's values of :data:`SCENARIO_COLUMNS`."""
@@ -88,7 +91,7 @@ class Scenario:
             "controller_name": self.controller.name, "road": self.road_label,
             "road_kind": self.road.kind, "road_class": getattr(self.road, "road_class", ""),
             "speed_kmh": self.road.speed_kmh, "sensors": self.sensors.label,
-            "travel_std": noise.travel_noise, "acc_std": noise.acc_noise,
+            "travel_std": noise.rms[0], "acc_std": noise.rms[1],
             "noise": noise.enabled, "uncertainty": self.uncertainty.label,
             "seed": self.seed,
         }
@@ -129,6 +132,7 @@ def _expand(spec: StudySpec) -> list[Scenario]:
                             duration=sim.duration if road_spec.duration is None
                             else road_spec.duration,
                             warmup=sim.warmup if road_spec.warmup is None else road_spec.warmup,
+                            start=sim.start,
                         ))
     return out
 

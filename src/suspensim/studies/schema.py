@@ -26,6 +26,7 @@ from ..controllers.registry import check_settings, make_controller
 from ..roads import Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
 from ..signals import METRICS
+from ..simulation import STARTS
 from ..vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
 __all__ = [
@@ -62,6 +63,9 @@ RENAMED = {
 #: The study-file key of a core argument: old Python field names, and make_controller's.
 _KEY_OF_ARGUMENT = {old: new for table in RENAMED.values() for new, old in table.items()}
 _KEY_OF_ARGUMENT["controller"] = "name"
+_KEY_OF_ARGUMENT.update({"travel_density": "travel_noise_density",
+                         "acc_density": "acc_noise_density",
+                         "noise.bandwidth_hz": "bandwidth_hz"})
 
 _TOP = {"schema_version", "name", "description", "vehicle", "uncertainty", "controllers",
         "roads", "sensors", "simulation", "outputs"}
@@ -70,8 +74,9 @@ _CONTROLLER = {"name", "label", "weights", "gains"}
 _ROAD = {"kind", "label", "speed_kmh", "duration", "warmup"}
 _RANDOM = _ROAD | {"road_class", "f0", "n0"}
 _BUMP = _ROAD | {"height", "length", "start"}
-_SENSORS = {"label", "travel_noise", "acc_noise", "enabled"}
-_SIMULATION = {"samples", "duration", "dt", "warmup", "seed", "chunk_size"}
+_SENSORS = {"label", "travel_noise", "acc_noise", "travel_noise_density", "acc_noise_density",
+            "bandwidth_hz", "enabled"}
+_SIMULATION = {"samples", "duration", "dt", "warmup", "start", "seed", "chunk_size"}
 _OUTPUTS = {"metrics", "percentiles", "figures", "comfort"}
 
 
@@ -225,9 +230,26 @@ def road_content(road: RandomRoad | Bump) -> dict:
         "height": road.height, "length": road.length, "start": road.start})
 
 
+def _non_default(values: dict, **defaults) -> dict:
+    """``values`` without the keys added after schema version 1 that keep their default,
+    so that a study written before them keeps its hash."""
+    return {k: v for k, v in values.items() if k not in defaults or v != defaults[k]}
+
+
+def _sensors_normalised(grade: SensorGrade) -> dict:
+    """A sensor grade by the RMS of each sensor (however the file gave it), the
+    bandwidth only when it is not the default."""
+    noise = grade.noise
+    travel, acc = noise.rms
+    return _canonical("sensors", _non_default({
+        "label": grade.label, "travel_noise": travel, "acc_noise": acc,
+        "enabled": noise.enabled, "bandwidth_hz": noise.bandwidth_hz},
+        bandwidth_hz=DEFAULT_NOISE.bandwidth_hz))
+
+
 @dataclass(frozen=True)
 class SimulationSpec:
-    """How each scenario is simulated: cars, durations and step (s), seed, chunking."""
+    """How each scenario is simulated: cars, durations and step (s), start, seed, chunking."""
 
     samples: int
     duration: float = 10.0
@@ -235,6 +257,7 @@ class SimulationSpec:
     warmup: float = 0.0
     seed: int = 0
     chunk_size: int = 500
+    start: str = "stationary"
 
     def __post_init__(self):
         dt = check_positive("dt", self.dt)
@@ -245,6 +268,7 @@ class SimulationSpec:
             "warmup": _whole_steps("warmup", check_nonnegative("warmup", self.warmup), dt),
             "seed": check_int("seed", self.seed),
             "chunk_size": check_int("chunk_size", self.chunk_size, minimum=1),
+            "start": check_choice("start", self.start, STARTS),
         }
         for name, value in checked.items():
             object.__setattr__(self, name, value)
@@ -315,11 +339,9 @@ class StudySpec:
                              "settings": {k: list(v) for k, v in c.settings.items()}}
                             for c in self.controllers],
             "roads": [r.normalised() for r in self.roads],
-            "sensors": [_canonical("sensors", {
-                "label": s.label, "travel_noise": s.noise.travel_noise,
-                "acc_noise": s.noise.acc_noise, "enabled": s.noise.enabled})
-                for s in self.sensors],
-            "simulation": _canonical("simulation", dataclasses.asdict(self.simulation)),
+            "sensors": [_sensors_normalised(s) for s in self.sensors],
+            "simulation": _canonical("simulation", _non_default(
+                dataclasses.asdict(self.simulation), start="stationary")),
             "outputs": {"metrics": list(self.outputs.metrics),
                         "percentiles": list(self.outputs.percentiles),
                         "figures": self.outputs.figures, "comfort": self.outputs.comfort},
@@ -508,9 +530,12 @@ class _Reader:
             table = self.table(f"sensors[{i}]", entry, _SENSORS, RENAMED["sensors"])
             get = table.values.get
             with _at(table.path, _SENSORS):
-                noise = SensorNoise(travel_noise=get("travel_noise", DEFAULT_NOISE.travel_noise),
-                                    acc_noise=get("acc_noise", DEFAULT_NOISE.acc_noise),
-                                    enabled=_setting("enabled", get("enabled", True)))
+                noise = SensorNoise.of(
+                    travel_std=get("travel_noise"), acc_std=get("acc_noise"),
+                    travel_density=get("travel_noise_density"),
+                    acc_density=get("acc_noise_density"),
+                    bandwidth_hz=get("bandwidth_hz", DEFAULT_NOISE.bandwidth_hz),
+                    enabled=_setting("enabled", get("enabled", True)))
             grades.append(SensorGrade(table.label(f"s{i}"), noise))
         return _unique("sensors", grades)
 

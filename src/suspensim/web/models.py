@@ -76,12 +76,24 @@ class VehicleFields(_Request):
 
 
 class NoiseFields(_Request):
-    """Sensor noise, as ``--travel-noise``, ``--acc-noise`` and ``--no-noise``."""
+    """Sensor noise, as ``--travel-noise`` (or ``--travel-noise-density``), ``--acc-noise``
+    (or ``--acc-noise-density``), ``--sensor-bandwidth`` and ``--no-noise``."""
 
-    travel_noise: float = Field(DEFAULT_NOISE.travel_noise, ge=0.0, le=1.0,
-                                description="Travel sensor noise std, m.")
-    acc_noise: float = Field(DEFAULT_NOISE.acc_noise, ge=0.0, le=100.0,
-                             description="Accelerometer noise std, m/s^2.")
+    travel_noise: float = Field(
+        DEFAULT_NOISE.std[0], ge=0.0, le=1.0, description="Travel sensor noise RMS over the "
+        "sensor bandwidth (the std of every sample, at any dt), m.")
+    acc_noise: float = Field(
+        DEFAULT_NOISE.std[1], ge=0.0, le=100.0, description="Accelerometer noise RMS over "
+        "the sensor bandwidth (the std of every sample, at any dt), m/s^2.")
+    travel_noise_density: float | None = Field(
+        None, ge=0.0, le=1.0, description="Travel sensor noise density, m/sqrt(Hz) (instead "
+        "of travel_noise, which is then not given).")
+    acc_noise_density: float | None = Field(
+        None, ge=0.0, le=100.0, description="Accelerometer noise density, (m/s^2)/sqrt(Hz) "
+        "(instead of acc_noise, which is then not given).")
+    sensor_bandwidth_hz: float = Field(DEFAULT_NOISE.bandwidth_hz, gt=0.0, le=1e6,
+                                       description="Corner of each sensor's first-order "
+                                                   "low-pass, Hz.")
     no_noise: bool = Field(False, description="Ideal sensors.")
 
 
@@ -109,6 +121,9 @@ class Scenario(VehicleFields, NoiseFields):
         None, gt=0.0, le=3600.0,
         description="Simulated time, s (default 3 for the bump, 10 for the random road).")
     warmup: float = Field(0.0, ge=0.0, le=3600.0, description="Time simulated before recording, s.")
+    start: Literal["stationary", "rest"] = Field(
+        "stationary", description="Each car starts in its loop's stationary state on a "
+        "random road (no warm-up bias), or at rest.")
     dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
     samples: int = Field(1, ge=1, le=100_000, description="Number of sampled cars.")
     seed: int = Field(0, ge=0, le=2**32 - 1, description="Monte Carlo seed.")

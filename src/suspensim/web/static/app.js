@@ -21,7 +21,8 @@ const FIELDS = {
     ["ms_range", "m_s low", "kg", 0], ["ms_range", "m_s high", "kg", 1],
     ["mu_range", "m_u low", "kg", 0], ["mu_range", "m_u high", "kg", 1],
   ],
-  "noise-fields": [["travel_noise", "travel sensor std", "m"], ["acc_noise", "accelerometer std", "m/s²"]],
+  "noise-fields": [["travel_noise", "travel sensor RMS", "m"], ["acc_noise", "accelerometer RMS", "m/s²"],
+                   ["sensor_bandwidth_hz", "sensor bandwidth", "Hz"]],
   "road-fields": [
     ["speed_kmh", "speed V", "km/h"], ["bump_height", "bump height A_b", "m", undefined, "bump-only"],
     ["bump_length", "bump length L", "m", undefined, "bump-only"],
@@ -202,12 +203,13 @@ function buildRequest() {
   const req = { ...(vehicle || {}) };
   req.no_uncertainty = !$("f-uncertainty").checked;
   req.no_noise = !$("f-noise").checked;
-  for (const name of ["travel_noise", "acc_noise"]) {
+  for (const name of ["travel_noise", "acc_noise", "sensor_bandwidth_hz"]) {
     const v = req.no_noise ? [state.config.defaults[name]] : value(name);
     if (v === null) ok = false; else req[name] = v[0];
   }
   req.road = $("f-road").value;
   req.road_class = $("f-road_class").value;
+  req.start = $("f-start").value;
   const roadFields = ["speed_kmh"].concat(req.road === "bump" ? ["bump_height", "bump_length"] : []);
   for (const name of roadFields.concat(["duration", "warmup", "dt", "samples", "seed"])) {
     const v = value(name);
@@ -398,6 +400,26 @@ function headerRow(table, labels) {
   table.createTHead().appendChild(tr);
 }
 
+// How far each Monte Carlo RMS is from the exact one (random road, linear stable loop).
+function renderExact(result, names) {
+  const have = names.filter((n) => result.results[n].exact_rms);
+  $("exact-box").hidden = !have.length;
+  const t = $("exact-table");
+  t.replaceChildren();
+  if (!have.length) return;
+  const keys = METRICS.filter((m) => m.key !== "force");
+  headerRow(t, ["controller"].concat(keys.map((m) => `${m.label} exact<br><span class="unit">${m.unit}</span>`),
+    keys.map((m) => `${m.label} MC − exact<br><span class="unit">%</span>`)));
+  const body = t.createTBody();
+  for (const n of have) {
+    const r = result.results[n];
+    const tr = body.insertRow();
+    const th = document.createElement("th"); th.textContent = n; tr.appendChild(th);
+    for (const m of keys) tr.appendChild(cell(r.exact_rms[m.key], n, `exact.${m.key}`));
+    for (const m of keys) tr.appendChild(cell(100 * r.relative_error[m.key], n, `error.${m.key}`, 1));
+  }
+}
+
 function render(result, req) {
   state.result = result;
   const names = Object.keys(result.results);
@@ -405,7 +427,7 @@ function render(result, req) {
   const where = req.road === "bump" ? `bump A_b = ${req.bump_height} m, L = ${req.bump_length} m`
                                     : `ISO 8608 class ${req.road_class}`;
   $("summary").textContent = `${where} at ${req.speed_kmh} km/h · ${first.duration} s at dt = ${first.dt} s · ` +
-    `${req.samples} car(s), seed ${req.seed}${req.no_uncertainty ? ", nominal masses" : ""} · sensor noise ${req.no_noise ? "off" : "on"} · plots: first sampled car` +
+    `${req.samples} car(s), seed ${req.seed}${req.no_uncertainty ? ", nominal masses" : ""}${req.road === "random" ? ` · cars start ${first.start === "stationary" ? "stationary" : "at rest"}` : ""} · sensor noise ${req.no_noise ? "off" : "on"} · plots: first sampled car` +
     (result.passive_baseline_added ? " · passive added as the baseline" : "");
   METRICS.forEach((m) => {
     SuspPlot.lineChart($(`chart-${m.key}`), {
@@ -431,6 +453,7 @@ function render(result, req) {
     lim.className = r.within_limits ? "ok" : "bad"; tr.appendChild(lim);
     const dv = document.createElement("td"); dv.textContent = r.diverged; tr.appendChild(dv);
   }
+  renderExact(result, names);
   const imp = $("improvement-table");
   imp.replaceChildren();
   headerRow(imp, ["controller", "SWSc", "DTLc", "acceleration"]);
