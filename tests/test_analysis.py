@@ -9,6 +9,8 @@ import scipy.linalg
 from suspensim import (
     NO_NOISE,
     PAPER_RANGES,
+    PAPER_VEHICLE,
+    QuarterCar,
     PID,
     Bump,
     FullStateLQR,
@@ -30,7 +32,7 @@ from conftest import CONTROLLERS, eq1_model
 UNSTABLE = FullStateLQR([-1e6, 0.0, 0.0, 0.0])  # u = +1e6 x1: a negative spring
 
 
-def _mean_square_and_its_variance(loop, warm, T, lags):
+def _mean_square_and_its_variance(loop, warm, T, lags, start="rest"):
     """E and Var of (1/T) sum_{k=warm}^{warm+T-1} y_k^2, per car and output.
 
     E includes the start-up transient exactly: the simulation starts with the car at rest
@@ -47,6 +49,8 @@ def _mean_square_and_its_variance(loop, warm, T, lags):
     R0 = np.diagonal(H @ S @ H.mT + J @ J.mT, axis1=1, axis2=2)
     D = -S.copy()
     D[:, 4, 4] += S[:, 4, 4]  # the road starts stationary; car and controller at rest
+    if start == "stationary":
+        D[:] = 0.0  # every state starts stationary: no transient
     X = np.array([scipy.linalg.solve_discrete_lyapunov(F[b], D[b], method="bilinear")
                   for b in range(n)])
     FW = np.linalg.matrix_power(F, warm)
@@ -78,7 +82,8 @@ def test_stationary_rms_agrees_with_long_simulations(car, controllers, name):
     dt, n, seed = 1e-3, 8, 4
     warm_s, duration = 5.0, 150.0
     res = simulate(ctrl, road, car=car, duration=duration, dt=dt, samples=n, seed=seed,
-                   noise=noise, ranges=PAPER_RANGES, warmup=warm_s, record="stats")
+                   noise=noise, ranges=PAPER_RANGES, warmup=warm_s, record="stats",
+                   start="rest")
     batch = sample_batch(car, PAPER_RANGES, seed, range(n))
     np.testing.assert_array_equal(batch.ms, res.ms)
     exact = stationary_stats(ctrl, road, car=car, batch=batch, noise=noise, dt=dt)
@@ -100,6 +105,46 @@ def test_stationary_rms_agrees_with_long_simulations(car, controllers, name):
         assert se[i] < 0.1 * lyap, key  # the bound is tight enough to mean something
         z = (sim - expected[i]) / se[i]
         assert abs(z) < 5, (name, key, z)
+
+
+@pytest.mark.parametrize("vehicle", ["paper", "light"])
+def test_default_ten_second_run_has_no_warm_up_bias(vehicle):
+    """A default 10 s run of the passive car on class C estimates the exact RMS.
+
+    Each car starts in its loop's stationary state, so the mean square of the run is
+    unbiased: the mean over 24 cars is within 5 standard errors (from the exact
+    autocovariance) of the Lyapunov value; from rest its expectation is well below it.
+    Also for a car unlike the paper's.
+    """
+    car = PAPER_VEHICLE if vehicle == "paper" else QuarterCar(
+        ms=300.0, mu=60.0, cs=1000.0, ks=16000.0, kt=190000.0, ct=0.0)
+    ranges = PAPER_RANGES if vehicle == "paper" else None
+    road, dt, n, seed, T = RandomRoad("C", 35.0), 1e-3, 24, 12, 10_000
+    res = simulate(Passive(), road, car=car, samples=n, seed=seed, ranges=ranges,
+                   record="stats")
+    assert res.settings["start"] == "stationary"
+    batch = sample_batch(car, ranges, seed, range(n))
+    exact = stationary_stats(Passive(), road, car=car, batch=batch)
+    loop = closed_loop(batch, Passive().law(dt), road, SensorNoise(), dt)
+    means, variances = _mean_square_and_its_variance(loop, 0, T, 6_000, start="stationary")
+    rest = simulate(Passive(), road, car=car, samples=n, seed=seed, ranges=ranges,
+                    record="stats", start="rest")
+    se = np.sqrt(np.sum(variances, axis=0)) / n
+    for i, key in enumerate(OUTPUTS):
+        if key in ("force", "road_height", "travel_measured", "acc_measured"):
+            continue
+        lyap = np.mean(exact.rms[key] ** 2)
+        np.testing.assert_allclose(np.mean(means[:, i]), lyap, rtol=1e-9)
+        z = (np.mean(res.rms[key] ** 2) - lyap) / se[i]
+        assert abs(z) < 5, (key, z)
+    if vehicle == "paper":
+        # the bias the stationary start removes: from rest, the paper car's expected mean
+        # square of the acceleration over 10 s is more than 15 % below the stationary one
+        # (the light car settles faster: 1.5 %)
+        biased, _ = _mean_square_and_its_variance(loop, 0, T, 1, start="rest")
+        acc = OUTPUTS.index("acc")
+        assert np.mean(biased[:, acc]) < 0.85 * np.mean(exact.rms["acc"] ** 2)
+    assert np.all(rest.rms["road_height"] == res.rms["road_height"])  # the same roads
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)

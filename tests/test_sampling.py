@@ -1,0 +1,130 @@
+"""Per-car streams and the stationary start: its covariance, its road, its reproducibility."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from suspensim import DEFAULT_NOISE, NO_NOISE, QuarterCar, RandomRoad, simulate
+from suspensim.closedloop import closed_loop
+from suspensim.controllers import CONTROLLER_NAMES, make_controller
+from suspensim.sampling import (
+    START_STREAM,
+    sample_batch,
+    stationary_states,
+    vehicle_streams,
+)
+from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE, VehicleBatch
+
+ROAD = RandomRoad("C", 35.0)
+OTHER_CAR = QuarterCar(ms=300.0, mu=60.0, cs=1000.0, ks=16000.0, kt=190000.0, ct=0.0)
+
+
+def _loop(name, car, n, *, comfort=False, seed=2):
+    batch = sample_batch(car, None, seed, range(n)) if car is OTHER_CAR else \
+        sample_batch(car, PAPER_RANGES, seed, range(n))
+    return closed_loop(batch, make_controller(name, car).law(1e-3), ROAD, DEFAULT_NOISE, 1e-3,
+                       comfort=comfort)
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+def test_stationary_covariance_is_scipys_lyapunov_solution(name):
+    """The batched doubling against SciPy's Bartels-Stewart solve, car by car."""
+    for car in (PAPER_VEHICLE, OTHER_CAR):
+        for comfort in (False, True):
+            loop = _loop(name, car, 3, comfort=comfort)
+            S = loop.stationary_covariance()
+            for b in range(3):
+                want = scipy.linalg.solve_discrete_lyapunov(loop.F[b], loop.G[b] @ loop.G[b].T,
+                                                            method="bilinear")
+                scale = np.sqrt(np.outer(np.diag(want), np.diag(want))) + 1e-300
+                assert np.max(np.abs(S[b] - want) / scale) < 1e-7, (name, comfort, b)
+            # the road and the sensors' noise are stationary at their own variances
+            assert S[0, 4, 4] == pytest.approx(ROAD.height_std**2, rel=1e-12)
+            sn = loop.states["noise"]
+            np.testing.assert_allclose(np.diag(S[0])[sn], np.square(DEFAULT_NOISE.std),
+                                       rtol=1e-12)
+
+
+def test_a_loop_without_a_stationary_state_gets_nan_and_starts_at_rest():
+    from suspensim import FullStateLQR
+
+    batch = VehicleBatch.repeat(PAPER_VEHICLE, 2)
+    bad = closed_loop(batch, FullStateLQR([-1e6, 0.0, 0.0, 0.0]).law(1e-3), ROAD, NO_NOISE,
+                      1e-3)
+    S = bad.stationary_covariance()
+    assert np.all(np.isnan(S))
+    x0 = stationary_states(S, 0, range(2), 4, ROAD.height_std)
+    assert np.all(x0[:, :4] == 0) and np.all(x0[:, 4] != 0)
+
+
+def test_stationary_draws_have_the_stationary_covariance():
+    """Sample covariance of 20,000 cars' starts vs SciPy's solution, within its error."""
+    n = 20_000
+    loop = closed_loop(VehicleBatch.repeat(PAPER_VEHICLE, n), make_controller(
+        "fslqr", PAPER_VEHICLE).law(1e-3), ROAD, DEFAULT_NOISE, 1e-3)
+    want = scipy.linalg.solve_discrete_lyapunov(loop.F[0], loop.G[0] @ loop.G[0].T,
+                                                method="bilinear")
+    x0 = stationary_states(np.broadcast_to(want, (n,) + want.shape), 9, range(n), 4,
+                           ROAD.height_std)
+    got = x0.T @ x0 / n
+    sd = np.sqrt(np.diag(want))
+    corr_err = (got - want) / np.outer(sd, sd)
+    # each entry of a sample covariance of n Gaussian draws has relative error <= sqrt(2/n)
+    assert np.max(np.abs(corr_err)) < 5 * math.sqrt(2 / n)
+    assert np.max(np.abs(x0.mean(axis=0) / sd)) < 5 / math.sqrt(n)
+
+
+def test_the_start_is_the_cars_own_whatever_the_batch():
+    """Car i's start depends on (seed, i) only; the road's height is that of its road
+    stream, so the road is the same whatever the start; the rest comes from stream 3."""
+    loop = _loop("fslqr", PAPER_VEHICLE, 6)
+    S = loop.stationary_covariance()
+    whole = stationary_states(S, 5, range(10, 16), 4, ROAD.height_std)
+    part = stationary_states(S[3:], 5, range(13, 16), 4, ROAD.height_std)
+    np.testing.assert_array_equal(whole[3:], part)
+    for i in range(6):
+        _, road_rng, _ = vehicle_streams(5, 10 + i)
+        assert whole[i, 4] == ROAD.height_std * road_rng.standard_normal()
+    # the other states come from the start stream: another seed, another start
+    other = stationary_states(S[:1], 6, [10], 4, ROAD.height_std)
+    assert np.all(other[0, :4] != whole[0, :4])
+    assert START_STREAM not in (0, 1, 2)  # not the masses', the road's or the noise's
+
+
+def test_simulated_start_is_drawn_from_the_stationary_state():
+    """Across 3,000 cars, the first samples' variance is the stationary one (a car at
+    rest would start with zero travel); the same seed gives the same numbers."""
+    ctrl = make_controller("passive", PAPER_VEHICLE)
+    res = simulate(ctrl, ROAD, duration=0.002, samples=3000, seed=4, ranges=None)
+    from suspensim import stationary_stats
+
+    exact = stationary_stats(ctrl, ROAD)
+    for key in ("swsc", "dtlc", "acc"):
+        v = np.mean(res.signals[key][:, 0] ** 2)
+        assert abs(v / exact.rms[key][0] ** 2 - 1) < 5 * math.sqrt(2 / 3000), key
+    rest = simulate(ctrl, ROAD, duration=0.002, samples=3, seed=4, ranges=None, start="rest")
+    assert np.all(rest.signals["swsc"][:, 0] == 0)
+    np.testing.assert_array_equal(rest.signals["road_height"], res.signals["road_height"][:3])
+
+
+def test_rest_start_reproduces_the_numbers_before_the_stationary_start():
+    """``start="rest"`` gives the signals of the release before it, bit for bit: the
+    passive car with sensor noise (no law reads it), FSLQR with ideal sensors and the Wk
+    filter. Recorded by that release (commit 5a0d47e)."""
+    want = json.loads((Path(__file__).parent / "data" / "rest_start_signals.json").read_text())
+    runs = {
+        "passive_default_noise": simulate(make_controller("passive", PAPER_VEHICLE), ROAD,
+                                          duration=2.0, samples=3, seed=3, start="rest"),
+        "fslqr_no_noise_comfort": simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD,
+                                           duration=2.0, samples=3, seed=3, noise=NO_NOISE,
+                                           comfort=True, start="rest"),
+    }
+    for run, signals in want.items():
+        for key, cars in signals.items():
+            got = runs[run].signals[key]
+            for i, values in enumerate(cars):
+                assert [float(got[i, j]).hex() for j in (1, 999, 1999)] == values, (run, key, i)
