@@ -41,12 +41,12 @@ def test_settings():
 
 def test_of_takes_a_density_or_an_rms_per_sensor():
     assert SensorNoise.of() == DEFAULT_NOISE
-    assert SensorNoise.of(acc_std=0.03, travel_std=1e-4) == DEFAULT_NOISE
+    assert SensorNoise.of(acc_noise=0.03, travel_noise=1e-4) == DEFAULT_NOISE
     got = SensorNoise.of(acc_density=2e-3, bandwidth_hz=100.0)
     assert got.acc_density == 2e-3 and got.travel_density == DEFAULT_NOISE.travel_density
     assert got.std[1] == pytest.approx(2e-3 * math.sqrt(50 * math.pi))
-    with pytest.raises(SuspensionError, match="density or as an RMS") as err:
-        SensorNoise.of(acc_std=0.03, acc_density=1e-3)
+    with pytest.raises(SuspensionError, match=r"as a density \(acc_density\) or as an RMS") as err:
+        SensorNoise.of(acc_noise=0.03, acc_density=1e-3)
     assert err.value.argument == "acc_density"
 
 
@@ -82,7 +82,7 @@ def test_bad_noise(kwargs, argument, message):
 
 def test_bad_old_spelling_names_its_argument():
     with pytest.warns(SuspensimDeprecationWarning), pytest.raises(
-            SuspensionError, match="travel_std must be >= 0; got -0.0001"):
+            SuspensionError, match="travel_noise must be >= 0; got -0.0001"):
         SensorNoise(travel_noise=-1e-4)
     with pytest.raises(SuspensionError, match="at most two positional"):
         SensorNoise(1e-4, 0.03, 500.0)

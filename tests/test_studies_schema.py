@@ -264,3 +264,27 @@ def test_checking_a_study_designs_no_controller(tmp_path, monkeypatch):
     assert len(study.chunks()) == 4
     with pytest.raises(AssertionError, match="must not design"):
         study.spec.controllers[0].make(study.car)
+
+
+def test_start_and_noise_density_in_a_study_file():
+    """``[simulation] start`` and ``[[sensors]]`` by density; the defaults keep the hash."""
+    from suspensim.studies import Study
+
+    base = {"schema_version": 1, "name": "s", "controllers": [{"name": "passive"}],
+            "roads": [{"kind": "random", "road_class": "C", "speed_kmh": 35}],
+            "simulation": {"samples": 2}}
+    plain = Study.from_dict(base)
+    assert plain.scenarios[0].start == "stationary"
+    same = Study.from_dict({**base, "simulation": {"samples": 2, "start": "stationary"},
+                            "sensors": [{"label": "default", "acc_noise": 0.03}]})
+    assert same.hash == plain.hash
+    rest = Study.from_dict({**base, "simulation": {"samples": 2, "start": "rest"}})
+    assert rest.scenarios[0].start == "rest" and rest.hash != plain.hash
+    dense = Study.from_dict({**base, "sensors": [{"acc_noise_density": 2e-3,
+                                                  "bandwidth_hz": 100.0}]})
+    noise = dense.scenarios[0].sensors.noise
+    assert noise.acc_density == 2e-3 and noise.bandwidth_hz == 100.0
+    with pytest.raises(SuspensionError, match=r"simulation\.start: start must be one of"):
+        Study.from_dict({**base, "simulation": {"samples": 2, "start": "warm"}})
+    with pytest.raises(SuspensionError, match=r"sensors\[0\]\.acc_noise_density: give the acc"):
+        Study.from_dict({**base, "sensors": [{"acc_noise": 0.03, "acc_noise_density": 1e-3}]})

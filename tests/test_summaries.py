@@ -151,3 +151,61 @@ def test_simulate_is_the_same_from_cli_and_web(capsys, client, road):
     assert web.pop("series_stride") == 1 and web.pop("time") is None
     assert web.pop("series") is None and web.pop("closed_loop_poles")
     assert cli == web
+
+
+# ---- the stationary start and the exact RMS beside the Monte Carlo ---------------------
+
+def test_simulate_json_gives_the_exact_rms_and_the_distance_to_it(capsys, car):
+    """On a random road the payload holds the exact RMS of the same cars and the relative
+    error of the Monte Carlo; the start is named; a bump has no exact value."""
+    payload = cli_json(["simulate", "--controller", "passive", "--samples", "4", "--seed", "2"],
+                       capsys)
+    assert payload["start"] == "stationary"
+    res = simulate(make_controller("passive", car), RandomRoad("C", 35.0), car=car,
+                   samples=4, seed=2, ranges=PAPER_RANGES, record="stats")
+    from suspensim.sampling import sample_batch
+
+    exact = stationary_stats(make_controller("passive", car), RandomRoad("C", 35.0), car=car,
+                             batch=sample_batch(car, PAPER_RANGES, 2, range(4))).mean_rms()
+    for key in ("swsc", "dtlc", "acc"):
+        assert payload["exact_rms"][key] == pytest.approx(exact[key], rel=1e-12)
+        assert payload["relative_error"][key] == pytest.approx(
+            res.mean_rms()[key] / exact[key] - 1, rel=1e-9)
+    rest = cli_json(["simulate", "--controller", "passive", "--samples", "4", "--seed", "2",
+                     "--start", "rest"], capsys)
+    assert rest["start"] == "rest" and rest["exact_rms"] == payload["exact_rms"]
+    assert rest["rms"]["acc"] != payload["rms"]["acc"]
+    bump = cli_json(["simulate", "--controller", "passive", "--road", "bump", "--duration",
+                     "0.5"], capsys)
+    assert bump["start"] == "rest" and "exact_rms" not in bump
+    limited = cli_json(["simulate", "--controller", "fslqr", "--duration", "0.5",
+                        "--force-limit", "500"], capsys)
+    assert "exact_rms" not in limited  # a force limit: no linear loop, nothing exact
+
+
+def test_start_and_noise_density_are_the_same_from_cli_and_web(capsys, client):
+    cli = cli_json(["simulate", "--controller", "fslqr", "--duration", "0.5", "--samples", "2",
+                    "--start", "rest", "--acc-noise-density", "0.002",
+                    "--sensor-bandwidth", "200"], capsys)
+    web = web_json(client, "/api/simulate", {"controller": "fslqr", "duration": 0.5,
+                                             "samples": 2, "start": "rest",
+                                             "acc_noise_density": 0.002,
+                                             "sensor_bandwidth_hz": 200, "series": False})
+    for key in ("rms", "exact_rms", "relative_error", "start"):
+        assert cli[key] == web[key], key
+    assert cli["rms"] != cli_json(["simulate", "--controller", "fslqr", "--duration", "0.5",
+                                   "--samples", "2", "--start", "rest"], capsys)["rms"]
+
+
+def test_noise_given_twice_is_refused_at_its_option_and_field(capsys, client):
+    with pytest.raises(SystemExit) as exc:
+        main(["analyze", "--controller", "fslqr", "--acc-noise", "0.03",
+              "--acc-noise-density", "0.001"])
+    assert exc.value.code != 0
+    assert "(--acc-noise-density)" in capsys.readouterr().err
+    response = client.post("/api/analyze", json={"controller": "fslqr", "acc_noise": 0.03,
+                                                 "acc_noise_density": 0.001})
+    assert response.status_code == 422
+    assert response.json()["detail"][0]["loc"] == ["body", "acc_noise_density"]
+    response = client.post("/api/simulate", json={"controller": "fslqr", "start": "warm"})
+    assert response.status_code == 422

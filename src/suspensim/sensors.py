@@ -37,6 +37,7 @@ def _old_spellings(cls):
 
     @functools.wraps(init)
     def __init__(self, *args, **kwargs):
+        spelled = {old[k]: k for k in kwargs if k in old}
         given = {old[k]: kwargs.pop(k) for k in list(kwargs) if k in old}
         if len(args) > 2:
             raise SuspensionError("SensorNoise takes at most two positional arguments (the "
@@ -61,7 +62,7 @@ def _old_spellings(cls):
         band = cls(bandwidth_hz=kwargs.get("bandwidth_hz", DEFAULT_BANDWIDTH_HZ)).bandwidth_hz
         for name, value in given.items():
             kwargs[name.replace("_std", "_density")] = noise_density(
-                check_nonnegative(name, value), band)
+                check_nonnegative(spelled.get(name, name), value), band)
         init(self, **kwargs)
 
     cls.__init__ = __init__
@@ -158,27 +159,28 @@ class SensorNoise:
                    bandwidth_hz=band, enabled=enabled)
 
     @classmethod
-    def of(cls, *, travel_std: float | None = None, acc_std: float | None = None,
+    def of(cls, *, travel_noise: float | None = None, acc_noise: float | None = None,
            travel_density: float | None = None, acc_density: float | None = None,
            bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ, enabled: bool = True) -> SensorNoise:
-        """Each sensor's noise by its density or by its RMS (not both; neither: default).
+        """Each sensor's noise by its density or by its RMS ``*_noise`` over the bandwidth
+        (not both; neither: the default).
 
         The faces offer both: a data sheet gives the density, and an RMS (the standard
         deviation of every sample) is what earlier releases took, per sample at 1 ms.
 
-        >>> SensorNoise.of(acc_std=0.03) == SensorNoise()
+        >>> SensorNoise.of(acc_noise=0.03) == SensorNoise()
         True
         """
         band = cls(bandwidth_hz=bandwidth_hz).bandwidth_hz
         density = {}
-        for sensor, std, given in (("travel", travel_std, travel_density),
-                                   ("acc", acc_std, acc_density)):
+        for sensor, std, given in (("travel", travel_noise, travel_density),
+                                   ("acc", acc_noise, acc_density)):
             if std is not None and given is not None:
-                raise SuspensionError(f"give the {sensor} sensor's noise as a density or as "
-                                      f"an RMS ({sensor}_std), not both",
-                                      argument=f"{sensor}_density")
+                raise SuspensionError(f"give the {sensor} sensor's noise as a density "
+                                      f"({sensor}_density) or as an RMS ({sensor}_noise), "
+                                      "not both", argument=f"{sensor}_density")
             if std is not None:
-                given = noise_density(check_nonnegative(f"{sensor}_std", std), band)
+                given = noise_density(check_nonnegative(f"{sensor}_noise", std), band)
             elif given is None:
                 given = getattr(DEFAULT_NOISE, f"{sensor}_density")
             density[f"{sensor}_density"] = given

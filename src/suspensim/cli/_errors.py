@@ -21,8 +21,6 @@ OPTION_OF = {
     "noise.bandwidth_hz": "--sensor-bandwidth",
     "travel_density": "--travel-noise-density",
     "acc_density": "--acc-noise-density",
-    "travel_std": "--travel-noise",
-    "acc_std": "--acc-noise",
     "comfort": "--no-comfort",
     "ranges.ms": "--ms-range",
     "ranges.mu": "--mu-range",

@@ -71,7 +71,7 @@ def _actuator(force_limit=None, bandwidth=None):
 def _noise(opts):
     from ..sensors import SensorNoise
 
-    return SensorNoise.of(travel_std=opts["travel_noise"], acc_std=opts["acc_noise"],
+    return SensorNoise.of(travel_noise=opts["travel_noise"], acc_noise=opts["acc_noise"],
                           travel_density=opts["travel_noise_density"],
                           acc_density=opts["acc_noise_density"],
                           bandwidth_hz=opts["sensor_bandwidth"], enabled=not opts["no_noise"])

@@ -531,7 +531,7 @@ class _Reader:
             get = table.values.get
             with _at(table.path, _SENSORS):
                 noise = SensorNoise.of(
-                    travel_std=get("travel_noise"), acc_std=get("acc_noise"),
+                    travel_noise=get("travel_noise"), acc_noise=get("acc_noise"),
                     travel_density=get("travel_noise_density"),
                     acc_density=get("acc_noise_density"),
                     bandwidth_hz=get("bandwidth_hz", DEFAULT_NOISE.bandwidth_hz),

@@ -78,8 +78,6 @@ FIELD_OF = {
     "length": "bump_length",
     "ranges.ms": "ms_range",
     "ranges.mu": "mu_range",
-    "travel_std": "travel_noise",
-    "acc_std": "acc_noise",
     "travel_density": "travel_noise_density",
     "acc_density": "acc_noise_density",
     "noise.bandwidth_hz": "sensor_bandwidth_hz",
@@ -93,7 +91,7 @@ def field_of(argument: str | None, model: type[BaseModel]) -> tuple:
     --------
     >>> field_of("weights[2]", LQRDesignRequest)
     ('weights', 2)
-    >>> field_of("acc_std", AnalyzeRequest), field_of("allow_unstable", AnalyzeRequest)
+    >>> field_of("acc_noise", AnalyzeRequest), field_of("allow_unstable", AnalyzeRequest)
     (('acc_noise',), ())
     """
     if argument is None:
@@ -153,11 +151,11 @@ def noise_of(req: NoiseFields) -> SensorNoise:
     """The request's noise; an RMS counts as given only when the request gives it."""
     given = req.model_fields_set
     with _fields_of(NoiseFields):
-        return SensorNoise.of(travel_std=req.travel_noise if "travel_noise" in given else None,
-                              acc_std=req.acc_noise if "acc_noise" in given else None,
-                              travel_density=req.travel_noise_density,
-                              acc_density=req.acc_noise_density,
-                              bandwidth_hz=req.sensor_bandwidth_hz, enabled=not req.no_noise)
+        return SensorNoise.of(
+            travel_noise=req.travel_noise if "travel_noise" in given else None,
+            acc_noise=req.acc_noise if "acc_noise" in given else None,
+            travel_density=req.travel_noise_density, acc_density=req.acc_noise_density,
+            bandwidth_hz=req.sensor_bandwidth_hz, enabled=not req.no_noise)
 
 
 def road_of(req: Scenario):
