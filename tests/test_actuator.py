@@ -51,7 +51,12 @@ def _hand_loop(name, actuator, steps, seed, index=0):
     Phi, Gu, Gw = X[:n, :n], X[:n, n], X[:n, n + 1]
     phi, sigma = ROAD.ar1(DT)
     e = g_road.standard_normal(steps + 1)
-    v = g_noise.standard_normal((steps, 2)) * np.array(DEFAULT_NOISE.std)
+    # each sensor's noise: its first-order low-pass sampled exactly, from rest
+    a = np.exp(-2 * np.pi * DEFAULT_NOISE.bandwidth_hz * DT)
+    e_noise = g_noise.standard_normal((steps, 2)) * np.array(DEFAULT_NOISE.std) * np.sqrt(1 - a * a)
+    v = np.zeros((steps, 2))
+    for k in range(steps - 1):
+        v[k + 1] = a * v[k] + e_noise[k]
     limit = actuator.limit
     s = np.zeros(n)
     zr = ROAD.height_std * e[0]
@@ -86,6 +91,7 @@ def _hand_loop(name, actuator, steps, seed, index=0):
 
 
 def _sim(name, actuator, steps, samples=1, seed=4, road=ROAD, **opts):
+    opts.setdefault("start", "rest")  # as the hand-written loop
     return simulate(make_controller(name, PAPER_VEHICLE), road, duration=steps * DT,
                     samples=samples, seed=seed, actuator=actuator, **opts)
 
@@ -123,7 +129,7 @@ def test_applied_force_never_exceeds_the_limit(name, samples):
 def test_no_actuator_and_an_unreachable_limit_change_nothing(name, samples):
     base = _sim(name, IDEAL_ACTUATOR, 800, samples=samples)
     default = simulate(make_controller(name, PAPER_VEHICLE), ROAD, duration=0.8,
-                       samples=samples, seed=4)
+                       samples=samples, seed=4, start="rest")
     huge = _sim(name, Actuator(force_limit=1e15), 800, samples=samples)
     for k in OUTPUTS:
         np.testing.assert_array_equal(default.signals[k], base.signals[k])
@@ -175,7 +181,8 @@ def test_lag_pole_is_the_exact_discretisation():
     loop = closed_loop(VehicleBatch.repeat(PAPER_VEHICLE, 1),
                        make_controller("passive", PAPER_VEHICLE).law(DT), ROAD,
                        DEFAULT_NOISE, DT, act)
-    assert loop.F[0, -1, -1] == pytest.approx(act.pole(DT), rel=1e-13)
+    lag = loop.states["actuator"].start
+    assert loop.F[0, lag, lag] == pytest.approx(act.pole(DT), rel=1e-13)
     assert act.pole(DT) == pytest.approx(np.exp(-2 * np.pi * 10.0 * DT), rel=1e-15)
 
 

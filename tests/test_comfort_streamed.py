@@ -49,7 +49,8 @@ def test_state_space_is_the_sections_in_cascade():
 @pytest.mark.parametrize("road", [ROAD, Bump()], ids=["random", "bump"])
 def test_streamed_comfort_equals_the_series_computation(name, road):
     ctrl = make_controller(name, PAPER_VEHICLE)
-    r = simulate(ctrl, road, duration=2.0, samples=10, seed=4, comfort=True)
+    # from rest: the series computation starts its filter at rest too
+    r = simulate(ctrl, road, duration=2.0, samples=10, seed=4, comfort=True, start="rest")
     streamed, series = r.comfort(), comfort_of_signal(r.signals["acc"], DT)
     np.testing.assert_allclose(r.signals["acc_weighted"], wk_filter(r.signals["acc"], DT),
                                rtol=0, atol=1e-12 * np.max(np.abs(series.aw)) * 10)

@@ -23,8 +23,13 @@ def lqg():
     return LQG.designed(CAR)
 
 
+#: The default noise's standard deviations, white at the samples (a bandwidth so wide that
+#: a = exp(-2 pi B dt) is 0): the noise the Kalman filter is designed for, exactly.
+WHITE = SensorNoise.from_std(*DEFAULT_NOISE.std, bandwidth_hz=1e7)
+
+
 def _loop(ctrl):
-    return closed_loop(VehicleBatch.repeat(CAR, 1), ctrl.law(DT), DEFAULT_ROAD, DEFAULT_NOISE, DT)
+    return closed_loop(VehicleBatch.repeat(CAR, 1), ctrl.law(DT), DEFAULT_ROAD, WHITE, DT)
 
 
 def test_closed_loop_poles_separate_into_controller_and_filter(lqg):
@@ -33,7 +38,8 @@ def test_closed_loop_poles_separate_into_controller_and_filter(lqg):
     ctrl = np.linalg.eigvals(Phi - Gu @ lqg.gain[None, :])
     filt = np.linalg.eigvals(kf.Fa @ (np.eye(5) - kf.gain @ kf.Ca))
     road = [DEFAULT_ROAD.ar1(DT)[0]]
-    expected = np.sort_complex(np.concatenate([ctrl, filt, road]))
+    noise = [0.0, 0.0]  # the sensors' white noise: two poles at z = 0
+    expected = np.sort_complex(np.concatenate([ctrl, filt, road, noise]))
     got = np.sort_complex(np.linalg.eigvals(_loop(lqg).F[0]))
     np.testing.assert_allclose(got, expected, atol=1e-9)
 
@@ -42,7 +48,7 @@ def test_estimation_error_covariance_is_the_riccati_solution(lqg):
     loop = _loop(lqg)
     F, G = loop.F[0], loop.G[0]
     S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-    T = np.hstack([np.eye(5), -np.eye(5)])  # [x, zr] - prior estimate
+    T = np.hstack([np.eye(5), -np.eye(5), np.zeros((5, 2))])  # [x, zr] - prior estimate
     P = lqg.filter(DT).prior_covariance
     np.testing.assert_allclose(T @ S @ T.T, P, rtol=1e-5, atol=1e-9 * np.max(np.abs(P)))
 
@@ -56,7 +62,7 @@ def test_lqg_is_near_the_lqr_floor_and_below_fslqr(lqg):
 
 def test_singular_noise_covariance_is_refused():
     with pytest.raises(SuspensionError, match="positive-definite sensor noise covariance"):
-        kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_noise=0.0), DT)
+        kalman_filter(CAR, DEFAULT_ROAD, SensorNoise(travel_density=0.0), DT)
     with pytest.raises(SuspensionError, match="positive-definite"):
         LQG.designed(CAR, noise=DEFAULT_NOISE.off()).law(DT)
     with pytest.raises(SuspensionError, match="needs a RandomRoad"):
@@ -65,8 +71,8 @@ def test_singular_noise_covariance_is_refused():
 
 def test_from_weights_is_a_deprecated_spelling_of_designed(lqg):
     with pytest.warns(SuspensimDeprecationWarning, match="LQG: 'from_weights"):
-        old = LQG.from_weights(CAR, noise=SensorNoise(1e-3, 0.1))
+        old = LQG.from_weights(CAR, noise=SensorNoise.from_std(1e-3, 0.1))
     assert old.gain.tobytes() == lqg.gain.tobytes()
-    assert old.noise == SensorNoise(1e-3, 0.1)
+    assert old.noise == SensorNoise.from_std(1e-3, 0.1)
     np.testing.assert_array_equal(old.law(DT).Ac,
-                                  LQG.designed(CAR, noise=SensorNoise(1e-3, 0.1)).law(DT).Ac)
+                                  LQG.designed(CAR, noise=SensorNoise.from_std(1e-3, 0.1)).law(DT).Ac)

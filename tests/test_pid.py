@@ -78,7 +78,7 @@ def test_algebraic_loop_through_ds_is_solved(car, road, noise):
     ctrl = PID(kp=200.0, ki=80_000.0, kd=3.0)
     dt, steps, seed = 1e-3, 1500, 5
     res = simulate(ctrl, road, car=car, duration=steps * dt, dt=dt, samples=2, seed=seed,
-                   noise=noise)
+                   noise=noise, start="rest")
     loop = closed_loop(VehicleBatch(car, res.ms, res.mu), ctrl.law(dt), road, noise, dt)
     assert np.all(vehicle_spectral_radius(loop) < 1)
     for i in range(2):

@@ -141,25 +141,40 @@ class ClosedLoop:
         (a pole on or outside the unit circle, or a deterministic road's integrator) gets
         NaN.
         """
-        A = self.F.copy()
-        S = self.G @ np.swapaxes(self.G, 1, 2)
-        todo = np.arange(len(A))
-        with np.errstate(over="ignore", invalid="ignore"):
-            for _ in range(64):
-                At = A[todo]
-                step = At @ S[todo] @ np.swapaxes(At, 1, 2)
-                S[todo] += step
-                d = np.diagonal(S[todo], axis1=1, axis2=2)
-                small = np.diagonal(step, axis1=1, axis2=2) <= 1e-17 * d
-                finite = np.isfinite(d).all(axis=1)
-                done = small.all(axis=1) | ~finite
-                S[todo[~finite]] = np.nan
-                todo = todo[~done]
-                if not len(todo):
-                    break
-                A[todo] = A[todo] @ A[todo]
-        S[todo] = np.nan
-        return 0.5 * (S + np.swapaxes(S, 1, 2))
+        nf = self.filter_states
+        if nf:
+            # the filters only listen: the other states' covariance is that of their own
+            # loop, solved alone so that it is the same, bit for bit, with or without them
+            keep = slice(0, self.n_states - nf)
+            inner = _doubling(self.F[:, keep, keep], self.G[:, keep])
+            S = _doubling(self.F, self.G)
+            S[:, keep, keep] = inner
+            return S
+        return _doubling(self.F, self.G)
+
+
+def _doubling(F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """``S = F S F^T + G G^T`` per car by Smith's doubling (see
+    :meth:`ClosedLoop.stationary_covariance`); NaN for a car whose series diverges."""
+    A = F.copy()
+    S = G @ np.swapaxes(G, 1, 2)
+    todo = np.arange(len(A))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(64):
+            At = A[todo]
+            step = At @ S[todo] @ np.swapaxes(At, 1, 2)
+            S[todo] += step
+            d = np.diagonal(S[todo], axis1=1, axis2=2)
+            small = np.diagonal(step, axis1=1, axis2=2) <= 1e-17 * d
+            finite = np.isfinite(d).all(axis=1)
+            done = small.all(axis=1) | ~finite
+            S[todo[~finite]] = np.nan
+            todo = todo[~done]
+            if not len(todo):
+                break
+            A[todo] = A[todo] @ A[todo]
+    S[todo] = np.nan
+    return 0.5 * (S + np.swapaxes(S, 1, 2))
 
 
 def _discretise_with_lag(batch: VehicleBatch, dt: float, bandwidth_hz: float):

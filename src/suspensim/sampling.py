@@ -44,15 +44,19 @@ def sample_batch(
 
 
 def stationary_states(
-    covariance: np.ndarray, seed: int, indices: Sequence[int], road_state: int, road_std: float
+    covariance: np.ndarray, seed: int, indices: Sequence[int], road_state: int, road_std: float,
+    *, listeners: int = 0,
 ) -> np.ndarray:
     """Initial states of cars ``indices`` drawn from their loops' stationary ``covariance``.
 
     The road's height is the one the simulator starts it at anyway, ``road_std`` times
     the first normal of the car's road stream, so the road is the same whatever the
     start; the other states are drawn given it (the Gaussian conditional) from the car's
-    own start stream. A car depends on (seed, index) and its covariance only. A car whose
-    covariance is not finite (a loop without a stationary state) starts at rest.
+    own start stream, and the last ``listeners`` states (filters that feed nothing
+    back) last, given all the others, from the normals after theirs: a car starts in the
+    same state with or without them. A car depends on (seed, index) and its covariance
+    only. A car whose covariance is not finite (a loop without a stationary state)
+    starts at rest.
 
     Parameters
     ----------
@@ -61,6 +65,8 @@ def stationary_states(
         ``[road_state, road_state]``).
     road_state : int
         Index of the road's height in the state.
+    listeners : int
+        How many trailing states only listen.
 
     Returns
     -------
@@ -70,29 +76,49 @@ def stationary_states(
     n, ns, _ = S.shape
     idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
     words = seed_words(seed)
-    zr = road_std * normals(words, idx, ROAD_STREAM, 1)[:, 0]
     out = np.zeros((n, ns))
-    out[:, road_state] = zr
+    out[:, road_state] = road_std * normals(words, idx, ROAD_STREAM, 1)[:, 0]
     ok = np.all(np.isfinite(S.reshape(n, -1)), axis=1)
     if not ok.any():
         return out
     S = S[ok]
-    rest = np.delete(np.arange(ns), road_state)
-    src = S[:, rest, road_state]
-    C = S[:, rest][:, :, rest] - src[:, :, None] * src[:, None, :] / S[:, road_state,
-                                                                       road_state, None, None]
-    # the Cholesky factor of the correlation matrix: unique, so the same on any machine;
-    # a state that never moves (zero variance) stays at its mean, and a relative
-    # jitter of 1e-12 lets a singular covariance (a state fixed by the others) through
+    inner = ns - listeners
+    car = np.delete(np.arange(inner), road_state)
+    e = normals(words, idx[ok], START_STREAM, ns - 1)
+    x = out[ok]
+    x[:, car] = _conditional(S, [road_state], x[:, [road_state]], car, e[:, :len(car)])
+    if listeners:
+        given = np.arange(inner)
+        x[:, inner:] = _conditional(S, given, x[:, given], np.arange(inner, ns),
+                                    e[:, len(car):])
+    out[ok] = x
+    return out
+
+
+def _conditional(S, given, values, drawn, e):
+    """Draws of the states ``drawn`` given the states ``given`` at ``values``, per car.
+
+    ``mean = S_dg S_gg^-1 values``, ``cov = S_dd - S_dg S_gg^-1 S_gd``, drawn as
+    ``mean + L e`` with ``L`` the Cholesky factor of the covariance scaled to a
+    correlation: unique, so the same on any machine. A state that never moves (zero
+    variance) stays at its mean; a relative jitter of 1e-12 lets a singular covariance
+    (a state fixed by the others) through.
+    """
+    given, drawn = np.asarray(given), np.asarray(drawn)
+    Sgg = S[:, given][:, :, given]
+    Sdg = S[:, drawn][:, :, given]
+    # the given block can be singular too (a state fixed by the others): a pseudo-inverse
+    W = Sdg @ np.linalg.pinv(Sgg, rcond=1e-12, hermitian=True) if len(given) > 1 \
+        else Sdg / Sgg
+    # matmul per car, not einsum: einsum's summation order depends on the batch's shape
+    mean = (W @ values[:, :, None])[:, :, 0]
+    C = S[:, drawn][:, :, drawn] - W @ np.swapaxes(Sdg, 1, 2)
     var = np.clip(np.diagonal(C, axis1=1, axis2=2), 0.0, None)
     moves = var > 0.0
     scale = np.where(moves, np.sqrt(var), 0.0)
     inv = np.where(moves, 1.0 / np.where(moves, scale, 1.0), 0.0)
     R = C * inv[:, :, None] * inv[:, None, :]
-    eye = np.eye(len(rest))
+    eye = np.eye(len(drawn))
     R = np.where(moves[:, :, None] & moves[:, None, :], R, eye) + 1e-12 * eye
     L = scale[:, :, None] * np.linalg.cholesky(R)
-    e = normals(words, idx[ok], START_STREAM, len(rest))
-    out[np.ix_(ok, rest)] = src / S[:, road_state, road_state, None] * zr[ok, None] + (
-        L @ e[:, :, None])[:, :, 0]
-    return out
+    return mean + (L @ e[:, :, None])[:, :, 0]

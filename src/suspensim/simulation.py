@@ -320,7 +320,8 @@ def simulate(
         if stationary:
             x0 = stationary_states(loop.stationary_covariance(), seed,
                                    range(first_vehicle + lo, first_vehicle + hi),
-                                   loop.states["road"].start, road_std)
+                                   loop.states["road"].start, road_std,
+                                   listeners=loop.filter_states)
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
                random_road, zr0, road_std, x0, noisy, w, warm, steps, *limit, fourth, out,
                sq, peak[lo:hi], sum4[lo:hi], finite[lo:hi])
