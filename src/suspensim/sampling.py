@@ -6,13 +6,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._kernel import seed_words, uniforms
+from ._kernel import normals, seed_words, uniforms
 from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, VehicleBatch, resolve_ranges
 
-__all__ = ["vehicle_streams", "sample_batch", "MASS_STREAM", "ROAD_STREAM", "NOISE_STREAM"]
+__all__ = ["vehicle_streams", "sample_batch", "stationary_states", "MASS_STREAM",
+           "ROAD_STREAM", "NOISE_STREAM", "START_STREAM"]
 
-#: Sub-streams of each car's seed: its masses, its road, its sensor noise.
-MASS_STREAM, ROAD_STREAM, NOISE_STREAM = 0, 1, 2
+#: Sub-streams of each car's seed: its masses, its road, its sensor noise, and the
+#: state it starts in (a stationary start).
+MASS_STREAM, ROAD_STREAM, NOISE_STREAM, START_STREAM = 0, 1, 2, 3
 
 
 def vehicle_streams(seed: int, index: int) -> tuple[np.random.Generator, ...]:
@@ -43,3 +45,84 @@ def sample_batch(
     idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
     u = uniforms(seed_words(seed), idx, MASS_STREAM, 2)
     return VehicleBatch.sample(car, resolve_ranges(ranges, car), u)
+
+
+def stationary_states(
+    covariance: np.ndarray, seed: int, indices: Sequence[int], road_state: int, road_std: float,
+    *, listeners: int = 0,
+) -> np.ndarray:
+    """Initial states of cars ``indices`` drawn from their loops' stationary ``covariance``.
+
+    The road's height is the one the simulator starts it at anyway, ``road_std`` times
+    the first normal of the car's road stream, so the road is the same whatever the
+    start; the other states are drawn given it (the Gaussian conditional) from the car's
+    own start stream, and the last ``listeners`` states (filters that feed nothing
+    back) last, given all the others, from the normals after theirs: a car starts in the
+    same state with or without them. A car depends on (seed, index) and its covariance
+    only. A car whose covariance is not finite (a loop without a stationary state)
+    starts at rest.
+
+    Parameters
+    ----------
+    covariance : ndarray, shape (n, ns, ns)
+        Stationary covariance of each car's closed-loop state (``road_std**2`` at
+        ``[road_state, road_state]``).
+    road_state : int
+        Index of the road's height in the state.
+    listeners : int
+        How many trailing states only listen.
+
+    Returns
+    -------
+    ndarray, shape (n, ns)
+    """
+    S = np.asarray(covariance, dtype=float)
+    n, ns, _ = S.shape
+    idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
+    words = seed_words(seed)
+    out = np.zeros((n, ns))
+    out[:, road_state] = road_std * normals(words, idx, ROAD_STREAM, 1)[:, 0]
+    ok = np.all(np.isfinite(S.reshape(n, -1)), axis=1)
+    if not ok.any():
+        return out
+    S = S[ok]
+    inner = ns - listeners
+    car = np.delete(np.arange(inner), road_state)
+    e = normals(words, idx[ok], START_STREAM, ns - 1)
+    x = out[ok]
+    x[:, car] = _conditional(S, [road_state], x[:, [road_state]], car, e[:, :len(car)])
+    if listeners:
+        given = np.arange(inner)
+        x[:, inner:] = _conditional(S, given, x[:, given], np.arange(inner, ns),
+                                    e[:, len(car):])
+    out[ok] = x
+    return out
+
+
+def _conditional(S, given, values, drawn, e):
+    """Draws of the states ``drawn`` given the states ``given`` at ``values``, per car.
+
+    ``mean = S_dg S_gg^-1 values``, ``cov = S_dd - S_dg S_gg^-1 S_gd``, drawn as
+    ``mean + L e`` with ``L`` the Cholesky factor of the covariance scaled to a
+    correlation: unique, so the same on any machine. A state that never moves (zero
+    variance) stays at its mean; a relative jitter of 1e-12 lets a singular covariance
+    (a state fixed by the others) through.
+    """
+    given, drawn = np.asarray(given), np.asarray(drawn)
+    Sgg = S[:, given][:, :, given]
+    Sdg = S[:, drawn][:, :, given]
+    # the given block can be singular too (a state fixed by the others): a pseudo-inverse
+    W = Sdg @ np.linalg.pinv(Sgg, rcond=1e-12, hermitian=True) if len(given) > 1 \
+        else Sdg / Sgg
+    # matmul per car, not einsum: einsum's summation order depends on the batch's shape
+    mean = (W @ values[:, :, None])[:, :, 0]
+    C = S[:, drawn][:, :, drawn] - W @ np.swapaxes(Sdg, 1, 2)
+    var = np.clip(np.diagonal(C, axis1=1, axis2=2), 0.0, None)
+    moves = var > 0.0
+    scale = np.where(moves, np.sqrt(var), 0.0)
+    inv = np.where(moves, 1.0 / np.where(moves, scale, 1.0), 0.0)
+    R = C * inv[:, :, None] * inv[:, None, :]
+    eye = np.eye(len(drawn))
+    R = np.where(moves[:, :, None] & moves[:, None, :], R, eye) + 1e-12 * eye
+    L = scale[:, :, None] * np.linalg.cholesky(R)
+    return mean + (L @ e[:, :, None])[:, :, 0]

@@ -22,7 +22,7 @@ from .metrics import improvement, within_limits
 from .roads import RandomRoad
 from .sensors import SensorNoise
 from .signals import METRICS, PERFORMANCE
-from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, resolve_ranges
+from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, VehicleBatch, resolve_ranges
 
 __all__ = [
     "pole_pairs",
@@ -298,15 +298,19 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         DTLc below 1 on every car), ``diverged`` (cars whose signals left the floating-point
         range), ``unstable`` (cars whose closed loop has spectral radius >= 1, simulated
         with ``allow_unstable``), ``cars_in_mean`` (cars the means are over), ``ranges``
-        (kg, None when the masses stay nominal), the controller's description;
-        ``road_class`` and ``speed_kmh`` on a random road, ``actuator`` when not ideal,
+        (kg, None when the masses stay nominal), the controller's description, ``start``
+        ("stationary" or "rest"); on a random road ``road_class``, ``speed_kmh``, and, when
+        the loop is linear and stable for every car, ``exact_rms`` (the mean over the same
+        cars of their exact stationary RMS) and ``relative_error`` (``rms / exact_rms - 1``:
+        the Monte Carlo's sampling error, plus the warm-up bias of a start at rest);
+        ``actuator`` when not ideal,
         ``comfort`` (ISO 2631-1) when computed.
     """
     rms, peak = result.mean_rms(), result.mean_peak()
     diverged = int((~result.ok).sum())
     payload = {
         "controller": name, "road": road.kind, "samples": samples, "seed": seed,
-        "duration": duration, "dt": dt,
+        "duration": duration, "dt": dt, "start": result.settings.get("start", "rest"),
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
         # a diverged car left every limit behind: it is never within them
         "within_limits": diverged == 0 and within_limits(result.peak["swsc"],
@@ -319,6 +323,11 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     _describe_into(payload, controller)
     if isinstance(road, RandomRoad):
         payload.update(road_class=road.road_class, speed_kmh=road.speed_kmh)
+        exact = _exact_rms(controller, result, road)
+        if exact is not None:
+            payload["exact_rms"] = {k: exact[k] for k in METRICS}
+            payload["relative_error"] = {k: rms[k] / exact[k] - 1.0 if exact[k] > 0 else 0.0
+                                         for k in METRICS}
     if not actuator.ideal:
         payload["actuator"] = actuator.describe()
     if comfort:
@@ -327,6 +336,20 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         payload["closed_loop_poles"] = _loop_poles(controller, car, dt)
         payload["discrete_poles"] = _loop_discrete_poles(controller, car, dt)
     return payload
+
+
+def _exact_rms(controller: Controller, result, road: RandomRoad) -> dict[str, float] | None:
+    """Mean over the simulated cars of their exact stationary RMS, where one exists.
+
+    None when the loop is not linear (a force limit) or some car is not stable: then the
+    Monte Carlo estimate has nothing exact to be compared with.
+    """
+    s = result.settings
+    if not s["actuator"].linear or not np.all(result.spectral_radius < 1.0):
+        return None
+    batch = VehicleBatch(s["car"], result.ms, result.mu)
+    return stationary_stats(controller, road, car=s["car"], batch=batch, noise=s["noise"],
+                            dt=s["dt"], actuator=s["actuator"]).mean_rms()
 
 
 def frequency_responses(controllers: Sequence[str] | Mapping[str, Controller], frequency_hz, *,

@@ -87,6 +87,9 @@ FIELD_OF = {
     "length": "bump_length",
     "ranges.ms": "ms_range",
     "ranges.mu": "mu_range",
+    "travel_density": "travel_noise_density",
+    "acc_density": "acc_noise_density",
+    "noise.bandwidth_hz": "sensor_bandwidth_hz",
 }
 
 
@@ -155,7 +158,14 @@ def ranges_of(req: VehicleFields) -> ParameterRanges | RelativeRanges | None:
 
 
 def noise_of(req: NoiseFields) -> SensorNoise:
-    return SensorNoise(req.travel_noise, req.acc_noise, enabled=not req.no_noise)
+    """The request's noise; an RMS counts as given only when the request gives it."""
+    given = req.model_fields_set
+    with _fields_of(NoiseFields):
+        return SensorNoise.of(
+            travel_noise=req.travel_noise if "travel_noise" in given else None,
+            acc_noise=req.acc_noise if "acc_noise" in given else None,
+            travel_density=req.travel_noise_density, acc_density=req.acc_noise_density,
+            bandwidth_hz=req.sensor_bandwidth_hz, enabled=not req.no_noise)
 
 
 def actuator_of(req: Scenario | AnalyzeRequest) -> Actuator:
@@ -279,7 +289,7 @@ def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
     actuator = actuator_of(req)
     options = dict(car=car, duration=duration_of(req), dt=req.dt, seed=req.seed,
                    noise=noise_of(req), ranges=ranges_of(req), warmup=req.warmup,
-                   allow_unstable=req.allow_unstable, progress=progress, actuator=actuator)
+                   start=req.start, allow_unstable=req.allow_unstable, progress=progress, actuator=actuator)
     road = road_of(req)
     whole = req.series and req.samples == 1
     # only where the time step resolves the Wk band, so that a coarse dt is not refused
