@@ -53,7 +53,8 @@ def _hand_loop(name, actuator, steps, seed, index=0):
     e = g_road.standard_normal(steps + 1)
     # each sensor's noise: its first-order low-pass sampled exactly, from rest
     a = np.exp(-2 * np.pi * DEFAULT_NOISE.bandwidth_hz * DT)
-    e_noise = g_noise.standard_normal((steps, 2)) * np.array(DEFAULT_NOISE.std) * np.sqrt(1 - a * a)
+    b = np.array(DEFAULT_NOISE.std) * np.sqrt(1 - a * a)
+    e_noise = g_noise.standard_normal((steps, 2)) * b
     v = np.zeros((steps, 2))
     for k in range(steps - 1):
         v[k + 1] = a * v[k] + e_noise[k]
