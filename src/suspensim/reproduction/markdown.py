@@ -70,7 +70,10 @@ def _settings(run: ReproductionRun) -> list[str]:
             ["Random-road runs", f"{s.random_duration_s:g} s recorded after "
                                  f"{s.warmup_s:g} s warm-up", "ours (not stated)"],
             ["Sensor noise", f"travel {1000 * s.noise.std[0]:g} mm, acceleration "
-                             f"{s.noise.std[1]:g} m/s² (white, std per 1 ms sample)",
+                             f"{s.noise.std[1]:g} m/s² RMS: densities "
+                             f"{s.noise.travel_density:.3g} m/√Hz, "
+                             f"{s.noise.acc_density:.3g} (m/s²)/√Hz through each sensor's "
+                             f"{s.noise.bandwidth_hz:g} Hz first-order low-pass",
              "ours (sensors.SensorNoise; the paper cites [23] without values)"],
             ["What each law reads", "LQR: the ideal state x; FSLQR: noisy sensors and its "
              "last force, applied one step later (eq. 19-22); PID: the noisy accelerometer; "
