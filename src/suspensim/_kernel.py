@@ -422,11 +422,41 @@ def _accumulate_lanes(y, sq, pk):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _saturate(K, k_ptr, k_idx, Bo, Do, force_out, limit, z, nxt, y, nl, record):
+def _outer_lanes(s, pi, pj, acc):
+    """``acc[p] += s[pi[p]] * s[pj[p]]`` for the eight lanes, pair by pair (i <= j).
+
+    The sum over a run of ``s_k s_k'``, from which every output's exact inter-sample
+    mean square follows (``simulation``); loads before stores, as in
+    :func:`_accumulate_lanes`, so that the vectoriser packs the lanes.
+    """
+    for p in range(pi.shape[0]):
+        i, j = pi[p], pj[p]
+        a0, a1, a2, a3 = s[i, 0], s[i, 1], s[i, 2], s[i, 3]
+        a4, a5, a6, a7 = s[i, 4], s[i, 5], s[i, 6], s[i, 7]
+        b0, b1, b2, b3 = s[j, 0], s[j, 1], s[j, 2], s[j, 3]
+        b4, b5, b6, b7 = s[j, 4], s[j, 5], s[j, 6], s[j, 7]
+        c0, c1, c2, c3 = acc[p, 0], acc[p, 1], acc[p, 2], acc[p, 3]
+        c4, c5, c6, c7 = acc[p, 4], acc[p, 5], acc[p, 6], acc[p, 7]
+        acc[p, 0], acc[p, 1] = c0 + a0 * b0, c1 + a1 * b1
+        acc[p, 2], acc[p, 3] = c2 + a2 * b2, c3 + a3 * b3
+        acc[p, 4], acc[p, 5] = c4 + a4 * b4, c5 + a5 * b5
+        acc[p, 6], acc[p, 7] = c6 + a6 * b6, c7 + a7 * b7
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _outer(s, pi, pj, acc, lane):
+    for p in range(pi.shape[0]):
+        acc[p, lane] += s[pi[p], lane] * s[pj[p], lane]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _saturate(K, k_ptr, k_idx, Bo, Do, Co, force_out, limit, z, nxt, y, s, nl, record,
+              held):
     """Replace the linear command by the clipped one in the next state and the outputs.
 
-    ``nxt`` and ``y`` hold the linear update ``M z``, ``N z``; the force the car sees is
-    the clipped command, which enters through ``Bo`` (states) and ``Do`` (outputs).
+    ``nxt``, ``y`` and ``s`` hold the linear ``M z``, ``N z`` and ``P z``; the force the
+    car sees is the clipped command, which enters through ``Bo`` (states), ``Do``
+    (outputs) and ``Co`` (the held quantities of the step, when ``s`` has rows).
     """
     for lane in range(nl):
         u, v = _command(K, k_ptr, k_idx, z, lane, limit)
@@ -437,6 +467,9 @@ def _saturate(K, k_ptr, k_idx, Bo, Do, force_out, limit, z, nxt, y, nl, record):
             if record:
                 for i in range(y.shape[0]):
                     y[i, lane] += Do[i, 0, lane] * delta
+                if held:
+                    for i in range(s.shape[0]):
+                        s[i, lane] += Co[i, 0, lane] * delta
         if record and force_out >= 0:
             y[force_out, lane] = v
 
@@ -453,8 +486,10 @@ def _lanes_of(A, b0, nl, width):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite):
+def _finish(sq, pk, q4, so, b0, nl, sumsq, peak, sum4, sumouter, finite):
     for lane in range(nl):
+        for p in range(so.shape[0]):
+            sumouter[b0 + lane, p] = so[p, lane]
         ok = np.isfinite(q4[lane])
         if sum4.shape[0] > 0:
             sum4[b0 + lane] = q4[lane]
@@ -470,7 +505,7 @@ def _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite):
 @njit(cache=True, nogil=True)
 def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, road_std, noisy, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
-               k_idx, out, sumsq, peak, sum4, finite):
+               k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq, peak, sum4, sumouter, finite):
     """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
     ns = F.shape[1]
     ny = H.shape[1]
@@ -478,14 +513,19 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
     saturating = limit < np.inf
     nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0,
                              road_std)
+    held = pi.shape[0] > 0
     if saturating:
         Kl = _lanes_of(K, b0, nl, width)
         Bl = _lanes_of(Bo, b0, nl, width)
         Dl = _lanes_of(Do, b0, nl, width)
+        Cl = _lanes_of(Co, b0, nl, width)
     else:
-        Kl = Bl = Dl = np.zeros((1, 1, width))
+        Kl = Bl = Dl = Cl = np.zeros((1, 1, width))
+    Pl = _lanes_of(P, b0, nl, width)
     nxt = np.empty((ns, width))
     y = np.empty((ny, width))
+    s = np.empty((P.shape[1], width))
+    so = np.zeros((pi.shape[0], width))
     buf = np.zeros((BLOCK, 3, width))
     sq = np.zeros((ny, width))
     pk = np.zeros((ny, width))
@@ -502,20 +542,28 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
             if width == LANES:
                 if record:
                     _rows(N, n_ptr, n_idx, z, y)
+                    if held:
+                        _rows(Pl, p_ptr, p_idx, z, s)
                 _rows(M, m_ptr, m_idx, z, nxt)
             else:
                 if record:
                     _rows_narrow(N, n_ptr, n_idx, z, y)
+                    if held:
+                        _rows_narrow(Pl, p_ptr, p_idx, z, s)
                 _rows_narrow(M, m_ptr, m_idx, z, nxt)
             if saturating:
-                _saturate(Kl, k_ptr, k_idx, Bl, Dl, force_out, limit, z, nxt, y, nl,
-                          record)
+                _saturate(Kl, k_ptr, k_idx, Bl, Dl, Cl, force_out, limit, z, nxt, y, s, nl,
+                          record, held)
             if record:
                 if width == LANES:
                     _accumulate_lanes(y, sq, pk)
+                    if held:
+                        _outer_lanes(s, pi, pj, so)
                 else:
                     for lane in range(nl):
                         _accumulate(y, sq, pk, lane)
+                        if held:
+                            _outer(s, pi, pj, so, lane)
                 if fourth >= 0:
                     for lane in range(nl):
                         v2 = y[fourth, lane] * y[fourth, lane]
@@ -525,7 +573,23 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
                         for i in range(ny):
                             out[b0 + lane, i, k - warm] = y[i, lane]
             _store(z, nxt)
-    _finish(sq, pk, q4, b0, nl, sumsq, peak, sum4, finite)
+    _finish(sq, pk, q4, so, b0, nl, sumsq, peak, sum4, sumouter, finite)
+
+
+@njit(cache=True, nogil=True)
+def _pairs(m, count):
+    """Rows and columns of the upper triangle of an (m, m) matrix, row by row; none when
+    ``count`` is 0 (the inter-sample sums are off)."""
+    n = m * (m + 1) // 2 if count > 0 else 0
+    pi = np.empty(n, dtype=np.uintp)
+    pj = np.empty(n, dtype=np.uintp)
+    p = 0
+    for i in range(m if n else 0):
+        for j in range(i, m):
+            pi[p] = i
+            pj[p] = j
+            p += 1
+    return pi, pj
 
 
 _SLP_LOCK = threading.Lock()
@@ -559,7 +623,8 @@ def _slp_vectorised(kernel):
 
 @njit(cache=True, nogil=True, parallel=True)
 def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-              warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
+              warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
+              sumouter, finite):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     ``streams`` = (road, noise) sub-stream numbers; ``w`` is the road input of a
@@ -572,19 +637,29 @@ def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noi
     that overflows marks the car not finite. Eight cars per group, each
     group one ``prange`` iteration; every lane does the same arithmetic in the same
     order, so a car's numbers do not depend on its group or its chunk.
+
+    ``P`` (n, m, ns+3) gives the held quantities ``s_k = P [xi_k; d_k]`` of each recorded
+    step (``closedloop.Hold``; a clipped command moves them by ``Co`` (n, m, 1)), and
+    ``sumouter`` (n, m (m+1) / 2) receives the sum of ``s_k s_k'`` over the recorded
+    steps, its upper triangle row by row; with ``sumouter`` of no columns they are skipped
+    (the at-the-samples statistics alone).
     """
     m_ptr, m_idx = _pattern(F, G)
     n_ptr, n_idx = _pattern(H, J)
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
+    p_ptr, p_idx = _pattern(P, P[:, :, :0])
+    pi, pj = _pairs(P.shape[1], sumouter.shape[1])
     for g in prange((F.shape[0] + LANES - 1) // LANES):
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, random_road, zr0,
                    road_std, noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
-                   m_idx, n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
+                   m_idx, n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out,
+                   sumsq, peak, sum4, sumouter, finite)
 
 
 @njit(cache=True, nogil=True)
 def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noisy, w,
-               warm, T, limit, K, Bo, Do, force_out, fourth, out, sumsq, peak, sum4, finite):
+               warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
+               sumouter, finite):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
     For a handful of cars, where padding to eight lanes would do up to eight times the
@@ -594,10 +669,13 @@ def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, no
     m_ptr, m_idx = _pattern(F, G)
     n_ptr, n_idx = _pattern(H, J)
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
+    p_ptr, p_idx = _pattern(P, P[:, :, :0])
+    pi, pj = _pairs(P.shape[1], sumouter.shape[1])
     for b in range(F.shape[0]):
         _run_group(F, G, H, J, seed, first, b, 1, streams, random_road, zr0, road_std,
                    noisy, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
-                   n_ptr, n_idx, k_ptr, k_idx, out, sumsq, peak, sum4, finite)
+                   n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq,
+                   peak, sum4, sumouter, finite)
 
 
 run_lanes = _slp_vectorised(_run_lanes)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ._checks import SuspensionError, check_int, check_positive
+from ._checks import SuspensionError, check_choice, check_int, check_positive
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .closedloop import (
     closed_loop,
@@ -21,7 +21,7 @@ from .comfort import wk_weighting
 from .controllers.base import Controller
 from .roads import RandomRoad
 from .sensors import DEFAULT_NOISE, SensorNoise
-from .signals import OUTPUTS
+from .signals import INSTANTS, OUTPUTS, Instant
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = ["StationaryStats", "stationary_stats", "closed_loop_poles", "exact_weighted_rms"]
@@ -34,16 +34,23 @@ class StationaryStats:
     Attributes
     ----------
     rms : dict of str to ndarray, shape (n,)
-        Keys as :data:`~suspensim.signals.OUTPUTS` (``COMFORT_OUTPUTS`` with comfort).
+        Keys as :data:`~suspensim.signals.OUTPUTS` (``COMFORT_OUTPUTS`` with comfort), at
+        ``instant``.
     covariance : ndarray, shape (n, ny, ny)
-        Output covariance.
+        Output covariance at ``instant`` (over a step, its mean).
     spectral_radius : ndarray, shape (n,)
+    instant : {"continuous", "samples"}
+        What ``rms`` and ``covariance`` are (:data:`~suspensim.signals.INSTANTS`).
+    rms_samples : dict of str to ndarray, shape (n,)
+        The RMS at the sample instants, just after each force step, whatever ``instant``.
     """
 
     controller: str
     rms: dict[str, np.ndarray]
     covariance: np.ndarray
     spectral_radius: np.ndarray
+    instant: str = "continuous"
+    rms_samples: dict[str, np.ndarray] | None = None
 
     def mean_rms(self) -> dict[str, float]:
         return {k: float(np.mean(v)) for k, v in self.rms.items()}
@@ -59,6 +66,7 @@ def stationary_stats(
     dt: float = 1e-3,
     actuator: Actuator = IDEAL_ACTUATOR,
     comfort: bool = False,
+    instant: Instant = "continuous",
 ) -> StationaryStats:
     """Stationary output RMS from the Lyapunov equation of the discrete closed loop.
 
@@ -66,8 +74,15 @@ def stationary_stats(
     exact ISO 2631-1 aw of the simulated (digitally weighted) acceleration.
 
     ``Sigma = F Sigma F^T + G G^T`` for the state covariance of plant, road filter and
-    controller driven by the unit normals of road and sensor noise; the outputs have
-    covariance ``H Sigma H^T + J J^T``. Exact for the simulated system, no sampling error.
+    controller driven by the unit normals of road and sensor noise. At the samples the
+    outputs have covariance ``H Sigma H^T + J J^T``. In continuous time (the default) the
+    covariance is its mean over a step, ``(1/dt) int_0^dt C e^{M t} P Z P' e^{M' t} C' dt``
+    with ``Z = diag(Sigma, I)`` and the loop's :class:`~suspensim.closedloop.Hold` (the
+    plant between samples under the held force and road velocity), from one matrix
+    exponential (Van Loan's method). Exact for the simulated system, no sampling error.
+
+    The body acceleration jumps by ``Dr du`` when the held force steps, so the two differ
+    by a few percent for a sampled active law (3-6 % at 1 ms); see docs/conventions.md.
 
     Parameters
     ----------
@@ -80,9 +95,17 @@ def stationary_stats(
     Raises
     ------
     SuspensionError
-        If the road is not random, the actuator has a force limit, or the loop is
-        unstable for some car.
+        If the road is not random, the actuator has a force limit, ``instant`` is not one
+        of :data:`~suspensim.signals.INSTANTS`, or the loop is unstable for some car.
+
+    Examples
+    --------
+    >>> from suspensim.controllers import FullStateLQR
+    >>> s = stationary_stats(FullStateLQR(), RandomRoad("C", 35))
+    >>> bool(s.rms["acc"][0] > s.rms_samples["acc"][0])
+    True
     """
+    check_choice("instant", instant, INSTANTS)
     if not isinstance(road, RandomRoad):
         raise SuspensionError(
             f"stationary statistics need a RandomRoad; got {type(road).__name__}",
@@ -106,6 +129,9 @@ def stationary_stats(
     n = len(batch)
     ny = len(loop.outputs)
     cov = np.empty((n, ny, ny))
+    ns = loop.n_states
+    Z = np.zeros((n, ns + loop.G.shape[2], ns + loop.G.shape[2]))
+    Z[:, ns:, ns:] = np.eye(loop.G.shape[2])
     for b in range(n):
         F, G, H, J = loop.F[b], loop.G[b], loop.H[b], loop.J[b]
         Q = G @ G.T
@@ -123,11 +149,17 @@ def stationary_stats(
                 f"(relative residual {residual:.3g})"
             )
         cov[b] = H @ S @ H.T + J @ J.T
-    rms = np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2), 0.0, None))
-    return StationaryStats(
-        controller.name, {k: rms[:, i] for i, k in enumerate(loop.outputs)}, cov,
-        vehicle_spectral_radius(loop),
-    )
+        Z[b, :ns, :ns] = S
+    hold = loop.hold
+    continuous = hold.mean_covariance(hold.P @ Z @ np.swapaxes(hold.P, 1, 2))
+
+    def rms_of(c):
+        r = np.sqrt(np.clip(np.diagonal(c, axis1=1, axis2=2), 0.0, None))
+        return {k: r[:, i] for i, k in enumerate(loop.outputs)}
+
+    chosen = continuous if instant == "continuous" else cov
+    return StationaryStats(controller.name, rms_of(chosen), chosen,
+                           vehicle_spectral_radius(loop), instant, rms_of(cov))
 
 
 def closed_loop_poles(

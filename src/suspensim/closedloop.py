@@ -20,6 +20,8 @@ from .vehicle import VehicleBatch
 
 __all__ = [
     "ClosedLoop",
+    "Hold",
+    "step_mean",
     "discretise_plant",
     "closed_loop",
     "require_stable",
@@ -33,6 +35,85 @@ STATE_BLOCKS = ("plant", "road", "controller", "actuator", "filters")
 #: The exogenous inputs of each step, in order: the road input (a unit normal for a
 #: random road, zr' for a deterministic one), then two unit normals for the sensor noise.
 N_INPUTS = 3
+#: The held quantities of one step, after the plant's states in :class:`Hold`'s vector:
+#: road height, command, road velocity, the two sensor-noise normals (then any outputs
+#: that are themselves held, such as the digital Wk filter's).
+HELD = ("road", "command", "road_velocity", "travel_noise", "acc_noise")
+
+
+@dataclass(frozen=True, eq=False)
+class Hold:
+    """What happens between two samples: the continuous plant under the held inputs.
+
+    Within step k, ``s(t) = e^{M t} s_k`` for ``0 <= t < dt`` with ``s_k = P [xi_k; d_k]``,
+    and every output is ``y(t) = C s(t)``. ``s = [plant states (x, and the actual force
+    with a lag); then :data:`HELD`; then the held outputs]``: the plant moves under eq. 2
+    with the command and the road velocity held (``zr`` moves linearly), while the
+    sensor noise and a digital filter's output stay as they were sampled. At ``t = 0``,
+    ``C P = [H J]`` (the samples are taken just after the force steps). A clipped command
+    moves ``s_k`` by ``clip_input * (clip(u) - u)``. Arrays have a leading batch axis.
+    """
+
+    M: np.ndarray
+    P: np.ndarray
+    C: np.ndarray
+    clip_input: np.ndarray
+    dt: float
+
+    @property
+    def size(self) -> int:
+        return self.M.shape[1]
+
+    def step_gramians(self) -> np.ndarray:
+        """``(1/dt) int_0^dt e^{M' t} c_i c_i' e^{M t} dt`` of each output i, (n, ny, m, m).
+
+        The mean of ``y_i(t)^2`` over step k is ``s_k' Q_i s_k``: the exact inter-sample
+        mean square (Van Loan's integral, :func:`step_mean`).
+        """
+        n, m, _ = self.M.shape
+        ny = self.C.shape[1]
+        outer = self.C[:, :, :, None] * self.C[:, :, None, :]
+        A = np.broadcast_to(np.swapaxes(self.M, 1, 2)[:, None], (n, ny, m, m))
+        Q = step_mean(A.reshape(n * ny, m, m), outer.reshape(n * ny, m, m), self.dt)
+        return Q.reshape(n, ny, m, m)
+
+    def mean_covariance(self, S: np.ndarray) -> np.ndarray:
+        """``(1/dt) int_0^dt C e^{M t} S e^{M' t} C' dt``, (n, ny, ny), for ``S = E[s_k s_k']``.
+
+        The output covariance averaged over a step (Van Loan's integral, :func:`step_mean`).
+        """
+        W = step_mean(self.M, S, self.dt)
+        cov = self.C @ W @ np.swapaxes(self.C, 1, 2)
+        return 0.5 * (cov + np.swapaxes(cov, 1, 2))
+
+
+def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
+    """``(1/dt) int_0^dt e^{A t} S e^{A' t} dt`` for each of a batch (n, m, m).
+
+    Van Loan's method (C. F. Van Loan, "Computing integrals involving the matrix
+    exponential", IEEE Trans. Autom. Control 23(3), 1978): the integral over ``h`` is a
+    block of ``expm([[-A, S], [0, A']] h)``. That block holds ``e^{-A h}``, which overflows
+    for a stiff ``A`` (a 1e5 Hz actuator lag), so ``h = dt / 2^j`` is taken short enough
+    that ``|A| h <= 1/2`` and the interval doubled j times,
+    ``W(2h) = W(h) + e^{A h} W(h) e^{A' h}``, in which every term is bounded.
+    """
+    n, m, _ = A.shape
+    norm = float(np.max(np.abs(A).sum(axis=2), initial=0.0)) * dt
+    halvings = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    h = dt / 2.0**halvings
+    big = np.zeros((n, 2 * m, 2 * m))
+    big[:, :m, :m] = -A
+    big[:, :m, m:] = S
+    big[:, m:, m:] = np.swapaxes(A, 1, 2)
+    with one_blas_thread():
+        X = scipy.linalg.expm(big * h)
+    E = np.swapaxes(X[:, m:, m:], 1, 2)  # e^{A h}
+    W = E @ X[:, :m, m:]
+    for _ in range(halvings):
+        W = W + E @ W @ np.swapaxes(E, 1, 2)
+        E = E @ E
+    W = W / dt
+    return 0.5 * (W + np.swapaxes(W, 1, 2))
 
 
 def continuous_poles(z, dt: float) -> np.ndarray:
@@ -93,6 +174,7 @@ class ClosedLoop:
     force_output: int = -1
     outputs: tuple[str, ...] = OUTPUTS
     states: Mapping[str, slice] = field(default_factory=dict)
+    hold: Hold | None = None
 
     @property
     def n_states(self) -> int:
@@ -298,13 +380,97 @@ def closed_loop(
         if nc and law.measures == "sensors":
             Bo[:, sc, :] = law.Bc[None] @ m.Ds
     K = np.concatenate([Ku, Kd], axis=2)
+    hold = _hold(batch, actuator, dt, states, K, np.concatenate([W, Wd], axis=2), std)
     if comfort:
         F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
         states = _blocks(4, nc, int(lag), F.shape[1] - ns)
+        hold = _hold_wk(hold, H, J, Do)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                       command_input=Bo, command_output=Do,
                       force_output=-1 if lag else OUTPUTS.index("force"),
-                      outputs=COMFORT_OUTPUTS if comfort else OUTPUTS, states=states)
+                      outputs=COMFORT_OUTPUTS if comfort else OUTPUTS, states=states,
+                      hold=hold)
+
+
+def _hold(batch: VehicleBatch, actuator: Actuator, dt: float, states, K, W, std) -> Hold:
+    """The inter-sample description of the loop (:class:`Hold`), outputs :data:`OUTPUTS`.
+
+    ``K`` (n, 1, ns+3) is the command and ``W`` (n, 1, ns+3) the road velocity of a step
+    as functions of ``[xi; d]``; ``std`` the sensors' noise per sample.
+    """
+    m = batch.matrices()
+    n = len(batch)
+    lag = actuator.bandwidth_hz is not None
+    npl = 4 + lag
+    zr, cmd, vel, v1, v2 = range(npl, npl + len(HELD))
+    size = npl + len(HELD)
+    ns = K.shape[2] - N_INPUTS
+    # eq. 2, and the lag F' = w (u - F) driven by the held command
+    M = np.zeros((n, size, size))
+    M[:, :4, :4] = m.A
+    M[:, :4, vel] = m.E[:, :, 0]
+    M[:, zr, vel] = 1.0
+    if lag:
+        omega = 2.0 * np.pi * actuator.bandwidth_hz
+        M[:, :4, 4] = m.B[:, :, 0]
+        M[:, 4, 4] = -omega
+        M[:, 4, cmd] = omega
+    else:
+        M[:, :4, cmd] = m.B[:, :, 0]
+    P = np.zeros((n, size, ns + N_INPUTS))
+    plant = np.arange(ns)[states["plant"]]
+    if lag:
+        plant = np.r_[plant, np.arange(ns)[states["actuator"]]]
+    P[:, np.arange(npl), plant] = 1.0
+    P[:, zr, states["road"].start] = 1.0
+    P[:, cmd, :] = K[:, 0]
+    P[:, vel, :] = W[:, 0]
+    P[:, v1, ns + 1] = 1.0
+    P[:, v2, ns + 2] = 1.0
+    # the outputs of OUTPUTS over s, as H over xi in closed_loop
+    force = 4 if lag else cmd
+    row = {k: i for i, k in enumerate(OUTPUTS)}
+    yr_acc = PERFORMANCE.index("acc")
+    C = np.zeros((n, len(OUTPUTS), size))
+    C[:, row["swsc"], STATES.index("suspension_travel")] = 1.0 / batch.nominal.z_max
+    C[:, row["dtlc"], STATES.index("tyre_deflection")] = (
+        batch.nominal.kt / ((batch.ms + batch.mu) * batch.nominal.g))
+    C[:, row["acc"], :4] = m.Cr[:, yr_acc, :]
+    C[:, row["acc"], force] += m.Dr[:, yr_acc, 0]
+    C[:, row["force"], force] = 1.0
+    for i, (name, noise) in enumerate((("travel_measured", v1), ("acc_measured", v2))):
+        C[:, row[name], :4] = m.Cs[:, i, :]
+        C[:, row[name], force] += m.Ds[:, i, 0]
+        C[:, row[name], noise] = std[i]
+    C[:, row["road_height"], zr] = 1.0
+    clip = np.zeros((n, size, 1))
+    clip[:, cmd, 0] = 1.0
+    return Hold(M, P, C, clip, dt)
+
+
+def _hold_wk(hold: Hold, H, J, Do) -> Hold:
+    """``hold`` with the digital Wk filter's output appended as a held quantity.
+
+    The filter runs on the samples, so its output is what it is at the sample and stays
+    there for the step (the ISO weighting of the sampled acceleration).
+    """
+    n, m, _ = hold.M.shape
+    ny = hold.C.shape[1]
+    w = ny  # the row of "acc_weighted" in COMFORT_OUTPUTS
+    M = np.zeros((n, m + 1, m + 1))
+    M[:, :m, :m] = hold.M
+    ns = hold.P.shape[2] - N_INPUTS
+    # the Wk filter's states come after the loop's own, before the inputs
+    P = np.zeros((n, m + 1, H.shape[2] + J.shape[2]))
+    P[:, :m, :ns] = hold.P[:, :, :ns]
+    P[:, :m, H.shape[2]:] = hold.P[:, :, ns:]
+    P[:, m, :H.shape[2]] = H[:, w]
+    P[:, m, H.shape[2]:] = J[:, w]
+    C = np.zeros((n, ny + 1, m + 1))
+    C[:, :ny, :m] = hold.C
+    C[:, ny, m] = 1.0
+    clip = np.concatenate([hold.clip_input, Do[:, w:w + 1, :]], axis=1)
+    return Hold(M, P, C, clip, hold.dt)
 
 
 def _blocks(plant: int, controller: int, actuator: int, filters: int) -> dict[str, slice]:

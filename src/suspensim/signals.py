@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import Literal
 
 __all__ = [
     "Signal",
@@ -26,6 +27,8 @@ __all__ = [
     "COMFORT_OUTPUTS",
     "PERFORMANCE",
     "METRICS",
+    "INSTANTS",
+    "Instant",
     "Status",
 ]
 
@@ -94,6 +97,12 @@ COMFORT_OUTPUTS = OUTPUTS + ("acc_weighted",)
 PERFORMANCE = ("swsc", "dtlc", "acc")
 #: The performance outputs and the force: the RMS and peaks every summary reports.
 METRICS = PERFORMANCE + ("force",)
+
+#: When an RMS or a response of a sampled-data loop is taken: "continuous", over all time
+#: (the mean over each step, the default), or "samples", at the sample instants only
+#: (just after each force step). See docs/conventions.md.
+Instant = Literal["continuous", "samples"]
+INSTANTS: tuple[str, ...] = ("continuous", "samples")
 
 
 def signal(name: str) -> Signal:

@@ -29,7 +29,7 @@ from .controllers.base import Controller
 from .roads import RandomRoad
 from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch
 from .sensors import DEFAULT_NOISE, SensorNoise
-from .signals import COMFORT_OUTPUTS, OUTPUTS, Status
+from .signals import COMFORT_OUTPUTS, INSTANTS, OUTPUTS, Instant, Status
 from .vehicle import PAPER_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, VehicleBatch
 
 __all__ = ["SimulationResult", "simulate", "compare"]
@@ -58,8 +58,10 @@ class SimulationResult:
     rms, peak : dict of str to ndarray, shape (n,)
         RMS and peak |value| of each output in :data:`~suspensim.signals.OUTPUTS`, per car, and of the
         Wk-weighted acceleration "acc_weighted" when simulated with ``comfort=True``.
+        The RMS is taken at ``instant``; the peak at the samples.
     signals : dict of str to ndarray, shape (n, T), or None
-        The time series, when ``record="series"``.
+        The time series at the samples (just after each force step), when
+        ``record="series"``.
     status : ndarray of str, shape (n,)
         ``"ok"`` or ``"diverged"`` (a non-finite value, or an RMS or peak that is not
         finite: a sum of squares that overflows), per car; the same in both record modes.
@@ -82,6 +84,8 @@ class SimulationResult:
     first_vehicle: int = 0
     settings: dict = field(default_factory=dict)
     vdv: np.ndarray | None = None
+    instant: str = "continuous"
+    rms_samples: dict[str, np.ndarray] | None = None
 
     @property
     def samples(self) -> int:
@@ -191,6 +195,7 @@ def simulate(
     progress: Callable[[int], None] | None = None,
     actuator: Actuator = IDEAL_ACTUATOR,
     comfort: bool = False,
+    instant: Instant = "continuous",
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
@@ -229,6 +234,14 @@ def simulate(
         through the digital Wk filter appended to the closed loop; needs dt <= 2.5 ms.
         Off by default: the filter's eight states per car cost about 1.7x the time of
         the FSLQR loop without them (the CLI and studies switch it on).
+    instant : {"continuous", "samples"}
+        What ``rms`` is: "continuous" (default), the exact mean of ``y(t)^2`` over all
+        time, the plant moving between samples under the held force and road velocity
+        (from the sum of ``s_k s_k'`` of the loop's :class:`~suspensim.closedloop.Hold`
+        and each step's exact Gramian), so it agrees with
+        :func:`~suspensim.analysis.stationary_stats`; or "samples", the RMS of the
+        samples alone (just after each force step), which ``rms_samples`` holds in
+        either case. The digital Wk filter's "acc_weighted" is held between samples.
 
     Raises
     ------
@@ -245,6 +258,8 @@ def simulate(
     duration, dt, samples, seed, warmup, chunk_size, steps, warm = _check_settings(
         duration, dt, samples, seed, warmup, chunk_size, record
     )
+    check_choice("instant", instant, INSTANTS)
+    continuous = instant == "continuous"
     first_vehicle = check_int("first_vehicle", first_vehicle)
     if not isinstance(actuator, Actuator):
         raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
@@ -275,6 +290,7 @@ def simulate(
     fourth = outputs.index("acc_weighted") if comfort else -1
     sum4 = np.zeros(samples if comfort else 0)
     rms = np.empty((samples, n_out))
+    mean_square = np.empty((samples, n_out))
     peak = np.empty((samples, n_out))
     finite = np.ones(samples, dtype=bool)
     rho = np.empty(samples)
@@ -297,19 +313,34 @@ def simulate(
         limit = _NO_LIMIT if actuator.linear else (
             actuator.limit, loop.command, loop.command_input,
             loop.command_output, loop.force_output)
+        hold = loop.hold
+        m = hold.size
+        outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-               random_road, zr0, road_std, noisy, w, warm, steps, *limit, fourth, out, sq,
-               peak[lo:hi], sum4[lo:hi], finite[lo:hi])
+               random_road, zr0, road_std, noisy, w, warm, steps, *limit, fourth,
+               hold.P, hold.clip_input, out, sq, peak[lo:hi], sum4[lo:hi], outer,
+               finite[lo:hi])
         rms[lo:hi] = np.sqrt(sq / steps)
+        if continuous:
+            mean_square[lo:hi] = _inter_sample_mean_square(hold, outer) / steps
         if progress is not None:
             progress(hi - lo)
     status = np.where(finite, Status.OK, Status.DIVERGED)
+    at_samples = {k: rms[:, i] for i, k in enumerate(outputs)}
+    if continuous:
+        with np.errstate(invalid="ignore"):
+            chosen = np.sqrt(np.clip(mean_square, 0.0, None))
+        # a diverged car's sums are not numbers either way
+        chosen[~finite] = rms[~finite]
+        chosen = {k: chosen[:, i] for i, k in enumerate(outputs)}
+    else:
+        chosen = at_samples
     return SimulationResult(
         controller=controller.name,
         time=dt * np.arange(steps),
         ms=ms,
         mu=mu,
-        rms={k: rms[:, i] for i, k in enumerate(outputs)},
+        rms=chosen,
         peak={k: peak[:, i] for i, k in enumerate(outputs)},
         signals=None if signals is None else {k: signals[:, i] for i, k in enumerate(outputs)},
         status=status,
@@ -318,9 +349,25 @@ def simulate(
         first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
                   "noise": noise, "ranges": ranges, "car": car, "actuator": actuator,
-                  "comfort": comfort},
+                  "comfort": comfort, "instant": instant},
         vdv=(sum4 * dt) ** 0.25 if comfort else None,
+        instant=instant,
+        rms_samples=at_samples,
     )
+
+
+def _inter_sample_mean_square(hold, outer: np.ndarray) -> np.ndarray:
+    """Each output's sum over the steps of its mean square within the step, (n, ny).
+
+    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'`` (upper triangle, row
+    by row); the step's mean of ``y_i^2`` is ``s_k' Q_i s_k``
+    (:meth:`~suspensim.closedloop.Hold.step_gramians`), so the sum is ``<Q_i, sum s s'>``.
+    """
+    m = hold.size
+    i, j = np.triu_indices(m)
+    Q = hold.step_gramians()[:, :, i, j]
+    Q = Q * np.where(i == j, 1.0, 2.0)
+    return np.einsum("byp,bp->by", Q, outer)
 
 
 def compare(
