@@ -58,7 +58,7 @@ def test_series_and_stats_give_the_same_rms_and_peak(controllers, name, road):
         np.testing.assert_allclose(stats.rms[key], series.rms[key], rtol=1e-12, atol=1e-300)
         np.testing.assert_array_equal(stats.peak[key], series.peak[key])
         sig = series.signals[key]
-        np.testing.assert_allclose(series.rms[key], np.sqrt(np.mean(sig**2, axis=1)),
+        np.testing.assert_allclose(series.rms_samples[key], np.sqrt(np.mean(sig**2, axis=1)),
                                    rtol=1e-14)
         np.testing.assert_array_equal(series.peak[key], np.max(np.abs(sig), axis=1))
 

@@ -6,13 +6,14 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import scipy.linalg
 
 from ._checks import SuspensionError, check_choice, check_positive, check_shape, optional_import
-from .closedloop import closed_loop
+from .closedloop import HELD, closed_loop
 from .controllers.base import Controller
 from .roads import Bump
 from .sensors import NO_NOISE
-from .signals import OUTPUTS, PERFORMANCE
+from .signals import INSTANTS, OUTPUTS, PERFORMANCE, Instant
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = ["FrequencyResponse", "frequency_response", "continuous_response",
@@ -34,12 +35,15 @@ class FrequencyResponse:
         Keys as :data:`PERFORMANCE`: SWSc and DTLc per m (or per m/s) of road,
         acceleration in (m/s^2) per m (or per m/s).
     road_input : {"height", "velocity"}
+    instant : {"continuous", "samples"}
+        The fundamental of the continuous output (default), or the samples' response.
     """
 
     controller: str
     frequency_hz: np.ndarray
     response: dict[str, np.ndarray]
     road_input: str
+    instant: str = "continuous"
 
     def magnitude(self, output: str) -> np.ndarray:
         check_choice("output", output, PERFORMANCE)
@@ -88,18 +92,37 @@ def frequency_response(
     car: QuarterCar = PAPER_VEHICLE,
     dt: float = 1e-3,
     road_input: Input = "height",
+    instant: Instant = "continuous",
 ) -> FrequencyResponse:
-    """The discrete closed loop's response ``H (zI - F)^-1 G + J`` at ``z = e^{j 2 pi f dt}``.
+    """The sampled-data loop's response to a sinusoidal road, continuous or at the samples.
 
-    The loop is the simulator's own (sampled law, delays, algebraic loop), driven by the
-    road velocity held over each step (the road piecewise linear, as for a bump). The
-    height response is the velocity response times ``(z - 1) / dt``.
+    The road ``zr(t) = e^{j w t}`` (or ``zr'(t)``) is continuous; the law is the
+    simulator's own (sampled, with its delays and algebraic loop) and its force is held
+    over each step. Write the plant state as ``x(t) = X_r e^{j w t} + x_u(t)``, with
+    ``X_r = (j w I - A)^{-1} E`` the car's forced response and ``x_u`` moving under the
+    held force alone; the samples then obey the discrete loop driven by
+    ``x_r[k+1] - Phi x_r[k] = (z - Phi) X_r z^k``, ``z = e^{j w dt}``, so
+    ``Xi = (z I - F)^{-1} S (z - Phi) X_r`` is the loop's state at the samples (``S``
+    puts it on the plant's states).
+
+    ``instant="samples"`` returns ``H Xi``, the response of the samples. The continuous
+    output ``y(t) = e^{j w t} p(t)`` has ``p`` periodic with period dt, and its
+    fundamental (the component at w: the one a sine sweep measures) is the mean of ``p``:
+    ``C X_r + (1/dt) int_0^dt e^{-j w t} C e^{M t} s_u dt`` with ``s_u = P Xi - S X_r``
+    and the loop's :class:`~suspensim.closedloop.Hold` ``(M, P, C)`` (the standard
+    fundamental-harmonic response of a sampled-data system: Y. Yamamoto and
+    P. P. Khargonekar, "Frequency response of sampled-data systems", IEEE Trans. Autom.
+    Control 41(2), 1996; M. Araki, Y. Ito and T. Hagiwara, Automatica 32(4), 1996). That
+    is the default: it keeps the invariant point of the body acceleration at
+    ``sqrt(kt/mu)`` for every law when ct = 0 (:func:`invariant_frequencies`), which
+    the samples break by O(dt), and it is the continuous car's exactly for the passive car.
 
     Parameters
     ----------
     frequency_hz : array_like, optional
-        Default 200 points log-spaced from 0.1 to 50 Hz.
+        Default 200 points log-spaced from 0.1 to 50 Hz; below the Nyquist frequency.
     road_input : {"height", "velocity"}
+    instant : {"continuous", "samples"}
 
     Examples
     --------
@@ -110,21 +133,55 @@ def frequency_response(
     """
     dt = check_positive("dt", dt)
     check_choice("road_input", road_input, ("height", "velocity"))
+    check_choice("instant", instant, INSTANTS)
     f = _frequencies(np.logspace(-1, np.log10(50.0), 200) if frequency_hz is None
                      else frequency_hz, dt)
     loop = closed_loop(VehicleBatch.repeat(car, 1), controller.law(dt), Bump(), NO_NOISE, dt)
-    F, G, H, J = loop.F[0], loop.G[0][:, :1], loop.H[0], loop.J[0][:, :1]
-    z = np.exp(2j * np.pi * f * dt)
-    n = F.shape[0]
-    out = {k: np.empty(f.size, dtype=complex) for k in PERFORMANCE}
+    F, H = loop.F[0], loop.H[0]
+    hold = loop.hold
+    M, P, C = hold.M[0], hold.P[0], hold.C[0]
+    ns, m = loop.n_states, hold.size
+    # the plant's states in the hold (x, then the lag's force) and in the loop's state
+    plant = np.r_[np.arange(ns)[loop.states["plant"]], np.arange(ns)[loop.states["actuator"]]]
+    npl = plant.size
+    A = M[:npl, :npl]
+    E = M[:npl, _held_index(hold, "road_velocity", npl)]
+    Phi = scipy.linalg.expm(A * dt)
     rows = [OUTPUTS.index(k) for k in PERFORMANCE]
-    for i, zi in enumerate(z):
-        T = H[rows] @ np.linalg.solve(zi * np.eye(n) - F, G) + J[rows]
+    out = {k: np.empty(f.size, dtype=complex) for k in PERFORMANCE}
+    for i, fi in enumerate(f):
+        jw = 2j * np.pi * fi
+        z = np.exp(jw * dt)
+        Xr = np.linalg.solve(jw * np.eye(npl) - A, E)
+        inject = np.zeros(ns, dtype=complex)
+        inject[plant] = (z * np.eye(npl) - Phi) @ Xr
+        Xi = np.linalg.solve(z * np.eye(ns) - F, inject)
+        if instant == "samples":
+            T = H[rows] @ Xi
+        else:
+            s_r = np.zeros(m, dtype=complex)
+            s_r[:npl] = Xr
+            s_u = P[:, :ns] @ Xi - s_r
+            T = C[rows] @ (s_r + _mean_rotated(M, jw, dt) @ s_u)
         if road_input == "height":
-            T = T * (zi - 1.0) / dt
+            T = T * jw
         for k, r in zip(PERFORMANCE, range(len(rows))):
-            out[k][i] = T[r, 0]
-    return FrequencyResponse(controller.name, f, out, road_input)
+            out[k][i] = T[r]
+    return FrequencyResponse(controller.name, f, out, road_input, instant)
+
+
+def _held_index(hold, name: str, plant: int) -> int:
+    """Index of held quantity ``name`` in the hold's vector (after ``plant`` states)."""
+    return plant + HELD.index(name)
+
+
+def _mean_rotated(M: np.ndarray, jw: complex, dt: float) -> np.ndarray:
+    """``(1/dt) int_0^dt e^{(M - j w I) t} dt``, from one matrix exponential."""
+    m = M.shape[0]
+    big = np.zeros((2 * m, 2 * m), dtype=complex)
+    big[:m, :m] = M - jw * np.eye(m)
+    big[:m, m:] = np.eye(m)
+    return scipy.linalg.expm(big * dt)[:m, m:] / dt
 
 
 def continuous_response(
@@ -162,7 +219,8 @@ def invariant_frequencies(car: QuarterCar = PAPER_VEHICLE) -> dict[str, float]:
     From ``ms zs'' + mu zu'' = -kt (zu - zr)`` (eq. 1 summed), whatever the force: at
     ``sqrt(kt/mu)`` the body acceleration per m of road is ``kt/ms``; at
     ``sqrt(kt/(ms+mu))`` the suspension travel is ``kt / (mu w^2 - kt)`` per m. A sampled
-    law keeps the second and breaks the first by O(dt) (the zero-order hold).
+    law keeps both in the continuous response (:func:`frequency_response`); its samples
+    keep the second and break the first by O(dt) (the acceleration steps with the force).
     """
     return {"acc": float(np.sqrt(car.kt / car.mu) / (2 * np.pi)),
             "swsc": float(np.sqrt(car.kt / (car.ms + car.mu)) / (2 * np.pi))}

@@ -1,0 +1,268 @@
+"""Continuous-time (inter-sample) truth: RMS over all time and the sampled-data loop's response."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from suspensim import QuarterCar, RandomRoad
+from suspensim._checks import SuspensionError
+from suspensim.actuator import Actuator
+from suspensim.analysis import stationary_stats
+from suspensim.closedloop import closed_loop, discretise_plant
+from suspensim.controllers import make_controller
+from suspensim.frequency import frequency_response, invariant_frequencies
+from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
+from suspensim.signals import OUTPUTS
+from suspensim.simulation import simulate
+from suspensim.vehicle import PAPER_VEHICLE, VehicleBatch
+
+ROAD = RandomRoad("C", 35.0)
+SMALL = QuarterCar(ms=300, mu=60, cs=1000, ks=16000, kt=190000, ct=0)
+CARS = {"paper": PAPER_VEHICLE, "small": SMALL}
+LAWS = ("passive", "lqr", "fslqr", "pid")
+DT = 1e-3
+
+
+def _loop(name, car, actuator=Actuator(), comfort=False, noise=DEFAULT_NOISE):
+    law = make_controller(name, car).law(DT)
+    return closed_loop(VehicleBatch.repeat(car, 1), law, ROAD, noise, DT, actuator,
+                       comfort=comfort)
+
+
+@pytest.mark.parametrize("name", LAWS)
+@pytest.mark.parametrize("lag", [None, 20.0])
+def test_hold_starts_at_the_samples_and_ends_at_the_next_state(name, lag):
+    loop = _loop(name, PAPER_VEHICLE, Actuator(bandwidth_hz=lag), comfort=True)
+    h = loop.hold
+    np.testing.assert_allclose(h.C @ h.P, np.concatenate([loop.H, loop.J], axis=2),
+                               atol=1e-12)
+    ends = scipy.linalg.expm(h.M[0] * DT) @ h.P[0]
+    plant = list(range(4)) + ([loop.states["actuator"].start] if lag else [])
+    FG = np.concatenate([loop.F, loop.G], axis=2)[0]
+    np.testing.assert_allclose(ends[:len(plant)], FG[plant], atol=1e-12)
+
+
+def _substep_covariance(name, car, nodes=24):
+    """Mean over a step of the output covariance, built independently of ``Hold``.
+
+    Gauss-Legendre over the step of ``L(t) Z L(t)'``, with the plant at time t from
+    ``discretise_plant(batch, t)`` (its own matrix exponential), the held command from the
+    loop's command row and the held road velocity from the road's AR(1) coefficients.
+    """
+    batch = VehicleBatch.repeat(car, 1)
+    loop = _loop(name, car)
+    F, G, H, J = loop.F[0], loop.G[0], loop.H[0], loop.J[0]
+    S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    ns = loop.n_states
+    Z = scipy.linalg.block_diag(S, np.eye(3))
+    K = loop.command[0]  # u_k = K [xi; d]
+    phi, sigma = ROAD.ar1(DT)
+    Wv = np.zeros(ns + 3)
+    Wv[4], Wv[ns] = (phi - 1.0) / DT, sigma / DT  # w_k = (zr[k+1] - zr[k]) / dt
+    m = car.matrices()
+    rows = [OUTPUTS.index(k) for k in ("swsc", "dtlc", "acc")]
+    t, wq = np.polynomial.legendre.leggauss(nodes)
+    t, wq = 0.5 * DT * (t + 1.0), 0.5 * wq
+    mean = np.zeros((3, 3))
+    for ti, wi in zip(t, wq):
+        Phi, Gu, Gw = (a[0] for a in discretise_plant(batch, ti))
+        X = np.zeros((4, ns + 3))
+        X[:, :4] = Phi
+        X += Gu @ K[None] + Gw @ Wv[None]
+        L = np.zeros((3, ns + 3))
+        L[0] = X[0] / car.z_max
+        L[1] = X[1] * car.kt / ((car.ms + car.mu) * car.g)
+        L[2] = m.Cr[2] @ X + m.Dr[2, 0] * K
+        mean += wi * L @ Z @ L.T
+    return np.sqrt(np.diag(mean)), np.sqrt(np.diag((H @ S @ H.T + J @ J.T)[np.ix_(rows, rows)]))
+
+
+@pytest.mark.parametrize("car", CARS)
+@pytest.mark.parametrize("name", LAWS)
+def test_continuous_rms_is_the_mean_over_each_step(car, name):
+    # (a) a quadrature of the same sampled-data loop between its samples; the integrand is
+    # a smooth exponential over one step, so 24 Gauss points are exact to rounding
+    cont, samp = _substep_covariance(name, CARS[car])
+    s = stationary_stats(make_controller(name, CARS[car]), ROAD, car=CARS[car])
+    assert s.instant == "continuous"
+    for i, k in enumerate(("swsc", "dtlc", "acc")):
+        assert s.rms[k][0] == pytest.approx(cont[i], rel=1e-9), k
+        assert s.rms_samples[k][0] == pytest.approx(samp[i], rel=1e-9), k
+    samples = stationary_stats(make_controller(name, CARS[car]), ROAD, car=CARS[car],
+                               instant="samples")
+    assert samples.instant == "samples"
+    assert samples.rms["acc"][0] == s.rms_samples["acc"][0]
+
+
+def test_the_sampled_lqr_acceleration_is_below_the_continuous_truth():
+    s = stationary_stats(make_controller("lqr", PAPER_VEHICLE), ROAD)
+    assert s.rms_samples["acc"][0] == pytest.approx(0.0900, abs=5e-5)
+    assert s.rms["acc"][0] == pytest.approx(0.0958, abs=5e-5)
+
+
+def _continuous_passive_rms(car, road):
+    """Passive car on the continuous road filter: the continuous Lyapunov equation.
+
+    State [x; zr], ``zr' = -a zr + b n`` with ``b^2 q = 2 a sigma^2`` (its stationary
+    variance): the exact continuous-time answer the sampled model tends to as dt -> 0.
+    """
+    m = car.matrices()
+    a, var = road.pole, road.height_std ** 2
+    A = np.zeros((5, 5))
+    A[:4, :4] = m.A
+    A[:4, 4] = -a * m.E[:, 0]
+    A[4, 4] = -a
+    B = np.r_[m.E[:, 0], 1.0][:, None] * np.sqrt(2.0 * a * var)
+    S = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    acc = m.Cr[2] @ np.c_[np.eye(4), np.zeros(4)]
+    dtl = np.zeros(5)
+    dtl[1] = car.kt / ((car.ms + car.mu) * car.g)
+    return {"acc": np.sqrt(acc @ S @ acc), "dtlc": np.sqrt(dtl @ S @ dtl)}
+
+
+@pytest.mark.parametrize("car", CARS)
+def test_passive_car_tends_to_the_continuous_lyapunov_equation(car):
+    # (b) the only discretisation left is the road held over each step: O(dt)
+    exact = _continuous_passive_rms(CARS[car], ROAD)
+    errors = []
+    for dt in (1e-3, 1e-4, 1e-5):
+        s = stationary_stats(make_controller("passive", CARS[car]), ROAD, car=CARS[car], dt=dt)
+        errors.append(max(abs(s.rms[k][0] / exact[k] - 1.0) for k in exact))
+    assert errors[-1] < 1e-4
+    assert errors[1] < errors[0] / 5 and errors[2] < errors[1] / 5
+
+
+def test_road_height_by_hand():
+    # (c) zr(t) = zr_k + t w_k within a step: the mean of zr^2 over it is
+    # E zr^2 + dt E[zr w] + dt^2/3 E w^2, with the AR(1) moments of the road
+    s = stationary_stats(make_controller("lqr", PAPER_VEHICLE), ROAD)
+    phi, sigma = ROAD.ar1(DT)
+    v = ROAD.height_std ** 2
+    by_hand = v * (1.0 + (phi - 1.0) + (phi - 1.0) ** 2 / 3.0) + sigma ** 2 / 3.0
+    assert s.rms["road_height"][0] ** 2 == pytest.approx(by_hand, rel=1e-12)
+    assert s.rms_samples["road_height"][0] ** 2 == pytest.approx(v, rel=1e-12)
+    # an ideal actuator holds the force: its RMS is the same at every instant
+    assert s.rms["force"][0] == pytest.approx(s.rms_samples["force"][0], rel=1e-12)
+
+
+@pytest.mark.parametrize("car", CARS)
+@pytest.mark.parametrize("name", ["passive", "lqr"])
+def test_a_fast_actuator_tends_to_the_ideal_one(car, name):
+    # the lag's 1.6 us time constant is 1.6e-3 of a step: the difference is of that order
+    ctrl = make_controller(name, CARS[car])
+    ideal = stationary_stats(ctrl, ROAD, car=CARS[car]).rms
+    fast = stationary_stats(ctrl, ROAD, car=CARS[car], actuator=Actuator(bandwidth_hz=1e5)).rms
+    for k in ("swsc", "dtlc", "acc", "force"):
+        assert fast[k][0] == pytest.approx(ideal[k][0], rel=1e-3, abs=1e-12), k
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_simulated_rms_is_the_continuous_one(name):
+    ctrl = make_controller(name, PAPER_VEHICLE)
+    r = simulate(ctrl, ROAD, duration=100.0, samples=8, ranges=None, record="stats",
+                 warmup=2.0)
+    s = stationary_stats(ctrl, ROAD)
+    assert r.instant == "continuous"
+    for k in ("swsc", "dtlc", "acc"):
+        sim, exact = np.mean(r.rms[k]), s.rms[k][0]
+        # 800 s of a process with a correlation time well under 1 s: a few percent at most
+        assert sim == pytest.approx(exact, rel=0.03), k
+        # the ratio to the samples shares the run's fluctuations, so it is much sharper
+        ratio = sim / np.mean(r.rms_samples[k])
+        assert ratio == pytest.approx(exact / s.rms_samples[k][0], rel=2e-3), k
+    samples = simulate(ctrl, ROAD, duration=100.0, samples=8, ranges=None, record="stats",
+                       warmup=2.0, instant="samples")
+    np.testing.assert_array_equal(samples.rms["acc"], r.rms_samples["acc"])
+
+
+def test_simulated_continuous_rms_does_not_depend_on_the_chunk_or_a_slack_limit():
+    ctrl = make_controller("fslqr", PAPER_VEHICLE)
+    opts = dict(duration=2.0, samples=9, record="stats", seed=4)
+    wide = simulate(ctrl, ROAD, chunk_size=9, **opts)
+    narrow = simulate(ctrl, ROAD, chunk_size=1, **opts)
+    slack = simulate(ctrl, ROAD, chunk_size=9, actuator=Actuator(force_limit=1e9), **opts)
+    for k in OUTPUTS:
+        np.testing.assert_allclose(narrow.rms[k], wide.rms[k], rtol=1e-12)
+        np.testing.assert_allclose(slack.rms[k], wide.rms[k], rtol=1e-12)
+
+
+def test_a_clipped_force_is_held_between_samples():
+    ctrl = make_controller("lqr", PAPER_VEHICLE)
+    r = simulate(ctrl, ROAD, duration=2.0, samples=2, record="stats",
+                 actuator=Actuator(force_limit=300.0))
+    # the held force is the clipped one at every instant of the step
+    np.testing.assert_allclose(r.rms["force"], r.rms_samples["force"], rtol=1e-12)
+    assert np.all(r.peak["force"] <= 300.0 + 1e-9)
+
+
+def test_bad_instant_is_refused():
+    ctrl = make_controller("passive", PAPER_VEHICLE)
+    for call in (lambda: stationary_stats(ctrl, ROAD, instant="midpoint"),
+                 lambda: simulate(ctrl, ROAD, duration=1.0, instant="midpoint"),
+                 lambda: frequency_response(ctrl, [1.0], instant="midpoint")):
+        with pytest.raises(SuspensionError, match="instant must be one of") as e:
+            call()
+        assert e.value.argument == "instant"
+
+
+@pytest.mark.parametrize("car", [PAPER_VEHICLE.replace(ct=0.0), SMALL])
+def test_every_law_crosses_at_the_acceleration_invariant_point(car):
+    f = invariant_frequencies(car)["acc"]
+    for name in ("passive", "lqr", "fslqr", "pid", "skyhook", "lqg"):
+        ctrl = make_controller(name, car)
+        r = frequency_response(ctrl, [f], car=car)
+        assert abs(r.response["acc"][0]) == pytest.approx(car.kt / car.ms, rel=1e-9), name
+        if name != "passive":
+            s = frequency_response(ctrl, [f], car=car, instant="samples")
+            assert abs(abs(s.response["acc"][0]) / (car.kt / car.ms) - 1.0) > 1e-3, name
+
+
+def _fundamental_by_substepping(name, car, f_hz, substeps=40, periods=12):
+    """Body acceleration per m of a continuous sinusoidal road, by brute force.
+
+    The law runs at dt on the sampled measurements; the plant is stepped exactly over
+    dt / substeps with the road's velocity held over each sub-step (midpoint value), and
+    the fundamental is the projection of the last ``periods`` periods onto e^{j w t}
+    (trapezoid within each sub-step: O(h^2)).
+    """
+    law = make_controller(name, car).law(DT)
+    m = car.matrices()
+    h = DT / substeps
+    Phi, Gu, Gw = (a[0] for a in discretise_plant(VehicleBatch.repeat(car, 1), h))
+    w = 2 * np.pi * f_hz
+    steps_per_period = int(round(1.0 / (f_hz * DT)))
+    assert abs(steps_per_period * f_hz * DT - 1.0) < 1e-12
+    total = steps_per_period * (periods + 40)
+    x = np.zeros(4, dtype=complex)
+    c = np.zeros(law.n_states, dtype=complex)
+    acc = []
+    for k in range(total):
+        ys = m.Cs[0] @ x
+        if law.measures == "state":
+            meas = x
+            u = (law.Cc @ c + law.Dc @ meas)[0]
+        else:
+            # the algebraic loop through the accelerometer, as the simulator solves it
+            g = 1.0 / (1.0 - (law.Dc @ m.Ds[0])[0, 0])
+            u = g * (law.Cc @ c + law.Dc @ ys)[0]
+            meas = ys + m.Ds[0][:, 0] * u
+        c = law.Ac @ c + law.Bc @ meas
+        for j in range(substeps):
+            zr_dot = 1j * w * np.exp(1j * w * (k * DT + (j + 0.5) * h))
+            before = m.Cr[2] @ x + m.Dr[2, 0] * u
+            x = Phi @ x + Gu[:, 0] * u + Gw[:, 0] * zr_dot
+            acc.append(0.5 * (before + m.Cr[2] @ x + m.Dr[2, 0] * u))  # trapezoid
+    acc = np.array(acc[-steps_per_period * substeps * periods:])
+    t = (np.arange(acc.size) + 0.5) * h + DT * (total - steps_per_period * periods)
+    return np.mean(acc * np.exp(-1j * w * t))
+
+
+@pytest.mark.parametrize("name", ["lqr", "fslqr"])
+def test_continuous_response_is_the_fundamental_of_a_substepped_run(name):
+    f = 10.0  # 100 steps per period
+    brute = _fundamental_by_substepping(name, SMALL, f)
+    exact = frequency_response(make_controller(name, SMALL), [f], car=SMALL).response["acc"][0]
+    # O(h^2) in the sub-step h = dt/40 (the road's velocity and the trapezoid)
+    assert abs(brute - exact) / abs(exact) < 5e-4
