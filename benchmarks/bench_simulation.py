@@ -117,11 +117,11 @@ def bench_rng_floor(n, steps, repeats):
 
 
 def bench_suspensim(n, steps, repeats, record="stats", actuator=IDEAL_ACTUATOR,
-                    comfort=False):
+                    comfort=False, instant="continuous"):
     ctrl = make_controller("fslqr", PAPER_VEHICLE)
     return n * steps / best_of(repeats, lambda: simulate(
         ctrl, ROAD, duration=steps * DT, samples=n, seed=SEED, record=record,
-        actuator=actuator, comfort=comfort))
+        actuator=actuator, comfort=comfort, instant=instant))
 
 
 def bench_single_run(repeats):
@@ -197,6 +197,9 @@ def child(n, duration, env=None):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="Smaller work (smoke test).")
+    parser.add_argument("--instants", action="store_true",
+                        help="Only the streamed throughput, continuous-time RMS (the default) "
+                             "beside at-the-samples RMS, interleaved.")
     parser.add_argument("--repeats", type=int, default=3, help="Best of this many runs.")
     parser.add_argument("--memory-vehicles", type=int, default=100_000,
                         help="Vehicles of the streamed-statistics memory run.")
@@ -210,13 +213,28 @@ def main(argv=None):
     print(f"work: {n} vehicles x {duration:g} s at 1 kHz, class C at 35 km/h, FSLQR, noisy "
           f"sensors, sampled masses; best of {rep}; {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
+    if args.instants:
+        simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=0.1, samples=2)
+        # interleaved, so that both see the same load of the shared machine
+        rates = {"continuous": 0.0, "samples": 0.0}
+        for _ in range(rep):
+            for instant in rates:
+                rates[instant] = max(rates[instant], bench_suspensim(n, steps, 1,
+                                                                     instant=instant))
+        for instant, rate in rates.items():
+            print(f"suspensim, streamed, RMS {instant:10s} {rate:12.4g} steps/s")
+        print(json.dumps({"suspensim_steps_per_s": rates["continuous"],
+                          "suspensim_samples_steps_per_s": rates["samples"],
+                          "load_average": os.getloadavg()[0]}))
+        return
+
     # start-up: a fresh process with the on-disk cache, then with an empty cache
     with tempfile.TemporaryDirectory() as cache:
         cold = child(2, 0.1, env={"NUMBA_CACHE_DIR": cache})
     warm = child(2, 0.1)
     simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=0.1, samples=2)
-
     ours = bench_suspensim(n, steps, rep)
+    ours_samples = bench_suspensim(n, steps, rep, instant="samples")
     ours_series = bench_suspensim(n, steps, rep, record="series")
     ours_limit = bench_suspensim(n, steps, rep, actuator=Actuator(force_limit=1500.0))
     ours_lag = bench_suspensim(n, steps, rep, actuator=Actuator(bandwidth_hz=10.0))
@@ -234,7 +252,8 @@ def main(argv=None):
     av, bv, r2v = linear_fit(vehicles, tv)
     ad, bd, r2d = linear_fit(durations, td)
     rows = [
-        ("suspensim, streamed RMS/peak", ours, ""),
+        ("suspensim, streamed RMS/peak", ours, "continuous-time RMS (default)"),
+        ("suspensim, RMS at the samples", ours_samples, "instant='samples'"),
         ("suspensim, full time series", ours_series, ""),
         ("suspensim, 1500 N force limit", ours_limit, "streamed, clipped in the kernel"),
         ("suspensim, 10 Hz actuator lag", ours_lag, "streamed, one more state"),
@@ -262,6 +281,7 @@ def main(argv=None):
           f"{bd * 1e3:.1f} ms/s, R^2 = {r2d:.5f}")
     print(json.dumps({
         "suspensim_steps_per_s": ours,
+        "suspensim_samples_steps_per_s": ours_samples,
         "python_control_steps_per_s": pc,
         "scipy_lsim_steps_per_s": sp,
         "rng_floor_steps_per_s": floor_draws,
