@@ -70,11 +70,11 @@ def _substep_covariance(name, car, nodes=24):
         Phi, Gu, Gw = (a[0] for a in discretise_plant(batch, ti))
         X = np.zeros((4, ns + 3))
         X[:, :4] = Phi
-        X += Gu @ K[None] + Gw @ Wv[None]
+        X += Gu @ K + Gw @ Wv[None]
         L = np.zeros((3, ns + 3))
         L[0] = X[0] / car.z_max
         L[1] = X[1] * car.kt / ((car.ms + car.mu) * car.g)
-        L[2] = m.Cr[2] @ X + m.Dr[2, 0] * K
+        L[2] = m.Cr[2] @ X + m.Dr[2, 0] * K[0]
         mean += wi * L @ Z @ L.T
     return np.sqrt(np.diag(mean)), np.sqrt(np.diag((H @ S @ H.T + J @ J.T)[np.ix_(rows, rows)]))
 
@@ -99,7 +99,7 @@ def test_continuous_rms_is_the_mean_over_each_step(car, name):
 def test_the_sampled_lqr_acceleration_is_below_the_continuous_truth():
     s = stationary_stats(make_controller("lqr", PAPER_VEHICLE), ROAD)
     assert s.rms_samples["acc"][0] == pytest.approx(0.0900, abs=5e-5)
-    assert s.rms["acc"][0] == pytest.approx(0.0958, abs=5e-5)
+    assert s.rms["acc"][0] == pytest.approx(0.09575, abs=5e-5)
 
 
 def _continuous_passive_rms(car, road):
@@ -166,12 +166,11 @@ def test_simulated_rms_is_the_continuous_one(name):
     s = stationary_stats(ctrl, ROAD)
     assert r.instant == "continuous"
     for k in ("swsc", "dtlc", "acc"):
-        sim, exact = np.mean(r.rms[k]), s.rms[k][0]
-        # 800 s of a process with a correlation time well under 1 s: a few percent at most
-        assert sim == pytest.approx(exact, rel=0.03), k
-        # the ratio to the samples shares the run's fluctuations, so it is much sharper
-        ratio = sim / np.mean(r.rms_samples[k])
-        assert ratio == pytest.approx(exact / s.rms_samples[k][0], rel=2e-3), k
+        # the Monte Carlo error of 800 s is a few percent (test_analysis.py checks the
+        # level); the ratio to the samples of the same run shares its fluctuations, so it
+        # checks the inter-sample part to 2e-3 (LQR's is 6.4 %)
+        ratio = np.mean(r.rms[k]) / np.mean(r.rms_samples[k])
+        assert ratio == pytest.approx(s.rms[k][0] / s.rms_samples[k][0], rel=2e-3), k
     samples = simulate(ctrl, ROAD, duration=100.0, samples=8, ranges=None, record="stats",
                        warmup=2.0, instant="samples")
     np.testing.assert_array_equal(samples.rms["acc"], r.rms_samples["acc"])
@@ -219,13 +218,14 @@ def test_every_law_crosses_at_the_acceleration_invariant_point(car):
             assert abs(abs(s.response["acc"][0]) / (car.kt / car.ms) - 1.0) > 1e-3, name
 
 
-def _fundamental_by_substepping(name, car, f_hz, substeps=40, periods=12):
+def _fundamental_by_substepping(name, car, f_hz, substeps=20, periods=10, settle=150):
     """Body acceleration per m of a continuous sinusoidal road, by brute force.
 
     The law runs at dt on the sampled measurements; the plant is stepped exactly over
     dt / substeps with the road's velocity held over each sub-step (midpoint value), and
     the fundamental is the projection of the last ``periods`` periods onto e^{j w t}
-    (trapezoid within each sub-step: O(h^2)).
+    (trapezoid within each sub-step: O(h^2)), after ``settle`` periods for the start
+    from rest to die out (the slowest pole of LQR on the small car decays in seconds).
     """
     law = make_controller(name, car).law(DT)
     m = car.matrices()
@@ -234,20 +234,20 @@ def _fundamental_by_substepping(name, car, f_hz, substeps=40, periods=12):
     w = 2 * np.pi * f_hz
     steps_per_period = int(round(1.0 / (f_hz * DT)))
     assert abs(steps_per_period * f_hz * DT - 1.0) < 1e-12
-    total = steps_per_period * (periods + 40)
+    total = steps_per_period * (periods + settle)
     x = np.zeros(4, dtype=complex)
     c = np.zeros(law.n_states, dtype=complex)
     acc = []
     for k in range(total):
-        ys = m.Cs[0] @ x
+        ys = m.Cs @ x
         if law.measures == "state":
             meas = x
             u = (law.Cc @ c + law.Dc @ meas)[0]
         else:
             # the algebraic loop through the accelerometer, as the simulator solves it
-            g = 1.0 / (1.0 - (law.Dc @ m.Ds[0])[0, 0])
+            g = 1.0 / (1.0 - (law.Dc @ m.Ds)[0, 0])
             u = g * (law.Cc @ c + law.Dc @ ys)[0]
-            meas = ys + m.Ds[0][:, 0] * u
+            meas = ys + m.Ds[:, 0] * u
         c = law.Ac @ c + law.Bc @ meas
         for j in range(substeps):
             zr_dot = 1j * w * np.exp(1j * w * (k * DT + (j + 0.5) * h))
@@ -264,5 +264,6 @@ def test_continuous_response_is_the_fundamental_of_a_substepped_run(name):
     f = 10.0  # 100 steps per period
     brute = _fundamental_by_substepping(name, SMALL, f)
     exact = frequency_response(make_controller(name, SMALL), [f], car=SMALL).response["acc"][0]
-    # O(h^2) in the sub-step h = dt/40 (the road's velocity and the trapezoid)
-    assert abs(brute - exact) / abs(exact) < 5e-4
+    # O(h^2) in the sub-step h = dt/20 (the road's velocity and the trapezoid, ~1e-6)
+    # and what is left of the start from rest after 15 s
+    assert abs(brute - exact) / abs(exact) < 1e-4

@@ -54,12 +54,13 @@ def test_travel_invariant_point_holds_for_every_sampled_law():
 
 
 def test_sampled_acceleration_invariant_point_is_broken_by_order_dt():
-    # the zero-order hold breaks the acceleration invariant by O(dt); it returns as dt -> 0
+    # at the samples the zero-order hold breaks the acceleration invariant by O(dt); it
+    # returns as dt -> 0 (the continuous response keeps it: test_continuous_time.py)
     f = invariant_frequencies(CAR0)["acc"]
     target = CAR0.kt / CAR0.ms
     for law in _laws(CAR0):
-        err = [abs(abs(frequency_response(law, [f], car=CAR0, dt=dt).response["acc"][0])
-                   - target) / target for dt in (1e-3, 1e-4)]
+        err = [abs(abs(frequency_response(law, [f], car=CAR0, dt=dt, instant="samples")
+                       .response["acc"][0]) - target) / target for dt in (1e-3, 1e-4)]
         assert err[1] < 0.015, law.name
         assert err[1] <= err[0] + 1e-4, law.name
 
