@@ -93,8 +93,9 @@ def test_stationary_rms_agrees_with_long_simulations(car, controllers, name):
             continue
         if key == "road_height":  # correlated over minutes: no useful bound in 150 s
             continue
-        sim = np.mean(res.rms[key] ** 2)
-        lyap = np.mean(exact.rms[key] ** 2)
+        # the mean square of the samples, which the discrete loop's moments describe
+        sim = np.mean(res.rms_samples[key] ** 2)
+        lyap = np.mean(exact.rms_samples[key] ** 2)
         # the transient is small next to the stationary value after 5 s
         assert abs(expected[i] - lyap) < 0.01 * lyap, key
         assert se[i] < 0.1 * lyap, key  # the bound is tight enough to mean something
@@ -105,7 +106,8 @@ def test_stationary_rms_agrees_with_long_simulations(car, controllers, name):
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_stationary_outputs_are_consistent(car, controllers, name):
     road = RandomRoad("B", 35.0)
-    st = stationary_stats(controllers[name], road, car=car)
+    # relations between the samples (within a step the force, fed the noise, moves x)
+    st = stationary_stats(controllers[name], road, car=car, instant="samples")
     assert set(st.rms) == set(OUTPUTS)
     assert st.rms["road_height"][0] == pytest.approx(road.height_std, rel=1e-9)
     # the sensor outputs add independent noise to the true travel and acceleration

@@ -88,7 +88,8 @@ def test_passive_stationary_covariance_is_the_continuous_lyapunov_solution(car, 
     pick = [OUTPUTS.index(k) for k in ("swsc", "dtlc", "acc", "road_height")]
     errors = {}
     for dt in (1e-3, 1e-4):
-        got = stationary_stats(Passive(), road, car=car, noise=NO_NOISE, dt=dt).covariance[0]
+        got = stationary_stats(Passive(), road, car=car, noise=NO_NOISE, dt=dt,
+                               instant="samples").covariance[0]
         errors[dt] = np.max(np.abs(got[np.ix_(pick, pick)] - want) / scale)
     assert errors[1e-4] < 1e-6
     assert errors[1e-3] < 1e-4

@@ -64,7 +64,7 @@ def test_categories_of_annex_c_overlap_as_the_standard_says():
 
 @pytest.mark.parametrize("ctrl", [Passive(), FSLQR.designed(CAR)], ids=lambda c: c.name)
 def test_unweighted_spectral_integral_equals_the_lyapunov_rms(ctrl):
-    exact = stationary_stats(ctrl, ROAD).rms["acc"][0]
+    exact = stationary_stats(ctrl, ROAD).rms_samples["acc"][0]  # the discrete spectrum's
     assert exact_weighted_rms(ctrl, ROAD, weighted=False) == pytest.approx(exact, rel=1e-6)
 
 

@@ -129,7 +129,7 @@ def test_c_law_driving_the_simulated_car_gives_the_python_rms(name, tmp_path):
     res = simulate(LAWS[name], ROAD, duration=2.0, samples=4, seed=9, record="stats")
     for key in OUTPUTS:
         rms = np.sqrt(np.mean(out[key] ** 2))
-        assert rms == pytest.approx(res.rms[key][3], rel=1e-12), key
+        assert rms == pytest.approx(res.rms_samples[key][3], rel=1e-12), key
     assert np.sqrt(np.mean(out["acc"] ** 2)) < 0.9 * simulate(
         Passive(), ROAD, duration=2.0, samples=4, seed=9, record="stats").rms["acc"][3]
 

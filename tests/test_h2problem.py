@@ -38,7 +38,8 @@ def test_cost_weights_are_the_q_n_r_of_eq_11():
 @pytest.mark.parametrize("ctrl", [Passive(), FullStateLQR.designed(CAR),
                                   FSLQR.designed(CAR)], ids=lambda c: c.name)
 def test_h2_cost_equals_weighted_stationary_variances(ctrl):
-    rms = stationary_stats(ctrl, DEFAULT_ROAD).mean_rms()
+    # the H2 cost is the discrete loop's, at the samples
+    rms = stationary_stats(ctrl, DEFAULT_ROAD, instant="samples").mean_rms()
     expected = sum(q * rms[k] ** 2 for q, k in zip(Q, ("swsc", "dtlc", "acc", "force")))
     assert h2_cost(ctrl)[0] == pytest.approx(expected, rel=1e-9)
 

@@ -74,7 +74,7 @@ def test_real_time_law_driving_the_car_reproduces_the_simulator(name, road):
     for key in OUTPUTS:
         assert _rel(out[key], res.signals[key][1]) <= 1e-12, key
     rms = np.sqrt(np.mean(out["acc"] ** 2))
-    assert rms == pytest.approx(res.rms["acc"][1], rel=1e-12)
+    assert rms == pytest.approx(res.rms_samples["acc"][1], rel=1e-12)
 
 
 def test_feedthrough_law_solves_the_algebraic_loop_like_the_simulator():

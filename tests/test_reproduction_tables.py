@@ -58,10 +58,14 @@ def test_table3_cell_equals_an_independent_simulation(short_reproduction):
                       duration=OPTIONS["random_duration_s"], warmup=OPTIONS["warmup_s"],
                       samples=OPTIONS["samples"], seed=OPTIONS["seed"], noise=DEFAULT_NOISE,
                       ranges=PAPER_RANGES, record="series")
-    dtlc = series.signals["dtlc"]
-    assert float(row["dtlc_C_ours"]) == pytest.approx(np.sqrt(np.mean(dtlc ** 2)), rel=1e-9)
-    per_car = np.sqrt(np.mean(dtlc ** 2, axis=1))
+    # each car's continuous-time RMS (the default instant), pooled over the cars
+    per_car = series.rms["dtlc"]
+    assert float(row["dtlc_C_ours"]) == pytest.approx(np.sqrt(np.mean(per_car ** 2)), rel=1e-9)
     assert float(row["dtlc_C_std"]) == pytest.approx(np.std(per_car, ddof=1), rel=1e-9)
+    # at the samples it is the RMS over every sample of every car of the time series
+    dtlc = series.signals["dtlc"]
+    np.testing.assert_allclose(series.rms_samples["dtlc"], np.sqrt(np.mean(dtlc ** 2, axis=1)),
+                               rtol=1e-12)
     exact = stationary_stats(ctrl, RandomRoad("C", 35.0), noise=DEFAULT_NOISE)
     assert float(row["dtlc_C_exact"]) == pytest.approx(exact.rms["dtlc"][0], rel=1e-12)
 

@@ -123,7 +123,9 @@ def test_stats_mode_streams_rms_and_peak():
                      record="stats")
     for k in OUTPUTS:
         sig = series.signals[k]
-        np.testing.assert_allclose(stats.rms[k], np.sqrt(np.mean(sig**2, axis=1)), rtol=1e-12)
+        np.testing.assert_allclose(stats.rms_samples[k], np.sqrt(np.mean(sig**2, axis=1)),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(stats.rms[k], series.rms[k], rtol=1e-12)
         np.testing.assert_array_equal(stats.peak[k], np.max(np.abs(sig), axis=1))
     assert stats.signals is None
 
@@ -206,18 +208,20 @@ def _kernel_args(name, road, n, steps, seed=5):
     zr0 = 0.0 if random_road else float(road.profile(np.array([0.0]))[0])
     std = road.height_std if random_road else 0.0
     return (loop.F, loop.G, loop.H, loop.J, _kernel.seed_words(seed), 0,
-            np.array([1, 2], dtype=np.uint64), random_road, zr0, std, True, w, 0, steps)
+            np.array([1, 2], dtype=np.uint64), random_road, zr0, std, True, w, 0, steps), loop.hold
 
 
 def _run(kernel, args, n, steps, series):
     from suspensim.simulation import _NO_LIMIT
 
+    args, hold = args
     ny = len(COMFORT_OUTPUTS)
     out = np.empty((n, ny, steps)) if series else np.empty((0, 0, 0))
     sq, pk, fin = np.empty((n, ny)), np.empty((n, ny)), np.empty(n, dtype=np.bool_)
     s4 = np.empty(n)
-    kernel(*args, *_NO_LIMIT, ny - 1, out, sq, pk, s4, fin)
-    return out, sq, pk, s4, fin
+    outer = np.empty((n, hold.size * (hold.size + 1) // 2))
+    kernel(*args, *_NO_LIMIT, ny - 1, hold.P, hold.clip_input, out, sq, pk, s4, outer, fin)
+    return out, sq, pk, s4, fin, outer
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)

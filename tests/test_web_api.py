@@ -230,7 +230,9 @@ def test_simulate_single_car_rms_is_the_rms_of_its_series(client):
                                              "duration": 1.0, "samples": 1}).json()
     for k in ("swsc", "dtlc", "acc", "force"):
         x = np.array(out["series"][k])
-        assert out["rms"][k] == pytest.approx(math.sqrt(np.mean(x * x)), rel=1e-9)
+        # the series are samples; "rms" is over all time (rms_instant)
+        assert out["rms_at_samples"][k] == pytest.approx(math.sqrt(np.mean(x * x)), rel=1e-9)
+    assert out["rms_instant"] == "continuous"
     assert out["road_class"] == "C" and out["speed_kmh"] == 35.0
 
 

@@ -98,20 +98,26 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
     ``W(2h) = W(h) + e^{A h} W(h) e^{A' h}``, in which every term is bounded.
     """
     n, m, _ = A.shape
-    norm = float(np.max(np.abs(A).sum(axis=2), initial=0.0)) * dt
-    halvings = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
-    h = dt / 2.0**halvings
-    big = np.zeros((n, 2 * m, 2 * m))
-    big[:, :m, :m] = -A
-    big[:, :m, m:] = S
-    big[:, m:, m:] = np.swapaxes(A, 1, 2)
-    with one_blas_thread():
-        X = scipy.linalg.expm(big * h)
-    E = np.swapaxes(X[:, m:, m:], 1, 2)  # e^{A h}
-    W = E @ X[:, :m, m:]
-    for _ in range(halvings):
-        W = W + E @ W @ np.swapaxes(E, 1, 2)
-        E = E @ E
+    # each matrix its own number of halvings, so that its result does not depend on the
+    # others of the batch (a car's numbers are the same in any chunk)
+    norm = np.abs(A).sum(axis=2).max(axis=1) * dt
+    halvings = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 0.5) / 0.5)), 0)
+    W = np.empty((n, m, m))
+    for j in np.unique(halvings):
+        pick = halvings == j
+        h = dt / 2.0**j
+        big = np.zeros((int(pick.sum()), 2 * m, 2 * m))
+        big[:, :m, :m] = -A[pick]
+        big[:, :m, m:] = S[pick]
+        big[:, m:, m:] = np.swapaxes(A[pick], 1, 2)
+        with one_blas_thread():
+            X = scipy.linalg.expm(big * h)
+        E = np.swapaxes(X[:, m:, m:], 1, 2)  # e^{A h}
+        Wj = E @ X[:, :m, m:]
+        for _ in range(int(j)):
+            Wj = Wj + E @ Wj @ np.swapaxes(E, 1, 2)
+            E = E @ E
+        W[pick] = Wj
     W = W / dt
     return 0.5 * (W + np.swapaxes(W, 1, 2))
 

@@ -7,6 +7,7 @@ pass them through :func:`suspensim._checks.to_jsonable` to serialise.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -139,17 +140,21 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
     -------
     dict
         ``controller``, ``road_class``, ``speed_kmh``, ``noise``, ``rms`` (of
-        :data:`~suspensim.signals.METRICS`), ``improvement_over_passive`` (of
+        :data:`~suspensim.signals.METRICS`, over all time), ``rms_instant``
+        ("continuous"), ``rms_at_samples``, ``improvement_over_passive`` (of
         :data:`~suspensim.signals.PERFORMANCE`, %), the controller's description, and
         ``actuator`` when it is not ideal.
     """
-    stats = stationary_stats(controller, road, car=car, noise=noise, dt=dt,
-                             actuator=actuator).mean_rms()
+    exact = stationary_stats(controller, road, car=car, noise=noise, dt=dt,
+                             actuator=actuator)
+    stats = exact.mean_rms()
+    at_samples = {k: float(np.mean(v)) for k, v in exact.rms_samples.items()}
     passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
                                dt=dt).mean_rms()
     payload = {
         "controller": name, "road_class": road.road_class, "speed_kmh": road.speed_kmh,
         "noise": noise.enabled, "rms": {k: stats[k] for k in METRICS},
+        "rms_instant": exact.instant, "rms_at_samples": {k: at_samples[k] for k in METRICS},
         "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in PERFORMANCE},
         **controller.describe(),
     }
@@ -179,7 +184,8 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     -------
     dict
         ``controller``, ``road``, ``samples``, ``seed``, ``duration``, ``dt``, ``rms`` and
-        ``peak`` (of :data:`~suspensim.signals.METRICS`), ``within_limits`` (SWSc and DTLc
+        ``peak`` (of :data:`~suspensim.signals.METRICS`; the RMS over all time, the peaks
+        at the samples), ``rms_instant``, ``rms_at_samples``, ``within_limits`` (SWSc and DTLc
         below 1 on every car that did not diverge), ``diverged``, the controller's
         description; ``road_class`` and ``speed_kmh`` on a random road, ``actuator`` when
         not ideal, ``comfort`` (ISO 2631-1) when computed.
@@ -189,6 +195,9 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         "controller": name, "road": road.kind, "samples": samples, "seed": seed,
         "duration": duration, "dt": dt,
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
+        "rms_instant": result.instant,
+        "rms_at_samples": {k: float(np.mean(result.rms_samples[k][result.ok]))
+                           if result.ok.any() else math.nan for k in METRICS},
         "within_limits": within_limits(result.peak["swsc"][result.ok],
                                        result.peak["dtlc"][result.ok]),
         "diverged": int((~result.ok).sum()),
@@ -224,5 +233,6 @@ def frequency_summary(responses: Mapping[str, FrequencyResponse], car: QuarterCa
     first = next(iter(responses.values()))
     return {"frequency_hz": first.frequency_hz, "road_input": first.road_input,
             "invariant_frequencies_hz": invariant_frequencies(car),
+            "instant": first.instant,
             "magnitude": {n: {k: np.abs(v) for k, v in r.response.items()}
                           for n, r in responses.items()}}
