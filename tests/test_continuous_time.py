@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -54,7 +56,10 @@ def _substep_covariance(name, car, nodes=24):
     batch = VehicleBatch.repeat(car, 1)
     loop = _loop(name, car)
     F, G, H, J = loop.F[0], loop.G[0], loop.H[0], loop.J[0]
-    S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    with warnings.catch_warnings():
+        # newtons beside metres: badly scaled, not singular (as in stationary_stats)
+        warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+        S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T, method="direct")
     ns = loop.n_states
     Z = scipy.linalg.block_diag(S, np.eye(3))
     K = loop.command[0]  # u_k = K [xi; d]
@@ -267,3 +272,15 @@ def test_continuous_response_is_the_fundamental_of_a_substepped_run(name):
     # O(h^2) in the sub-step h = dt/20 (the road's velocity and the trapezoid, ~1e-6)
     # and what is left of the start from rest after 15 s
     assert abs(brute - exact) / abs(exact) < 1e-4
+
+
+def test_comfort_leaves_the_continuous_rms_as_it_is_bit_for_bit():
+    # the Wk filter's output is held: appending it must not move any other number
+    ctrl = make_controller("fslqr", PAPER_VEHICLE)
+    opts = dict(duration=0.5, samples=10, seed=3, record="stats")
+    plain = simulate(ctrl, ROAD, **opts)
+    comfort = simulate(ctrl, ROAD, comfort=True, **opts)
+    for k in OUTPUTS:
+        np.testing.assert_array_equal(comfort.rms[k], plain.rms[k])
+    np.testing.assert_array_equal(comfort.rms["acc_weighted"],
+                                  comfort.rms_samples["acc_weighted"])

@@ -578,14 +578,15 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, random_road, zr0, ro
 
 @njit(cache=True, nogil=True)
 def _pairs(m, count):
-    """Rows and columns of the upper triangle of an (m, m) matrix, row by row; none when
-    ``count`` is 0 (the inter-sample sums are off)."""
+    """Rows and columns of the upper triangle of an (m, m) matrix, column by column (so a
+    leading block's pairs come first); none when ``count`` is 0 (the inter-sample sums
+    are off)."""
     n = m * (m + 1) // 2 if count > 0 else 0
     pi = np.empty(n, dtype=np.uintp)
     pj = np.empty(n, dtype=np.uintp)
     p = 0
-    for i in range(m if n else 0):
-        for j in range(i, m):
+    for j in range(m if n else 0):
+        for i in range(j + 1):
             pi[p] = i
             pj[p] = j
             p += 1
@@ -641,7 +642,7 @@ def _run_lanes(F, G, H, J, seed, first, streams, random_road, zr0, road_std, noi
     ``P`` (n, m, ns+3) gives the held quantities ``s_k = P [xi_k; d_k]`` of each recorded
     step (``closedloop.Hold``; a clipped command moves them by ``Co`` (n, m, 1)), and
     ``sumouter`` (n, m (m+1) / 2) receives the sum of ``s_k s_k'`` over the recorded
-    steps, its upper triangle row by row; with ``sumouter`` of no columns they are skipped
+    steps, its upper triangle column by column; with ``sumouter`` of no columns they are skipped
     (the at-the-samples statistics alone).
     """
     m_ptr, m_idx = _pattern(F, G)

@@ -101,7 +101,7 @@ def stationary_stats(
     Examples
     --------
     >>> from suspensim.controllers import FullStateLQR
-    >>> s = stationary_stats(FullStateLQR(), RandomRoad("C", 35))
+    >>> s = stationary_stats(FullStateLQR.designed(PAPER_VEHICLE), RandomRoad("C", 35))
     >>> bool(s.rms["acc"][0] > s.rms_samples["acc"][0])
     True
     """

@@ -59,6 +59,9 @@ class Hold:
     C: np.ndarray
     clip_input: np.ndarray
     dt: float
+    #: How many leading entries of ``s`` move within a step (plant and :data:`HELD`); the
+    #: rest are outputs held as they were sampled.
+    moving: int = 0
 
     @property
     def size(self) -> int:
@@ -68,14 +71,25 @@ class Hold:
         """``(1/dt) int_0^dt e^{M' t} c_i c_i' e^{M t} dt`` of each output i, (n, ny, m, m).
 
         The mean of ``y_i(t)^2`` over step k is ``s_k' Q_i s_k``: the exact inter-sample
-        mean square (Van Loan's integral, :func:`step_mean`).
+        mean square (Van Loan's integral, :func:`step_mean`). Computed on the moving part
+        alone (a held output's is a unit entry), so that appending a held output (the Wk
+        filter's) leaves every other output's numbers as they are, bit for bit.
         """
         n, m, _ = self.M.shape
         ny = self.C.shape[1]
-        outer = self.C[:, :, :, None] * self.C[:, :, None, :]
-        A = np.broadcast_to(np.swapaxes(self.M, 1, 2)[:, None], (n, ny, m, m))
-        Q = step_mean(A.reshape(n * ny, m, m), outer.reshape(n * ny, m, m), self.dt)
-        return Q.reshape(n, ny, m, m)
+        d = self.moving
+        Q = np.zeros((n, ny, m, m))
+        rows = [i for i in range(ny) if not np.any(self.C[:, i, d:])]
+        Cm = self.C[:, rows, :d]
+        outer = Cm[:, :, :, None] * Cm[:, :, None, :]
+        A = np.broadcast_to(np.swapaxes(self.M[:, :d, :d], 1, 2)[:, None], (n, len(rows), d, d))
+        W = step_mean(A.reshape(-1, d, d), outer.reshape(-1, d, d), self.dt)
+        Q[:, rows, :d, :d] = W.reshape(n, len(rows), d, d)
+        for i in range(ny):
+            if i not in rows:
+                h = d + int(np.argmax(np.abs(self.C[0, i, d:])))
+                Q[:, i, h, h] = 1.0
+        return Q
 
     def mean_covariance(self, S: np.ndarray) -> np.ndarray:
         """``(1/dt) int_0^dt C e^{M t} S e^{M' t} C' dt``, (n, ny, ny), for ``S = E[s_k s_k']``.
@@ -451,7 +465,7 @@ def _hold(batch: VehicleBatch, actuator: Actuator, dt: float, states, K, W, std)
     C[:, row["road_height"], zr] = 1.0
     clip = np.zeros((n, size, 1))
     clip[:, cmd, 0] = 1.0
-    return Hold(M, P, C, clip, dt)
+    return Hold(M, P, C, clip, dt, size)
 
 
 def _hold_wk(hold: Hold, H, J, Do) -> Hold:
@@ -476,7 +490,7 @@ def _hold_wk(hold: Hold, H, J, Do) -> Hold:
     C[:, :ny, :m] = hold.C
     C[:, ny, m] = 1.0
     clip = np.concatenate([hold.clip_input, Do[:, w:w + 1, :]], axis=1)
-    return Hold(M, P, C, clip, hold.dt)
+    return Hold(M, P, C, clip, hold.dt, hold.moving)
 
 
 def _blocks(plant: int, controller: int, actuator: int, filters: int) -> dict[str, slice]:

@@ -359,15 +359,27 @@ def simulate(
 def _inter_sample_mean_square(hold, outer: np.ndarray) -> np.ndarray:
     """Each output's sum over the steps of its mean square within the step, (n, ny).
 
-    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'`` (upper triangle, row
-    by row); the step's mean of ``y_i^2`` is ``s_k' Q_i s_k``
-    (:meth:`~suspensim.closedloop.Hold.step_gramians`), so the sum is ``<Q_i, sum s s'>``.
+    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
+    column by column (``(i, j)``, ``i <= j``, by ``j`` then ``i``); the step's mean of
+    ``y_i^2`` is ``s_k' Q_i s_k`` (:meth:`~suspensim.closedloop.Hold.step_gramians`), so
+    the sum is ``<Q_i, sum s s'>``. Column by column, the moving part's pairs come first:
+    an output of it sums the same terms in the same order whether or not held outputs
+    (the Wk filter's) follow, so comfort on or off gives the same numbers, bit for bit.
     """
-    m = hold.size
-    i, j = np.triu_indices(m)
-    Q = hold.step_gramians()[:, :, i, j]
-    Q = Q * np.where(i == j, 1.0, 2.0)
-    return np.einsum("byp,bp->by", Q, outer)
+    n, m = outer.shape[0], hold.size
+    d = hold.moving
+    col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
+    weight = np.where(col == row, 1.0, 2.0)
+    Q = hold.step_gramians()[:, :, col, row] * weight
+    lead = d * (d + 1) // 2
+    out = np.empty((n, Q.shape[1]))
+    for b in range(n):
+        for i in range(Q.shape[1]):
+            if np.any(Q[b, i, lead:]):
+                out[b, i] = Q[b, i] @ outer[b]
+            else:
+                out[b, i] = Q[b, i, :lead] @ outer[b, :lead]
+    return out
 
 
 def compare(
