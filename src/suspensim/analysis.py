@@ -78,8 +78,9 @@ def stationary_stats(
     outputs have covariance ``H Sigma H^T + J J^T``. In continuous time (the default) the
     covariance is its mean over a step, ``(1/dt) int_0^dt C e^{M t} P Z P' e^{M' t} C' dt``
     with ``Z = diag(Sigma, I)`` and the loop's :class:`~suspensim.closedloop.Hold` (the
-    plant between samples under the held force and road velocity), from one matrix
-    exponential (Van Loan's method). Exact for the simulated system, no sampling error.
+    plant between samples under the held force and road velocity), Van Loan's integral
+    (:func:`~suspensim.closedloop.step_mean`). Exact for the simulated system, no
+    sampling error.
 
     The body acceleration jumps by ``Dr du`` when the held force steps, so the two differ
     by a few percent for a sampled active law (3-6 % at 1 ms); see docs/conventions.md.

@@ -67,36 +67,18 @@ class Hold:
     def size(self) -> int:
         return self.M.shape[1]
 
-    def step_gramians(self) -> np.ndarray:
-        """``(1/dt) int_0^dt e^{M' t} c_i c_i' e^{M t} dt`` of each output i, (n, ny, m, m).
-
-        The mean of ``y_i(t)^2`` over step k is ``s_k' Q_i s_k``: the exact inter-sample
-        mean square (Van Loan's integral, :func:`step_mean`). Computed on the moving part
-        alone (a held output's is a unit entry), so that appending a held output (the Wk
-        filter's) leaves every other output's numbers as they are, bit for bit.
-        """
-        n, m, _ = self.M.shape
-        ny = self.C.shape[1]
-        d = self.moving
-        Q = np.zeros((n, ny, m, m))
-        rows = [i for i in range(ny) if not np.any(self.C[:, i, d:])]
-        Cm = self.C[:, rows, :d]
-        outer = Cm[:, :, :, None] * Cm[:, :, None, :]
-        A = np.broadcast_to(np.swapaxes(self.M[:, :d, :d], 1, 2)[:, None], (n, len(rows), d, d))
-        W = step_mean(A.reshape(-1, d, d), outer.reshape(-1, d, d), self.dt)
-        Q[:, rows, :d, :d] = W.reshape(n, len(rows), d, d)
-        for i in range(ny):
-            if i not in rows:
-                h = d + int(np.argmax(np.abs(self.C[0, i, d:])))
-                Q[:, i, h, h] = 1.0
-        return Q
-
     def mean_covariance(self, S: np.ndarray) -> np.ndarray:
         """``(1/dt) int_0^dt C e^{M t} S e^{M' t} C' dt``, (n, ny, ny), for ``S = E[s_k s_k']``.
 
-        The output covariance averaged over a step (Van Loan's integral, :func:`step_mean`).
+        The output covariance averaged over a step (Van Loan's integral, :func:`step_mean`);
+        with ``S`` the sum of ``s_k s_k'`` over a run, its diagonal is each output's sum
+        over the steps of its mean square within the step (the simulator's). Only the
+        moving part goes through the integral (a held output's is ``S`` itself), so that
+        appending a held output leaves the others' numbers as they are, bit for bit.
         """
-        W = step_mean(self.M, S, self.dt)
+        d = self.moving
+        W = np.array(S, dtype=float)
+        W[:, :d, :d] = step_mean(self.M[:, :d, :d], S[:, :d, :d], self.dt)
         cov = self.C @ W @ np.swapaxes(self.C, 1, 2)
         return 0.5 * (cov + np.swapaxes(cov, 1, 2))
 
@@ -104,30 +86,36 @@ class Hold:
 def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
     """``(1/dt) int_0^dt e^{A t} S e^{A' t} dt`` for each of a batch (n, m, m).
 
-    Van Loan's method (C. F. Van Loan, "Computing integrals involving the matrix
-    exponential", IEEE Trans. Autom. Control 23(3), 1978): the integral over ``h`` is a
-    block of ``expm([[-A, S], [0, A']] h)``. That block holds ``e^{-A h}``, which overflows
-    for a stiff ``A`` (a 1e5 Hz actuator lag), so ``h = dt / 2^j`` is taken short enough
-    that ``|A| h <= 1/2`` and the interval doubled j times,
-    ``W(2h) = W(h) + e^{A h} W(h) e^{A' h}``, in which every term is bounded.
+    Van Loan's integral (C. F. Van Loan, "Computing integrals involving the matrix
+    exponential", IEEE Trans. Autom. Control 23(3), 1978) by scaling and squaring: over a
+    short ``h = dt / 2^j`` with ``|A| h <= 2^-8`` the integral and ``e^{A h}`` are their
+    Taylor series (to 1e-18), then the interval is doubled j times,
+    ``W(2h) = W(h) + e^{A h} W(h) e^{A' h}``, in which every term is bounded even for a
+    stiff ``A`` (a 1e5 Hz actuator lag), where Van Loan's block exponential, which holds
+    ``e^{-A h}``, would overflow. Batched small products only, no matrix exponential per
+    item: cheap enough for every chunk of the simulator. Each matrix takes its own j, so
+    its result does not depend on the rest of the batch.
     """
     n, m, _ = A.shape
-    # each matrix its own number of halvings, so that its result does not depend on the
-    # others of the batch (a car's numbers are the same in any chunk)
     norm = np.abs(A).sum(axis=2).max(axis=1) * dt
-    halvings = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 0.5) / 0.5)), 0)
+    halvings = np.where(norm > 2.0**-8, np.ceil(np.log2(np.maximum(norm, 2.0**-8) * 2.0**8)), 0)
     W = np.empty((n, m, m))
     for j in np.unique(halvings):
         pick = halvings == j
         h = dt / 2.0**j
-        big = np.zeros((int(pick.sum()), 2 * m, 2 * m))
-        big[:, :m, :m] = -A[pick]
-        big[:, :m, m:] = S[pick]
-        big[:, m:, m:] = np.swapaxes(A[pick], 1, 2)
-        with one_blas_thread():
-            X = scipy.linalg.expm(big * h)
-        E = np.swapaxes(X[:, m:, m:], 1, 2)  # e^{A h}
-        Wj = E @ X[:, :m, m:]
+        Ah = A[pick] * h
+        AhT = np.swapaxes(Ah, 1, 2)
+        # int_0^h e^{A t} S e^{A' t} dt = sum_k h^{k+1} / (k+1)! L^k(S), L(X) = A X + X A'
+        term = S[pick] * h
+        Wj = term.copy()
+        for k in range(1, 7):
+            term = (Ah @ term + term @ AhT) / (k + 1)
+            Wj = Wj + term
+        term = np.broadcast_to(np.eye(m), Ah.shape)
+        E = term.copy()
+        for k in range(1, 9):
+            term = term @ Ah / k
+            E = E + term
         for _ in range(int(j)):
             Wj = Wj + E @ Wj @ np.swapaxes(E, 1, 2)
             E = E @ E

@@ -237,8 +237,8 @@ def simulate(
     instant : {"continuous", "samples"}
         What ``rms`` is: "continuous" (default), the exact mean of ``y(t)^2`` over all
         time, the plant moving between samples under the held force and road velocity
-        (from the sum of ``s_k s_k'`` of the loop's :class:`~suspensim.closedloop.Hold`
-        and each step's exact Gramian), so it agrees with
+        (the kernel sums ``s_k s_k'`` of the loop's :class:`~suspensim.closedloop.Hold`;
+        one Van Loan integral of that sum per car), so it agrees with
         :func:`~suspensim.analysis.stationary_stats`; or "samples", the RMS of the
         samples alone (just after each force step), which ``rms_samples`` holds in
         either case. The digital Wk filter's "acc_weighted" is held between samples.
@@ -360,26 +360,17 @@ def _inter_sample_mean_square(hold, outer: np.ndarray) -> np.ndarray:
     """Each output's sum over the steps of its mean square within the step, (n, ny).
 
     ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
-    column by column (``(i, j)``, ``i <= j``, by ``j`` then ``i``); the step's mean of
-    ``y_i^2`` is ``s_k' Q_i s_k`` (:meth:`~suspensim.closedloop.Hold.step_gramians`), so
-    the sum is ``<Q_i, sum s s'>``. Column by column, the moving part's pairs come first:
-    an output of it sums the same terms in the same order whether or not held outputs
-    (the Wk filter's) follow, so comfort on or off gives the same numbers, bit for bit.
+    column by column. The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
+    over the steps is the step mean of the summed matrix,
+    ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
+    (:meth:`~suspensim.closedloop.Hold.mean_covariance`), whatever the duration.
     """
     n, m = outer.shape[0], hold.size
-    d = hold.moving
     col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
-    weight = np.where(col == row, 1.0, 2.0)
-    Q = hold.step_gramians()[:, :, col, row] * weight
-    lead = d * (d + 1) // 2
-    out = np.empty((n, Q.shape[1]))
-    for b in range(n):
-        for i in range(Q.shape[1]):
-            if np.any(Q[b, i, lead:]):
-                out[b, i] = Q[b, i] @ outer[b]
-            else:
-                out[b, i] = Q[b, i, :lead] @ outer[b, :lead]
-    return out
+    S = np.zeros((n, m, m))
+    S[:, col, row] = outer
+    S[:, row, col] = outer
+    return np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2).copy()
 
 
 def compare(
