@@ -98,8 +98,9 @@ def test_stationary_rms_agrees_with_long_simulations(car, controllers, name):
             continue
         if key == "road_height":  # correlated over minutes: no useful bound in 150 s
             continue
-        sim = np.mean(res.rms[key] ** 2)
-        lyap = np.mean(exact.rms[key] ** 2)
+        # the mean square of the samples, which the discrete loop's moments describe
+        sim = np.mean(res.rms_samples[key] ** 2)
+        lyap = np.mean(exact.rms_samples[key] ** 2)
         # the transient is small next to the stationary value after 5 s
         assert abs(expected[i] - lyap) < 0.01 * lyap, key
         assert se[i] < 0.1 * lyap, key  # the bound is tight enough to mean something
@@ -124,7 +125,8 @@ def test_default_ten_second_run_has_no_warm_up_bias(vehicle):
                    record="stats")
     assert res.settings["start"] == "stationary"
     batch = sample_batch(car, ranges, seed, range(n))
-    exact = stationary_stats(Passive(), road, car=car, batch=batch)
+    # the autocovariance below is of the samples: compare the samples' statistics
+    exact = stationary_stats(Passive(), road, car=car, batch=batch, instant="samples")
     loop = closed_loop(batch, Passive().law(dt), road, SensorNoise(), dt)
     means, variances = _mean_square_and_its_variance(loop, 0, T, 6_000, start="stationary")
     rest = simulate(Passive(), road, car=car, samples=n, seed=seed, ranges=ranges,
@@ -135,7 +137,7 @@ def test_default_ten_second_run_has_no_warm_up_bias(vehicle):
             continue
         lyap = np.mean(exact.rms[key] ** 2)
         np.testing.assert_allclose(np.mean(means[:, i]), lyap, rtol=1e-9)
-        z = (np.mean(res.rms[key] ** 2) - lyap) / se[i]
+        z = (np.mean(res.rms_samples[key] ** 2) - lyap) / se[i]
         assert abs(z) < 5, (key, z)
     if vehicle == "paper":
         # the bias the stationary start removes: from rest, the paper car's expected mean
@@ -150,7 +152,8 @@ def test_default_ten_second_run_has_no_warm_up_bias(vehicle):
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_stationary_outputs_are_consistent(car, controllers, name):
     road = RandomRoad("B", 35.0)
-    st = stationary_stats(controllers[name], road, car=car)
+    # relations between the samples (within a step the force, fed the noise, moves x)
+    st = stationary_stats(controllers[name], road, car=car, instant="samples")
     assert set(st.rms) == set(OUTPUTS)
     assert st.rms["road_height"][0] == pytest.approx(road.height_std, rel=1e-9)
     # the sensor outputs add independent noise to the true travel and acceleration

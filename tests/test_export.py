@@ -130,7 +130,7 @@ def test_c_law_driving_the_simulated_car_gives_the_python_rms(name, tmp_path):
                    record="stats")
     for key in OUTPUTS:
         rms = np.sqrt(np.mean(out[key] ** 2))
-        assert rms == pytest.approx(res.rms[key][3], rel=1e-12), key
+        assert rms == pytest.approx(res.rms_samples[key][3], rel=1e-12), key
     assert np.sqrt(np.mean(out["acc"] ** 2)) < 0.9 * simulate(
         Passive(), ROAD, duration=2.0, samples=4, seed=9, start="rest",
         record="stats").rms["acc"][3]

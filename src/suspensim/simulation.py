@@ -29,7 +29,7 @@ from .controllers.base import Controller
 from .roads import RandomRoad
 from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch, stationary_states
 from .sensors import DEFAULT_NOISE, SensorNoise
-from .signals import COMFORT_OUTPUTS, OUTPUTS, Status
+from .signals import COMFORT_OUTPUTS, INSTANTS, OUTPUTS, Instant, Status
 from .vehicle import (DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
                       VehicleBatch, resolve_ranges)
 
@@ -64,8 +64,10 @@ class SimulationResult:
     rms, peak : dict of str to ndarray, shape (n,)
         RMS and peak |value| of each output in :data:`~suspensim.signals.OUTPUTS`, per car, and of the
         Wk-weighted acceleration "acc_weighted" when simulated with ``comfort=True``.
+        The RMS is taken at ``instant``; the peak at the samples.
     signals : dict of str to ndarray, shape (n, T), or None
-        The time series, when ``record="series"``.
+        The time series at the samples (just after each force step), when
+        ``record="series"``.
     status : ndarray of str, shape (n,)
         ``"ok"`` or ``"diverged"`` (a non-finite value, or an RMS or peak that is not
         finite: a sum of squares that overflows), per car; the same in both record modes.
@@ -88,6 +90,8 @@ class SimulationResult:
     first_vehicle: int = 0
     settings: dict = field(default_factory=dict)
     vdv: np.ndarray | None = None
+    instant: str = "continuous"
+    rms_samples: dict[str, np.ndarray] | None = None
 
     @property
     def samples(self) -> int:
@@ -199,6 +203,7 @@ def simulate(
     actuator: Actuator = IDEAL_ACTUATOR,
     comfort: bool = False,
     start: Start = "stationary",
+    instant: Instant = "continuous",
 ) -> SimulationResult:
     """Simulate ``controller`` on ``samples`` cars over ``road``.
 
@@ -252,6 +257,14 @@ def simulate(
         at rest (the car on the profile's height). With a force limit the start is the
         stationary state of the unclipped loop; a car without one (unstable, with
         ``allow_unstable``) starts at rest.
+    instant : {"continuous", "samples"}
+        What ``rms`` is: "continuous" (default), the exact mean of ``y(t)^2`` over all
+        time, the plant moving between samples under the held force and road velocity
+        (the kernel sums ``s_k s_k'`` of the loop's :class:`~suspensim.closedloop.Hold`;
+        one Van Loan integral of that sum per car), so it agrees with
+        :func:`~suspensim.analysis.stationary_stats`; or "samples", the RMS of the
+        samples alone (just after each force step), which ``rms_samples`` holds in
+        either case. The digital Wk filter's "acc_weighted" is held between samples.
 
     Raises
     ------
@@ -268,6 +281,8 @@ def simulate(
     duration, dt, samples, seed, warmup, chunk_size, steps, warm = _check_settings(
         duration, dt, samples, seed, warmup, chunk_size, record
     )
+    check_choice("instant", instant, INSTANTS)
+    continuous = instant == "continuous"
     first_vehicle = check_int("first_vehicle", first_vehicle)
     ranges = resolve_ranges(ranges, car)
     if not isinstance(actuator, Actuator):
@@ -301,6 +316,7 @@ def simulate(
     fourth = outputs.index("acc_weighted") if comfort else -1
     sum4 = np.zeros(samples if comfort else 0)
     rms = np.empty((samples, n_out))
+    mean_square = np.empty((samples, n_out))
     peak = np.empty((samples, n_out))
     finite = np.ones(samples, dtype=bool)
     rho = np.empty(samples)
@@ -329,19 +345,34 @@ def simulate(
                                    range(first_vehicle + lo, first_vehicle + hi),
                                    loop.states["road"].start, road_std,
                                    listeners=loop.filter_states)
+        hold = loop.hold
+        m = hold.size
+        outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
         kernel(loop.F, loop.G, loop.H, loop.J, words, first_vehicle + lo, streams,
-               random_road, zr0, road_std, x0, noisy, w, warm, steps, *limit, fourth, out,
-               sq, peak[lo:hi], sum4[lo:hi], finite[lo:hi])
+               random_road, zr0, road_std, x0, noisy, w, warm, steps, *limit, fourth,
+               hold.P, hold.clip_input, out, sq, peak[lo:hi], sum4[lo:hi], outer,
+               finite[lo:hi])
         rms[lo:hi] = np.sqrt(sq / steps)
+        if continuous:
+            mean_square[lo:hi] = _inter_sample_mean_square(hold, outer) / steps
         if progress is not None:
             progress(hi - lo)
     status = np.where(finite, Status.OK, Status.DIVERGED)
+    at_samples = {k: rms[:, i] for i, k in enumerate(outputs)}
+    if continuous:
+        with np.errstate(invalid="ignore"):
+            chosen = np.sqrt(np.clip(mean_square, 0.0, None))
+        # a diverged car's sums are not numbers either way
+        chosen[~finite] = rms[~finite]
+        chosen = {k: chosen[:, i] for i, k in enumerate(outputs)}
+    else:
+        chosen = at_samples
     return SimulationResult(
         controller=controller.name,
         time=dt * np.arange(steps),
         ms=ms,
         mu=mu,
-        rms={k: rms[:, i] for i, k in enumerate(outputs)},
+        rms=chosen,
         peak={k: peak[:, i] for i, k in enumerate(outputs)},
         signals=None if signals is None else {k: signals[:, i] for i, k in enumerate(outputs)},
         status=status,
@@ -350,9 +381,29 @@ def simulate(
         first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
                   "noise": noise, "ranges": ranges, "car": car, "actuator": actuator,
-                  "comfort": comfort, "start": "stationary" if stationary else "rest"},
+                  "comfort": comfort, "start": "stationary" if stationary else "rest",
+                  "instant": instant},
         vdv=(sum4 * dt) ** 0.25 if comfort else None,
+        instant=instant,
+        rms_samples=at_samples,
     )
+
+
+def _inter_sample_mean_square(hold, outer: np.ndarray) -> np.ndarray:
+    """Each output's sum over the steps of its mean square within the step, (n, ny).
+
+    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
+    column by column. The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
+    over the steps is the step mean of the summed matrix,
+    ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
+    (:meth:`~suspensim.closedloop.Hold.mean_covariance`), whatever the duration.
+    """
+    n, m = outer.shape[0], hold.size
+    col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
+    S = np.zeros((n, m, m))
+    S[:, col, row] = outer
+    S[:, row, col] = outer
+    return np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2).copy()
 
 
 def compare(

@@ -7,6 +7,7 @@ pass them through :func:`suspensim._checks.to_jsonable` to serialise.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -227,13 +228,16 @@ def analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
         (``ms``, ``mu``, ``rms`` of each corner car) and ``worst_corner`` (per metric the
         largest RMS over the corners and its car).
     """
-    stats = stationary_stats(controller, road, car=car, noise=noise, dt=dt,
-                             actuator=actuator).mean_rms()
+    exact = stationary_stats(controller, road, car=car, noise=noise, dt=dt,
+                             actuator=actuator)
+    stats = exact.mean_rms()
+    at_samples = {k: float(np.mean(v)) for k, v in exact.rms_samples.items()}
     passive = stationary_stats(make_controller("passive", car), road, car=car, noise=noise,
                                dt=dt).mean_rms()
     payload = {
         "controller": name, "road_class": road.road_class, "speed_kmh": road.speed_kmh,
         "noise": noise.enabled, "rms": {k: stats[k] for k in METRICS},
+        "rms_instant": exact.instant, "rms_at_samples": {k: at_samples[k] for k in METRICS},
         "improvement_over_passive": {k: improvement(stats[k], passive[k]) for k in PERFORMANCE},
     }
     _describe_into(payload, controller)
@@ -294,7 +298,8 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
     dict
         ``controller``, ``road``, ``samples``, ``seed``, ``duration``, ``dt``, ``rms`` and
         ``peak`` (of :data:`~suspensim.signals.METRICS`, means over the cars that did not
-        diverge, NaN when none is left), ``within_limits`` (no car diverged, and SWSc and
+        diverge, NaN when none is left; the RMS over all time, the peaks at the samples),
+        ``rms_instant``, ``rms_at_samples``, ``within_limits`` (no car diverged, and SWSc and
         DTLc below 1 on every car), ``diverged`` (cars whose signals left the floating-point
         range), ``unstable`` (cars whose closed loop has spectral radius >= 1, simulated
         with ``allow_unstable``), ``cars_in_mean`` (cars the means are over), ``ranges``
@@ -312,6 +317,9 @@ def simulation_summary(name: str, controller: Controller, result, *, road, sampl
         "controller": name, "road": road.kind, "samples": samples, "seed": seed,
         "duration": duration, "dt": dt, "start": result.settings.get("start", "rest"),
         "rms": {k: rms[k] for k in METRICS}, "peak": {k: peak[k] for k in METRICS},
+        "rms_instant": result.instant,
+        "rms_at_samples": {k: float(np.mean(result.rms_samples[k][result.ok]))
+                           if result.ok.any() else math.nan for k in METRICS},
         # a diverged car left every limit behind: it is never within them
         "within_limits": diverged == 0 and within_limits(result.peak["swsc"],
                                                          result.peak["dtlc"]),
@@ -375,5 +383,6 @@ def frequency_summary(responses: Mapping[str, FrequencyResponse], car: QuarterCa
     first = next(iter(responses.values()))
     return {"frequency_hz": first.frequency_hz, "road_input": first.road_input,
             "invariant_frequencies_hz": invariant_frequencies(car),
+            "instant": first.instant,
             "magnitude": {n: {k: np.abs(v) for k, v in r.response.items()}
                           for n, r in responses.items()}}
