@@ -1,4 +1,12 @@
-"""The default rerun gives, to the last digit, the results.json of the code before the move."""
+"""The default rerun gives, to the last digit, the pinned results.json.
+
+The pin was made from the code before the reorganisation of issue 10 (which changed no
+number) and made again, on purpose, when issue 11 changed what the defaults compute:
+continuous-time RMS, sensor noise as a density through the sensors' low-pass, each car
+starting in its loop's stationary state, FSLQR-family descriptions with their weights'
+source. A change of a default that moves a number must regenerate it the same way,
+saying why in the commit.
+"""
 
 import json
 from pathlib import Path
@@ -7,7 +15,7 @@ import pytest
 
 from suspensim.reproduction import reproduce
 
-BEFORE = Path(__file__).parent / "data" / "reproduce_results_before_reorganisation.json"
+BEFORE = Path(__file__).parent / "data" / "reproduce_results.json"
 
 
 def _assert_identical(ours, before, path="results"):
@@ -25,7 +33,7 @@ def _assert_identical(ours, before, path="results"):
 
 
 @pytest.mark.slow
-def test_default_reproduce_gives_the_results_of_before(tmp_path):
+def test_default_reproduce_gives_the_pinned_results(tmp_path):
     reproduce(tmp_path)
     ours = json.loads((tmp_path / "results.json").read_text())
     before = json.loads(BEFORE.read_text())

@@ -253,3 +253,19 @@ def test_a_manifest_not_utf8_and_chunks_damaged(small, tmp_path, capsys):
     assert main_ok(["study", "show", str(out)]) == 2
     err = capsys.readouterr().err
     assert "study manifest" in err and "is not UTF-8 text" in err and err.count("\n") == 1
+
+
+def test_a_run_whose_numbers_mean_something_else_is_not_resumed(tiny, tmp_path):
+    """A run written before the continuous-time RMS, the noise density and the stationary
+    start (no results_version) is read but never resumed into one table with new chunks."""
+    import shutil
+
+    study, out, _ = tiny
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    assert manifest.pop("results_version") == 2
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(SuspensionError, match=r"results version 1, this suspensim writes 2"):
+        run_study(study, old, resume=True)
+    assert len(read_results(old)) == len(read_results(out))

@@ -32,6 +32,11 @@ LOCK = ".lock"
 #: The suffix of the files being written (:func:`atomic_write`).
 _TMP = ".tmp"
 _FORMAT = "suspensim-study-run"
+#: What the numbers of a chunk mean. 1: RMS at the samples, noise per sample, cars started
+#: at rest; 2: RMS over all time, noise as a density through the sensors' low-pass, cars
+#: started in their loop's stationary state. A run is only resumed by the same version, so
+#: one table never mixes two meanings; a manifest without the key is version 1.
+RESULTS_VERSION = 2
 #: A manifest holds the normalised study file (at most 1 MiB), written with indentation.
 _MANIFEST_BYTES = 16 << 20
 
@@ -76,7 +81,7 @@ def write_chunk(out: Path, chunk: Chunk, cols: dict) -> None:
 
 def _manifest(study: Study) -> dict:
     return {"format": _FORMAT, "schema_version": SCHEMA_VERSION, "study_hash": study.hash,
-            "suspensim_version": __version__, "scenarios": len(study.scenarios),
+            "results_version": RESULTS_VERSION, "suspensim_version": __version__, "scenarios": len(study.scenarios),
             "vehicles_per_scenario": study.samples, "chunks": len(study.chunks()),
             "study": study.normalised}
 
@@ -212,6 +217,13 @@ def prepare(study: Study, out: Path, resume: bool) -> set[str]:
                 f"{out} holds a run of a different study (the study file changed since); "
                 "use a new output directory", argument="out"
             )
+        found = manifest.get("results_version", 1)
+        if found != RESULTS_VERSION:
+            raise SuspensionError(
+                f"{out} holds a run whose numbers mean something else (results version "
+                f"{found!r}, this suspensim writes {RESULTS_VERSION}: RMS over all time, "
+                "sensor noise as a density, stationary start); use a new output directory",
+                argument="out")
         if not resume:
             raise SuspensionError(f"{out} already holds a run of this study; resume it "
                                   "(resume=True) to finish it, or use a new output directory",
