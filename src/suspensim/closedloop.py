@@ -79,8 +79,11 @@ class Hold:
         """
         d = self.moving
         W = np.array(S, dtype=float)
-        W[:, :d, :d] = step_mean(self.M[:, :d, :d], S[:, :d, :d], self.dt)
-        cov = self.C @ W @ np.swapaxes(self.C, 1, 2)
+        # a diverged car's sums are not finite: its numbers become NaN, quietly, and its
+        # status says why (a warning per product would only repeat it on the terminal)
+        with np.errstate(invalid="ignore", over="ignore"):
+            W[:, :d, :d] = step_mean(self.M[:, :d, :d], S[:, :d, :d], self.dt)
+            cov = self.C @ W @ np.swapaxes(self.C, 1, 2)
         return 0.5 * (cov + np.swapaxes(cov, 1, 2))
 
 
