@@ -233,3 +233,16 @@ def test_cli_simulate_and_analyze_take_the_actuator(capsys):
     code, _, err = _cli(base + ["--force-limit", "-5"], capsys)
     assert code == 2
     assert "suspensim: error: force_limit must be a finite number > 0" in err
+
+
+def test_a_lagged_and_limited_force_starts_and_stays_within_the_limit():
+    """The stationary start draws the lag's force from the unclipped loop; it is clipped to
+    the limit like every force after it (found: 1985 N peaks with a 1500 N limit)."""
+    from suspensim import RandomRoad, make_controller
+
+    ctrl = make_controller("fslqr", PAPER_VEHICLE)
+    act = Actuator(force_limit=1500.0, bandwidth_hz=10.0)
+    r = simulate(ctrl, RandomRoad("C", 35.0), samples=200, duration=1.0, seed=2023,
+                 actuator=act, record="stats")
+    assert r.ok.all()
+    assert np.max(r.peak["force"]) <= 1500.0 * (1 + 1e-12)  # the lag rounds at the limit
