@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suspensim import RandomRoad, SensorNoise, fslqr_objective, lqr_design, simulate
+from suspensim import Passive, RandomRoad, SensorNoise, fslqr_objective, lqr_design, simulate
 from suspensim.analysis import stationary_stats
 from suspensim.cli import main
 from suspensim.controllers import make_controller
@@ -199,3 +199,27 @@ def test_installed_script(car):
     assert bad.returncode == 2
     assert bad.stderr == "suspensim: error: ms must be finite; got nan\n"
     assert bad.stdout == ""
+
+
+def test_a_compile_is_announced_on_stderr_and_a_cached_kernel_is_not(capsys, monkeypatch):
+    """A fresh install's first simulation compiles for 15-40 s: it says so first."""
+    import suspensim._kernel as kernel
+    from suspensim.cli import _announce_compile
+
+    monkeypatch.setattr(kernel, "compiled_on_disk", lambda: False)
+    _announce_compile(["simulate", "--controller", "passive"])
+    assert "compiling the simulation kernel" in capsys.readouterr().err
+    _announce_compile(["design", "lqr"])  # no simulation, no compile
+    _announce_compile(["simulate", "--help"])
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(kernel, "compiled_on_disk", lambda: True)
+    _announce_compile(["reproduce"])
+    assert capsys.readouterr().err == ""
+
+
+def test_the_kernel_knows_whether_its_code_is_cached():
+    from suspensim._kernel import compiled_on_disk
+
+    for cars in (8, 2):  # the lane kernel and the narrow one
+        simulate(Passive(), RandomRoad("C", 35.0), duration=0.01, samples=cars, record="stats")
+    assert compiled_on_disk() is True

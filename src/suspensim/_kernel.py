@@ -24,6 +24,7 @@ __all__ = [
     "normals",
     "run_lanes",
     "run_narrow",
+    "compiled_on_disk",
 ]
 
 #: Time steps whose random numbers are drawn together before they are used.
@@ -688,3 +689,16 @@ def _run_narrow(F, G, H, J, seed, first, streams, random_road, zr0, road_std, x0
 
 run_lanes = _slp_vectorised(_run_lanes)
 run_narrow = _slp_vectorised(_run_narrow)
+
+
+def compiled_on_disk() -> bool:
+    """Whether the simulation kernels' machine code is cached on disk for this source.
+
+    A fresh install compiles them on first use (15-40 s), then loads them (0.2 s). The
+    answer reads numba's cache index, which is not a public API: when that fails, say yes
+    (the worst case is a silent compile, as without this check).
+    """
+    try:
+        return all(bool(d._cache._cache_file._load_index()) for d in (_run_lanes, _run_narrow))
+    except Exception:  # noqa: BLE001 - numba's cache layout may change between releases
+        return True
