@@ -15,7 +15,7 @@ from suspensim.analysis import stationary_stats
 from suspensim.closedloop import closed_loop, discretise_plant
 from suspensim.controllers import make_controller
 from suspensim.frequency import frequency_response, invariant_frequencies
-from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
+from suspensim.sensors import DEFAULT_NOISE
 from suspensim.signals import OUTPUTS
 from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_VEHICLE, VehicleBatch

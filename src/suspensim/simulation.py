@@ -31,7 +31,7 @@ from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch, stationary_states
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import COMFORT_OUTPUTS, INSTANTS, OUTPUTS, Instant, Status
 from .vehicle import (DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges,
-                      VehicleBatch, resolve_ranges)
+                      resolve_ranges)
 
 __all__ = ["SimulationResult", "simulate", "compare", "Start", "STARTS"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ..controllers import CONTROLLER_NAMES, PID_GAIN_UNITS, make_controller
+from ..controllers import CONTROLLER_NAMES, make_controller
 from ..roads import ROAD_CLASSES, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
 from ..signals import METRICS

@@ -12,7 +12,6 @@ from ..controllers import (
     DEFAULT_LOWER,
     DEFAULT_UPPER,
     PAPER_LQR_WEIGHTS,
-    PID_GAIN_UNITS,
 )
 from ..roads import ROAD_CLASSES
 from ..sensors import DEFAULT_NOISE
