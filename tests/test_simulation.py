@@ -173,3 +173,23 @@ def test_progress_is_called_per_chunk():
     simulate(Passive(), ROAD, duration=0.01, samples=5, chunk_size=2, progress=done.append,
              ranges=PAPER_RANGES)
     assert done == [2, 2, 1]
+
+
+@pytest.mark.parametrize("options, argument, words", [
+    (dict(samples=10**9), "samples", "GiB for its results"),
+    (dict(duration=1e6, dt=1e-3, record="series"), "duration", "statistics only"),
+    (dict(duration=1e300), "duration", "GiB"),
+    (dict(samples=10**5, duration=1e5, record="stats"), "samples", "car-steps"),
+])
+def test_work_and_memory_are_bounded_before_anything_is_allocated(options, argument, words):
+    """Refused at once with the estimate and the limit, never a MemoryError later."""
+    import time
+
+    from suspensim import Passive, RandomRoad, SuspensionError
+
+    start = time.perf_counter()
+    with pytest.raises(SuspensionError, match=words) as refused:
+        simulate(Passive(), RandomRoad("C", 35.0), **options)
+    assert refused.value.argument == argument
+    assert "limit" in str(refused.value)
+    assert time.perf_counter() - start < 1.0

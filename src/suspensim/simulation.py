@@ -180,7 +180,40 @@ def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record):
             f"duration must be a whole number of time steps dt = {dt!r}; got {duration!r}",
             argument="duration",
         )
-    return duration, dt, samples, seed, warmup, chunk_size, steps, int(round(warmup / dt))
+    warm = int(round(warmup / dt))
+    _check_size(samples, steps, warm, record)
+    return duration, dt, samples, seed, warmup, chunk_size, steps, warm
+
+
+#: The most memory one simulation may ask for its results and inputs, bytes: a request
+#: above it is refused before anything is allocated, with the estimate.
+MAX_RESULT_BYTES = 4 * 2**30
+#: The most car-steps one simulation may ask for (about 7 hours at 40 M car-steps/s).
+MAX_CAR_STEPS = 10**12
+
+
+def _check_size(samples: int, steps: int, warm: int, record: str) -> None:
+    """Refuse, before any allocation, a run whose results cannot fit or will not finish."""
+    outputs = len(COMFORT_OUTPUTS)
+    # per car: RMS, mean square, peak of each output, and a handful of per-car numbers;
+    # the series; a deterministic road's input over the whole run
+    need = 8 * (samples * (3 * outputs + 8) + (warm + steps))
+    if record == "series":
+        need += 8 * samples * outputs * steps
+    if need > MAX_RESULT_BYTES:
+        what = "samples" if samples * outputs * 8 * 3 > MAX_RESULT_BYTES else "duration"
+        hint = ", or statistics only (record='stats')" if record == "series" else ""
+        raise SuspensionError(
+            f"this simulation needs about {need / 2**30:.3g} GiB for its results "
+            f"({samples} cars x {float(warm + steps):.4g} steps, record={record!r}); the "
+            f"limit is {MAX_RESULT_BYTES / 2**30:g} GiB: fewer cars or a shorter "
+            f"duration{hint}", argument=what)
+    if samples * (warm + steps) > MAX_CAR_STEPS:
+        raise SuspensionError(
+            f"this simulation asks for {float(samples * (warm + steps)):.3g} car-steps "
+            f"({samples} cars x {float(warm + steps):.4g} steps); the limit is "
+            f"{MAX_CAR_STEPS:.0e} (hours of work): fewer cars or a shorter duration",
+            argument="samples")
 
 
 def simulate(
