@@ -18,6 +18,7 @@ def run(argv, capsys):
     return exc.value.code, out, err
 
 
+@pytest.mark.slow
 def test_reproduce_writes_tables_figures_and_report(tmp_path, capsys):
     out_dir = tmp_path / "results"
     code, out, err = run(["reproduce", "--out", str(out_dir), "--samples", "2", "--json"],

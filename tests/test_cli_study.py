@@ -6,10 +6,12 @@ import json
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from study_files import TINY, main_ok, write
 
 
+@pytest.mark.slow
 def test_cli_run_writes_everything_and_show_prints_it(tmp_path, capsys):
     small = TINY.replace('road_class = ["B", "C"]', 'road_class = "B"') + \
         '\n[outputs]\nmetrics = ["acc", "dtlc"]\n'

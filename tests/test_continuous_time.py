@@ -264,6 +264,7 @@ def _fundamental_by_substepping(name, car, f_hz, substeps=20, periods=10, settle
     return np.mean(acc * np.exp(-1j * w * t))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["lqr", "fslqr"])
 def test_continuous_response_is_the_fundamental_of_a_substepped_run(name):
     f = 10.0  # 100 steps per period

@@ -16,6 +16,7 @@ from suspensim.metrics import improvement
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_report_opens_with_one_table_of_every_finding_and_its_verdict(short_reproduction):
     out = short_reproduction[0]
     text = (out / "report.md").read_text()

@@ -123,6 +123,7 @@ def test_unstable_cars_are_data_not_errors(tmp_path):
     assert (rows["unstable"] == 3).all() and (rows["ok"] == 0).all() and rows["mean"].isna().all()
 
 
+@pytest.mark.slow
 def test_in_process_run_does_not_import_dask(tmp_path):
     path = write(tmp_path, TINY.replace("samples = 20", "samples = 2"))
     code = ("import sys; from suspensim.studies import load_study, run_study; "

@@ -78,6 +78,7 @@ comfort = false
     ("bump", "speed_kmh = 35", True),
     ("random", 'road_class = "C"\nspeed_kmh = [35, 70]', True),
 ])
+@pytest.mark.slow
 def test_scenarios_without_a_valid_car_are_drawn_and_named(tmp_path, capsys, kind, road,
                                                           only_wild):
     from study_files import main_ok, write

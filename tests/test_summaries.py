@@ -123,6 +123,7 @@ def test_design_lqr_is_the_same_from_cli_and_web(capsys, client):
     assert cli == web
 
 
+@pytest.mark.slow
 def test_design_fslqr_is_the_same_from_cli_and_web(capsys, client):
     cli = cli_json(["design", "fslqr", "--lower", "1,1,1,0", "--upper", "1,1e4,1e4,0",
                     "--starts", "2", "--ms", "1000"], capsys)
