@@ -208,3 +208,22 @@ def short_reproduction(tmp_path_factory):
 def short_run():
     """The simulations of a short rerun (no files), with its settings."""
     return run_reproduction(ReproductionSettings(**SHORT_REPRODUCTION))
+
+
+def run_cli(argv, capsys):
+    """Call the CLI in-process; return (exit status, stdout, stderr)."""
+    from suspensim.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def cli_json(argv, capsys):
+    """The CLI's ``--json`` payload of a command that must succeed."""
+    import json
+
+    code, out, err = run_cli(argv + ["--json"], capsys)
+    assert code == 0, err
+    return json.loads(out)

@@ -10,33 +10,18 @@ import pytest
 
 from suspensim import Passive, RandomRoad, SensorNoise, fslqr_objective, lqr_design, simulate
 from suspensim.analysis import stationary_stats
-from suspensim.cli import main
 from suspensim.controllers import make_controller
 from suspensim.vehicle import PAPER_RANGES
 
-from conftest import CONTROLLERS
+from conftest import CONTROLLERS, cli_json, run_cli
 
 SCRIPT = Path(sys.executable).parent / "suspensim"
 #: A box with q1 and q4 fixed at their optimal faces: the same optimum, found fast.
 FAST_FSLQR = ["--lower", "1,1,1,0", "--upper", "1,1e4,1e4,0"]
 
 
-def run(argv, capsys):
-    """Call the CLI in-process; return (exit status, stdout, stderr)."""
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
-
-
-def run_json(argv, capsys):
-    code, out, err = run(argv + ["--json"], capsys)
-    assert code == 0, err
-    return json.loads(out)
-
-
 def test_design_lqr_json(capsys, car):
-    payload = run_json(["design", "lqr", "--weights", "2,1,5,0"], capsys)
+    payload = cli_json(["design", "lqr", "--weights", "2,1,5,0"], capsys)
     assert set(payload) == {"controller", "weights", "gain", "closed_loop_poles"}
     assert payload["controller"] == "lqr" and payload["weights"] == [2, 1, 5, 0]
     np.testing.assert_allclose(payload["gain"], lqr_design(car, (2, 1, 5, 0)).gain,
@@ -46,13 +31,13 @@ def test_design_lqr_json(capsys, car):
 
 
 def test_design_lqr_uses_the_vehicle_options(capsys, car):
-    payload = run_json(["design", "lqr", "--ms", "900", "--ks", "40000"], capsys)
+    payload = cli_json(["design", "lqr", "--ms", "900", "--ks", "40000"], capsys)
     want = lqr_design(car.replace(ms=900.0, ks=40000.0), (2, 1, 5, 0)).gain
     np.testing.assert_allclose(payload["gain"], want, rtol=1e-12)
 
 
 def test_design_fslqr_json(capsys):
-    payload = run_json(["design", "fslqr", *FAST_FSLQR, "--seed", "0"], capsys)
+    payload = cli_json(["design", "fslqr", *FAST_FSLQR, "--seed", "0"], capsys)
     assert {"controller", "weights", "gain", "closed_loop_poles", "objective",
             "constraint_residual"} <= set(payload)
     k = np.array(payload["gain"])
@@ -63,7 +48,7 @@ def test_design_fslqr_json(capsys):
 
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_analyze_json(capsys, car, name):
-    payload = run_json(["analyze", "--controller", name, "--road-class", "C",
+    payload = cli_json(["analyze", "--controller", name, "--road-class", "C",
                         "--speed-kmh", "35"], capsys)
     assert set(payload["rms"]) == {"swsc", "dtlc", "acc", "force"}
     exact = stationary_stats(make_controller(name, car), RandomRoad("C", 35.0), car=car,
@@ -78,7 +63,7 @@ def test_analyze_json(capsys, car, name):
 
 
 def test_simulate_json_equals_the_library(capsys, car):
-    payload = run_json(["simulate", "--controller", "pid", "--road", "random",
+    payload = cli_json(["simulate", "--controller", "pid", "--road", "random",
                         "--duration", "1", "--samples", "2", "--seed", "3"], capsys)
     assert set(payload["rms"]) == set(payload["peak"]) == {"swsc", "dtlc", "acc", "force"}
     res = simulate(make_controller("pid", car), RandomRoad("C", 35.0), car=car, duration=1.0,
@@ -91,7 +76,7 @@ def test_simulate_json_equals_the_library(capsys, car):
 
 def test_simulate_writes_csv(capsys, tmp_path):
     path = tmp_path / "bump.csv"
-    code, out, err = run(["simulate", "--controller", "lqr", "--road", "bump",
+    code, out, err = run_cli(["simulate", "--controller", "lqr", "--road", "bump",
                           "--duration", "0.5", "--csv", str(path)], capsys)
     assert code == 0, err
     assert f"wrote {path}" in out
@@ -102,7 +87,7 @@ def test_simulate_writes_csv(capsys, tmp_path):
 
 def test_simulate_writes_plot(capsys, tmp_path):
     path = tmp_path / "bump.png"
-    code, out, err = run(["simulate", "--controller", "fslqr", "--road", "bump",
+    code, out, err = run_cli(["simulate", "--controller", "fslqr", "--road", "bump",
                           "--duration", "0.5", "--plot", str(path)], capsys)
     assert code == 0, err
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -111,14 +96,14 @@ def test_simulate_writes_plot(capsys, tmp_path):
 def test_allow_unstable_runs_and_counts_diverged_cars(capsys):
     bad = ["simulate", "--controller", "pid", "--gains", "0,-80000,0", "--road", "bump",
            "--duration", "10", "--samples", "2"]
-    code, out, err = run(bad, capsys)
+    code, out, err = run_cli(bad, capsys)
     assert code == 2 and "does not stabilise" in err and "--allow-unstable" in err
-    payload = run_json(bad + ["--allow-unstable"], capsys)
+    payload = cli_json(bad + ["--allow-unstable"], capsys)
     assert payload["diverged"] == 2
 
 
 def test_help_has_an_example(capsys):
-    code, out, _ = run(["analyze", "--help"], capsys)
+    code, out, _ = run_cli(["analyze", "--help"], capsys)
     assert code == 0 and "Example" in out and "--road-class" in out
 
 
@@ -163,7 +148,7 @@ BAD = [
 
 @pytest.mark.parametrize("argv, message", BAD, ids=[" ".join(a[:4]) for a, _ in BAD])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
-    code, out, err = run(argv, capsys)
+    code, out, err = run_cli(argv, capsys)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
@@ -179,9 +164,9 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
 def test_bad_vehicle_file(capsys, tmp_path, text, message):
     path = tmp_path / "car.toml"
     path.write_text(text)
-    code, _, err = run(["design", "lqr", "--vehicle", str(path)], capsys)
+    code, _, err = run_cli(["design", "lqr", "--vehicle", str(path)], capsys)
     assert code == 2 and err.count("\n") == 1 and message in err
-    code, _, err = run(["design", "lqr", "--vehicle", str(tmp_path / "none.toml")], capsys)
+    code, _, err = run_cli(["design", "lqr", "--vehicle", str(tmp_path / "none.toml")], capsys)
     assert code == 2 and "does not exist" in err
 
 

@@ -10,17 +10,12 @@ import pytest
 
 import suspensim
 from suspensim._checks import SuspensionError
-from suspensim.cli import _register, cli, main
+from suspensim.cli import _register, cli
 from suspensim.cli._errors import OPTION_OF, option_hint, option_of
 
+from conftest import run_cli
+
 SRC = Path(suspensim.__file__).parent
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 def command(*path):
@@ -89,37 +84,37 @@ def test_hint_for_analyze(argument, hint):
      "suspensim: error: bounds must have lower <= upper; got lower[0] = 10 > upper[0] = 1"),
 ])
 def test_errors_end_with_the_option_the_message_spells_otherwise(capsys, argv, line):
-    code, out, err = run(argv, capsys)
+    code, out, err = run_cli(argv, capsys)
     assert code == 2 and out == "" and err == line + "\n"
 
 
 def test_unstable_design_points_at_allow_unstable_only_where_it_exists(capsys):
     bad = ["--controller", "pid", "--gains", "0,-80000,0"]
-    code, _, err = run(["simulate", *bad, "--road", "bump", "--duration", "10"], capsys)
+    code, _, err = run_cli(["simulate", *bad, "--road", "bump", "--duration", "10"], capsys)
     assert code == 2 and err.rstrip().endswith(
         "(pass allow_unstable=True to simulate it anyway) (--allow-unstable)")
-    code, _, err = run(["analyze", *bad], capsys)
+    code, _, err = run_cli(["analyze", *bad], capsys)
     assert code == 2 and "does not stabilise" in err and "--allow-unstable" not in err
 
 
 def test_design_set_and_its_old_spelling(capsys):
     fast = ["design", "robust", "--structure", "output", "--outputs", "suspension_travel",
             "--grid", "2", "--json"]
-    code, new, err = run(fast + ["--design-set", "corners"], capsys)
+    code, new, err = run_cli(fast + ["--design-set", "corners"], capsys)
     assert code == 0 and err == ""
-    code, old, err = run(fast + ["--vehicles", "corners"], capsys)
+    code, old, err = run_cli(fast + ["--vehicles", "corners"], capsys)
     assert code == 0 and json.loads(old) == json.loads(new)
     assert err == ("suspensim: warning: design robust: '--vehicles' is deprecated and will "
                    "be removed in the next release; use '--design-set'\n")
     payload = json.loads(new)
     assert payload["controller"] == "robust" and len(payload["costs"]) == 5
     assert set(payload["margins"]) >= {"robust", "passive", "lqr", "fslqr"}
-    code, _, err = run(fast + ["--design-set", "sampled", "--vehicles", "corners"], capsys)
+    code, _, err = run_cli(fast + ["--design-set", "sampled", "--vehicles", "corners"], capsys)
     assert code == 2 and "disagree" in err and err.count("\n") == 2
 
 
 def test_design_set_is_documented_and_vehicles_hidden(capsys):
-    code, out, _ = run(["design", "robust", "--help"], capsys)
+    code, out, _ = run_cli(["design", "robust", "--help"], capsys)
     assert code == 0 and "--design-set" in out and "--vehicles" not in out
 
 

@@ -7,21 +7,15 @@ import json
 
 import pytest
 
-from suspensim.cli import main
 from suspensim.paper import METHODS
 
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
+from conftest import run_cli
 
 
 @pytest.mark.slow
 def test_reproduce_writes_tables_figures_and_report(tmp_path, capsys):
     out_dir = tmp_path / "results"
-    code, out, err = run(["reproduce", "--out", str(out_dir), "--samples", "2", "--json"],
+    code, out, err = run_cli(["reproduce", "--out", str(out_dir), "--samples", "2", "--json"],
                          capsys)
     assert code == 0, err
     payload = json.loads(out)
@@ -39,7 +33,7 @@ def test_reproduce_writes_tables_figures_and_report(tmp_path, capsys):
 
 
 def test_reproduce_refuses_bad_samples(tmp_path, capsys):
-    code, _, err = run(["reproduce", "--out", str(tmp_path / "r"), "--samples", "0"], capsys)
+    code, _, err = run_cli(["reproduce", "--out", str(tmp_path / "r"), "--samples", "0"], capsys)
     assert code == 2
     assert err.startswith("suspensim: error:") and "--samples" in err
     assert len(err.strip().splitlines()) == 1

@@ -10,7 +10,6 @@ import pytest
 from suspensim import Passive, QuarterCar, RandomRoad, simulate
 from suspensim._checks import SuspensionError
 from suspensim.analysis import stationary_stats
-from suspensim.cli import main
 from suspensim.controllers import robust_design, vehicle_set
 from suspensim.sampling import sample_batch
 from suspensim.vehicle import (
@@ -22,19 +21,14 @@ from suspensim.vehicle import (
     resolve_ranges,
 )
 
+from conftest import run_cli
+
 #: A car far from the paper's (the issue's example).
 LIGHT = QuarterCar(ms=300.0, mu=60.0, cs=1000.0, ks=16000.0, kt=190000.0, ct=0.0)
 LIGHT_OPTIONS = ["--ms", "300", "--mu", "60", "--cs", "1000", "--ks", "16000",
                  "--kt", "190000", "--ct", "0"]
 #: Table 1's half-width over midpoint, from its printed ends (950-974 kg, 110-118 kg).
 TABLE1_SPREAD = {"ms": 12.0 / 962.0, "mu": 4.0 / 114.0}
-
-
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 def test_the_default_is_table1_for_the_paper_car_exactly():
@@ -100,20 +94,20 @@ def test_robust_design_set_is_the_corners_about_the_car():
 
 
 def test_cli_simulate_reports_and_uses_ranges_about_the_car(capsys):
-    code, out, err = run(["simulate", "--controller", "passive", *LIGHT_OPTIONS, "--samples",
+    code, out, err = run_cli(["simulate", "--controller", "passive", *LIGHT_OPTIONS, "--samples",
                           "3", "--duration", "0.5", "--no-comfort", "--json"], capsys)
     assert code == 0, err
     ranges = json.loads(out)["ranges"]
     assert ranges["ms"] == pytest.approx([300 * 950 / 962, 300 * 974 / 962], rel=1e-15)
     assert ranges["mu"] == pytest.approx([60 * 110 / 114, 60 * 118 / 114], rel=1e-15)
-    code, _, err = run(["simulate", "--controller", "passive", *LIGHT_OPTIONS,
+    code, _, err = run_cli(["simulate", "--controller", "passive", *LIGHT_OPTIONS,
                         "--ms-range", "950,974"], capsys)
     assert code == 2 and "must contain the nominal ms = 300 kg" in err
     assert err.rstrip().endswith("(--ms-range)")
 
 
 def test_cli_analyze_reports_the_corners_of_given_ranges(capsys):
-    code, out, err = run(["analyze", "--controller", "passive", *LIGHT_OPTIONS,
+    code, out, err = run_cli(["analyze", "--controller", "passive", *LIGHT_OPTIONS,
                           "--ms-range", "290,310", "--mu-range", "55,65", "--json"], capsys)
     assert code == 0, err
     payload = json.loads(out)
@@ -129,7 +123,7 @@ def test_cli_analyze_reports_the_corners_of_given_ranges(capsys):
     assert payload["worst_corner"]["acc"] == {"rms": worst["rms"]["acc"], "ms": worst["ms"],
                                               "mu": worst["mu"]}
     # the nominal car's own numbers are unchanged by the ranges
-    code, plain, _ = run(["analyze", "--controller", "passive", *LIGHT_OPTIONS, "--json"],
+    code, plain, _ = run_cli(["analyze", "--controller", "passive", *LIGHT_OPTIONS, "--json"],
                          capsys)
     assert json.loads(plain)["rms"] == payload["rms"] and "corners" not in json.loads(plain)
 
@@ -140,7 +134,7 @@ def test_cli_analyze_reports_the_corners_of_given_ranges(capsys):
     ["design", "fslqr", "--lower", "1,1,1,0", "--upper", "1,1e4,1e4,0"],
 ])
 def test_commands_on_the_nominal_car_refuse_ranges(capsys, argv):
-    code, out, err = run([*argv, "--mu-range", "110,118"], capsys)
+    code, out, err = run_cli([*argv, "--mu-range", "110,118"], capsys)
     assert code == 2 and out == ""
     assert "--mu-range" in err and "takes no mass range" in err
 
@@ -162,11 +156,11 @@ def test_study_default_uncertainty_follows_the_study_car(tmp_path):
 def test_done_when_simulate_agrees_with_analyze_on_the_light_car(capsys):
     """The issue's check: the random-road RMS of the 300 kg car is that of the exact
     statistics on that car, within the sampling error of a 10 s run."""
-    code, out, err = run(["simulate", "--controller", "passive", *LIGHT_OPTIONS, "--road",
+    code, out, err = run_cli(["simulate", "--controller", "passive", *LIGHT_OPTIONS, "--road",
                           "random", "--json"], capsys)
     assert code == 0, err
     simulated = json.loads(out)["rms"]
-    code, out, err = run(["analyze", "--controller", "passive", *LIGHT_OPTIONS, "--json"],
+    code, out, err = run_cli(["analyze", "--controller", "passive", *LIGHT_OPTIONS, "--json"],
                          capsys)
     assert code == 0, err
     exact = json.loads(out)["rms"]

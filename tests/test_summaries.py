@@ -1,6 +1,5 @@
 """The shared summaries: what they hold, and that the CLI and the web app return the same."""
 
-import json
 
 import numpy as np
 import pytest
@@ -23,16 +22,10 @@ from suspensim.summaries import (
 )
 from suspensim.vehicle import PAPER_RANGES, PAPER_VEHICLE
 
+from conftest import cli_json
+
 #: A box with q1 and q4 fixed at their optimal faces: the same optimum, found fast.
 FAST_BOX = {"lower": [1, 1, 1, 0], "upper": [1, 1e4, 1e4, 0]}
-
-
-def cli_json(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv + ["--json"])
-    out, err = capsys.readouterr()
-    assert exc.value.code == 0, err
-    return json.loads(out)
 
 
 @pytest.fixture(scope="module")
