@@ -111,3 +111,24 @@ def test_frequency_refusals(capsys):
                         "--road-input")]:
         code, _, err = run_cli(argv, capsys)
         assert code == 2 and flag in err, err
+
+
+def test_design_lqr_of_a_whole_car_keys_the_gain_by_force_and_state(capsys):
+    for name in ("half.toml", "full.toml"):
+        path = VEHICLES / name
+        out = cli_json(["design", "lqr", "--vehicle", str(path), "--weights", "3,1,4,0.001",
+                        "--json"], capsys)
+        car = load_vehicle(path)
+        want = body_lqr_design(car, body_lqr_weights((3, 1, 4, 0.001)))
+        assert out["model"] == car.model
+        assert set(out["gain"]) == {f"force_{c}" for c in car.corners}
+        for row, force in zip(want.gain, out["gain"]):
+            assert list(out["gain"][force].values()) == pytest.approx(row.tolist(), rel=1e-12)
+        assert out["weights"][f"force_{car.corners[0]}"] == 0.001
+        assert all(re < 0 for re, _ in out["closed_loop_poles"])
+
+
+def test_design_lqr_of_a_whole_car_refuses_the_quarter_car_options(capsys):
+    code, _, err = run_cli(["design", "lqr", "--vehicle", str(VEHICLES / "full.toml"),
+                            "--ms", "300"], capsys)
+    assert code == 2 and "--ms" in err and "Traceback" not in err

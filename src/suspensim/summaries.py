@@ -16,7 +16,7 @@ from ._checks import SuspensionError
 from .actuator import Actuator
 from .dampers import SemiActiveDamper
 from .analysis import closed_loop_poles, discrete_poles, stationary_stats
-from .bodies import FullCar, HalfCar, model_of
+from .bodies import FullCar, HalfCar, model_of, state_space
 from .bodyloop import (WheelbaseDelay, body_closed_loop, check_tracks, continuous_response,
                        stationary_rms)
 from .bodysim import body_gain, exact_body_rms
@@ -36,7 +36,7 @@ __all__ = [
     "pole_pairs",
     "discrete_pole_records",
     "lqr_design_summary",
-    "fslqr_design_summary",
+    "body_lqr_design_summary", "fslqr_design_summary",
     "h2_controller",
     "h2_design_summary",
     "robust_margins",
@@ -126,6 +126,26 @@ def lqr_design_summary(design) -> dict:
         From :func:`suspensim.controllers.lqr_design`.
     """
     return {"controller": "lqr", "weights": list(design.weights), "gain": design.gain.tolist(),
+            "closed_loop_poles": pole_pairs(design.poles)}
+
+
+def body_lqr_design_summary(design, car: HalfCar | FullCar) -> dict:
+    """``design lqr`` of a half or a full car: the weights and the gain by name.
+
+    ``gain[force][state]`` is the force at that corner (N) per unit of that state
+    (:func:`~suspensim.bodies.state_space`'s names; ``u = -K x``), ``weights`` every output
+    that has one, ``closed_loop_poles`` the full-state loop's (the full car's road-warp
+    integrator, which no force moves, left out).
+
+    Parameters
+    ----------
+    design : BodyLQRDesign
+        From :func:`suspensim.controllers.body_lqr.body_lqr_design` on ``car``.
+    """
+    ss = state_space(car)
+    return {"controller": "lqr", "model": car.model, "weights": dict(design.weights),
+            "gain": {force: dict(zip(ss.states, row.tolist()))
+                     for force, row in zip(ss.inputs, design.gain)},
             "closed_loop_poles": pole_pairs(design.poles)}
 
 

@@ -11,9 +11,9 @@ from ..controllers import (
     fslqr_design,
     lqr_design,
 )
-from ..summaries import fslqr_design_summary, lqr_design_summary
+from ..summaries import body_lqr_design_summary, fslqr_design_summary, lqr_design_summary
 from . import cli
-from ._common import FloatList, emit, vehicle_from_options, vehicle_options
+from ._common import FloatList, body_from_options, emit, vehicle_from_options, vehicle_options
 
 
 def _pole_lines(records) -> list[str]:
@@ -50,7 +50,21 @@ def design_lqr(weights, as_json, **opts):
     \b
     Example:
       suspensim design lqr --weights 2,1,5,0 --json
+      suspensim design lqr --vehicle examples/vehicles/full.toml --json
     """
+    body = body_from_options(opts)
+    if body is not None:
+        from ..bodysim import body_lqr_weights
+        from ..controllers.body_lqr import body_lqr_design
+
+        d = body_lqr_design(body, body_lqr_weights(weights))
+        payload = body_lqr_design_summary(d, body)
+        rows = [f"  {force}: " + ", ".join(f"{state} {k:.6g}" for state, k in gains.items()
+                                           if k != 0.0)
+                for force, gains in payload["gain"].items()]
+        emit(payload, as_json, f"LQR of the {body.model} car, weights {d.weights}\n"
+             "gain K (u = -K x), N per unit of each state:\n" + "\n".join(rows))
+        return
     car = vehicle_from_options(opts)
     d = lqr_design(car, weights)
     payload = lqr_design_summary(d)
