@@ -31,6 +31,7 @@ __all__ = [
     "state_space",
     "mass_stiffness_damping",
     "load_vehicle",
+    "body_from_table",
     "model_of",
 ]
 
@@ -469,6 +470,30 @@ def _body_from_table(model: str, table: dict, where: str) -> HalfCar | FullCar:
             check_finite(f"vehicle.{key}", item)
         values[key] = tuple(value) if isinstance(value, list) else value
     return cls(**values)
+
+
+def body_from_table(table, where: str = "vehicle") -> HalfCar | FullCar:
+    """The half or full car of a vehicle file's keys given as a mapping (``model`` among
+    them), as :func:`load_vehicle` reads them from a file: per-corner keys one number or
+    a list in corner order, keys left out at the class's defaults (the example car).
+
+    Raises
+    ------
+    SuspensionError
+        A model other than "half" or "full" (argument ``model``), or one line naming the
+        key as :func:`load_vehicle` does.
+
+    Examples
+    --------
+    >>> body_from_table({"model": "half", "mu": [30, 45]}).mu
+    (30.0, 45.0)
+    """
+    table = dict(table)
+    model = table.pop("model", "quarter")
+    if model not in ("half", "full"):
+        raise SuspensionError(f"{where}.model must be 'half' or 'full' for a whole car; got "
+                              f"{model!r}", argument="model")
+    return _body_from_table(model, table, where)
 
 
 def load_vehicle(path: str | Path) -> Car:

@@ -22,8 +22,10 @@ from .._version import __version__
 from .._checks import SuspensionError, check_int
 from ..signals import OUTPUTS
 from ..controllers import CONTROLLER_NAMES, DEFAULT_LOWER, DEFAULT_UPPER, SEMI_ACTIVE_NAMES
+from ..bodyloop import TRACKS
+from ..bodysim import BODY_CONTROLLERS
 from ..roads import ROAD_CLASSES
-from . import engine
+from . import engine, wholecar
 from .budget import ServerBusy, WorkBudget
 from .guards import LOOPBACK_HOSTS, RequestGuard, host_name
 from .jobs import JobManager, TooManyJobs
@@ -32,6 +34,10 @@ from .models import (
     WEB_PARAMETERS as _WEB_PARAMETERS,
     AnalyzeRequest,
     AnalyzeResponse,
+    BodyAnalyzeResponse,
+    BodyCompareResponse,
+    BodyFrequencyPayload,
+    BodySimulationPayload,
     CompareRequest,
     CompareResponse,
     ConfigResponse,
@@ -110,6 +116,10 @@ class WebConfig:
         of one track in CSV.
     max_profiles : int
         Uploaded profiles kept in memory; the least recently used is dropped for a new one.
+    max_delay_steps : int
+        Time steps of a whole car's wheelbase delay, ``(a + b) / V / dt`` (1000: 10 km/h
+        at 1 ms on a 2.7 m wheelbase): its loop has a state per step and track, and the
+        exact statistics cost the cube of the states.
     """
 
     max_work: int = 20_000_000
@@ -125,11 +135,12 @@ class WebConfig:
     allowed_hosts: tuple[str, ...] = LOOPBACK_HOSTS
     max_profile_bytes: int = 4 << 20
     max_profiles: int = 8
+    max_delay_steps: int = 1000
 
     def __post_init__(self):
         for name in ("max_work", "max_steps", "max_series_points", "max_jobs",
                      "max_fslqr_starts", "max_body_bytes", "max_concurrent", "max_memory",
-                     "retry_after", "max_profile_bytes", "max_profiles"):
+                     "retry_after", "max_profile_bytes", "max_profiles", "max_delay_steps"):
             check_int(name, getattr(self, name), minimum=1)
         check_int("max_queued", self.max_queued, minimum=0)
         hosts = self.allowed_hosts
@@ -273,7 +284,18 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     def simulation_bytes(req: CompareRequest | SimulateRequest) -> int:
         return engine.bytes_of(req, max_series_points=config.max_series_points)
 
+    def check_car(req):
+        """The request's whole car (None: the quarter car), refused at once where it asks
+        for what a whole car does not run yet or for too long a delay line."""
+        car = wholecar.body_of(req)
+        if car is not None:
+            if isinstance(req, (CompareRequest, SimulateRequest)):
+                wholecar.refuse_not_yet(req, car)
+            wholecar.check_delay(req, car, config.max_delay_steps)
+        return car
+
     async def check_work(req: CompareRequest | SimulateRequest) -> None:
+        check_car(req)
         if req.road == "profile" or req.model_fields_set & {"profile", "track", "offset",
                                                              "repeat"}:
             # off the event loop: an OpenCRG road is read again at the request's offset,
@@ -344,6 +366,10 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
                                     FrequencyRequest),
             "parameters": {name: [p.describe() for p in ps]
                            for name, ps in _WEB_PARAMETERS.items()},
+            # a half or full car (the request's "vehicle"): its fields, corners, outputs
+            "models": wholecar.model_fields(),
+            "body_controllers": list(BODY_CONTROLLERS),
+            "tracks": list(TRACKS),
         }
 
     small = engine.SMALL_REQUEST_BYTES
@@ -364,18 +390,22 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
                                       f"got {req.starts}", ("starts",))
         return await computed(small, FSLQRDesignResponse, lambda: engine.design_fslqr(req))
 
-    @app.post("/api/analyze", response_model=AnalyzeResponse, responses=computing,
+    @app.post("/api/analyze", response_model=AnalyzeResponse | BodyAnalyzeResponse,
+              responses=computing,
               tags=["analysis"])
     async def analyze(req: AnalyzeRequest):
         """Exact stationary RMS on a random road, as `suspensim analyze`."""
-        return await computed(small, AnalyzeResponse, lambda: engine.analyze(req))
+        model = AnalyzeResponse if check_car(req) is None else BodyAnalyzeResponse
+        return await computed(small, model, lambda: engine.analyze(req))
 
-    @app.post("/api/frequency", response_model=FrequencyPayload, responses=computing,
+    @app.post("/api/frequency", response_model=FrequencyPayload | BodyFrequencyPayload,
+              responses=computing,
               tags=["analysis"])
     async def frequency(req: FrequencyRequest):
         """Closed-loop frequency responses from the road to SWSc, DTLc and acceleration, as
         `suspensim frequency`, each controller with its settings."""
-        return await computed(small, FrequencyPayload, lambda: engine.frequency(req))
+        model = FrequencyPayload if check_car(req) is None else BodyFrequencyPayload
+        return await computed(small, model, lambda: engine.frequency(req))
 
     @app.post("/api/profiles", response_model=ProfileInfo, tags=["roads"],
               responses={**computing, 413: {"model": MessageResponse, "description":
@@ -399,22 +429,26 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
         return await computed(small + 8 * len(data), ProfileInfo,
                               lambda: profiles.add(data, name).describe())
 
-    @app.post("/api/simulate", response_model=SimulationPayload, responses=computing,
+    @app.post("/api/simulate", response_model=SimulationPayload | BodySimulationPayload,
+              responses=computing,
               tags=["simulation"])
     async def simulate(req: SimulateRequest):
         """One controller on a batch of cars, as `suspensim simulate`, with the first
         car's time series."""
         await check_work(req)
-        return await computed(simulation_bytes(req), SimulationPayload, lambda: engine.simulate_one(
+        model = SimulationPayload if req.vehicle is None else BodySimulationPayload
+        return await computed(simulation_bytes(req), model, lambda: engine.simulate_one(
             req, max_series_points=config.max_series_points))
 
-    @app.post("/api/compare", response_model=CompareResponse, responses=computing,
+    @app.post("/api/compare", response_model=CompareResponse | BodyCompareResponse,
+              responses=computing,
               tags=["simulation"])
     async def compare(req: CompareRequest):
         """Several controllers on the same cars, roads and noise, with Table 4's
         improvement over passive."""
         await check_work(req)
-        return await computed(simulation_bytes(req), CompareResponse,
+        model = CompareResponse if req.vehicle is None else BodyCompareResponse
+        return await computed(simulation_bytes(req), model,
                               lambda: engine.compare_controllers(
                                   req, max_series_points=config.max_series_points))
 

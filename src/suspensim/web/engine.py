@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 
 import numpy as np
-from pydantic import BaseModel
 
 from .._checks import SuspensionError, to_jsonable
 from ..actuator import Actuator
@@ -28,6 +26,8 @@ from ..summaries import (
     simulation_summary,
 )
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges, mass_ranges
+from . import wholecar
+from .errors import FIELD_OF, RequestError, field_of, fields_of, refusal
 from .models import (
     AnalyzeRequest,
     CarFields,
@@ -70,83 +70,10 @@ __all__ = [
 ]
 
 
-class RequestError(SuspensionError):
-    """A refused request that knows which field of it is at fault.
-
-    Parameters
-    ----------
-    message : str
-    loc : tuple
-        Path of the field in the request body, e.g. ``("controllers", 1, "weights")``.
-    """
-
-    def __init__(self, message: str, loc: tuple = ()):
-        super().__init__(message)
-        self.loc = tuple(loc)
-
-
-#: The core's arguments that a request body names otherwise; every other argument is the
-#: field of its own name, an index its item (``weights[2]`` -> ``("weights", 2)``).
-FIELD_OF = {
-    "height": "bump_height",
-    "bandwidth_hz": "actuator_bandwidth",
-    "length": "bump_length",
-    "ranges.ms": "ms_range",
-    "ranges.mu": "mu_range",
-    "travel_density": "travel_noise_density",
-    "acc_density": "acc_noise_density",
-    "noise.bandwidth_hz": "sensor_bandwidth_hz",
-}
 #: The core's arguments of the damper and the stops, at their nested field.
 _DAMPER_FIELD = {"c_min": "c_min", "c_max": "c_max", "damper_bandwidth": "bandwidth_hz"}
 _STOPS_FIELD = {"bump_clearance": "bump_clearance", "rebound_clearance": "rebound_clearance",
                 "stiffness": "stiffness"}
-
-
-def field_of(argument: str | None, model: type[BaseModel]) -> tuple:
-    """The path of the field of ``model`` that sets the core's ``argument``, or ``()``.
-
-    Examples
-    --------
-    >>> field_of("weights[2]", LQRDesignRequest)
-    ('weights', 2)
-    >>> field_of("acc_noise", AnalyzeRequest), field_of("allow_unstable", AnalyzeRequest)
-    (('acc_noise',), ())
-    """
-    if argument is None:
-        return ()
-    name, _, index = argument.partition("[")
-    field = FIELD_OF.get(name, name)
-    if field not in model.model_fields:
-        return ()
-    return (field, int(index.rstrip("]"))) if index else (field,)
-
-
-@contextmanager
-def _fields_of(model: type[BaseModel], *, within: tuple = (), label: str = "",
-               default: tuple = ()) -> Iterator[None]:
-    """Restate the core's errors as RequestErrors at their field of ``model`` (under
-    ``within``, else ``default``), their message after ``label``."""
-    try:
-        yield
-    except RequestError:
-        raise
-    except SuspensionError as exc:
-        loc = field_of(exc.argument, model) or default
-        raise RequestError(f"{label}{exc}", (*within, *loc)) from None
-
-
-def refusal(exc: ValueError) -> tuple[str, tuple]:
-    """What to tell the client, and the request field at fault (``()`` for none).
-
-    A SuspensionError says it in the core's words; another ValueError (e.g. LinAlgError)
-    is a request inside the model bounds that the numerics cannot take.
-    """
-    if isinstance(exc, RequestError):
-        return str(exc), exc.loc
-    if isinstance(exc, SuspensionError):
-        return str(exc), ()
-    return f"the request could not be computed: {exc}", ()
 
 
 #: Progress updates per controller: enough for a smooth bar, few enough to cost nothing.
@@ -163,14 +90,14 @@ def ranges_of(req: VehicleFields) -> ParameterRanges | RelativeRanges | None:
     None with ``no_uncertainty``."""
     if getattr(req, "no_uncertainty", False):
         return None
-    with _fields_of(type(req)):
+    with fields_of(type(req)):
         return mass_ranges(vehicle_of(req), ms=req.ms_range, mu=req.mu_range)
 
 
 def noise_of(req: NoiseFields) -> SensorNoise:
     """The request's noise; an RMS counts as given only when the request gives it."""
     given = req.model_fields_set
-    with _fields_of(NoiseFields):
+    with fields_of(NoiseFields):
         return SensorNoise.of(
             travel_noise=req.travel_noise if "travel_noise" in given else None,
             acc_noise=req.acc_noise if "acc_noise" in given else None,
@@ -181,7 +108,7 @@ def noise_of(req: NoiseFields) -> SensorNoise:
 def actuator_of(req: Scenario | AnalyzeRequest) -> Actuator:
     """As ``--force-limit`` and ``--actuator-bandwidth`` (analyze has no force limit: the
     exact statistics are of a linear loop)."""
-    with _fields_of(type(req)):
+    with fields_of(type(req)):
         return Actuator(force_limit=getattr(req, "force_limit", None),
                         bandwidth_hz=req.actuator_bandwidth,
                         rate_limit=getattr(req, "rate_limit", None))
@@ -251,7 +178,7 @@ def attach_profile(req: Scenario, store) -> None:
     if req.profile is None:
         raise RequestError("profile: road 'profile' needs the id of a profile uploaded with "
                            "POST /api/profiles", ("profile",))
-    with _fields_of(type(req)):
+    with fields_of(type(req)):
         req._profile_road = store.get(req.profile).road(
             speed_kmh=req.speed_kmh, track=req.track, offset=req.offset, repeat=req.repeat)
 
@@ -294,12 +221,18 @@ def _specs(req: CompareRequest) -> tuple[list[ControllerSpec], bool]:
 def cars_of(req: CompareRequest | SimulateRequest) -> int:
     """Cars a request simulates: samples per run, plus the first car's time series."""
     runs = len(_specs(req)[0]) if isinstance(req, CompareRequest) else 1
-    extra = 1 if req.series and req.samples > 1 else 0
+    # a whole car's run has no time series yet: no car runs again for it
+    extra = 1 if req.series and req.samples > 1 and req.vehicle is None else 0
     return runs * (req.samples + extra)
 
 
 def work_of(req: CompareRequest | SimulateRequest) -> int:
-    """Car-steps a request costs, the quantity that the work cap limits."""
+    """Car-steps a request costs, the quantity that the work cap limits (a whole car's
+    steps counted in the quarter car's, :func:`~suspensim.web.wholecar.work_of`)."""
+    car = wholecar.body_of(req)
+    if car is not None:
+        runs = len(_specs(req)[0]) if isinstance(req, CompareRequest) else 1
+        return wholecar.work_of(req, car, runs)
     return cars_of(req) * steps_of(req)
 
 
@@ -317,6 +250,9 @@ def bytes_of(req: CompareRequest | SimulateRequest, *, max_series_points: int) -
     :func:`~suspensim.simulation.result_bytes` counts them, with the time axis) at a time,
     the runs one after another, plus every run's returned time series."""
     runs = len(_specs(req)[0]) if isinstance(req, CompareRequest) else 1
+    car = wholecar.body_of(req)
+    if car is not None:
+        return wholecar.bytes_of(req, car, runs, SMALL_REQUEST_BYTES)
     steps = int(round(duration_of(req) / req.dt))
     warm = int(round(req.warmup / req.dt))
     whole = req.series and req.samples == 1
@@ -343,14 +279,14 @@ def _refuse_ranges(req: VehicleFields) -> None:
 def design_lqr(req: LQRDesignRequest) -> dict:
     """``suspensim design lqr --json``."""
     _refuse_ranges(req)
-    with _fields_of(LQRDesignRequest):
+    with fields_of(LQRDesignRequest):
         return to_jsonable(lqr_design_summary(lqr_design(vehicle_of(req), req.weights)))
 
 
 def design_fslqr(req: FSLQRDesignRequest) -> dict:
     """``suspensim design fslqr --json``."""
     _refuse_ranges(req)
-    with _fields_of(FSLQRDesignRequest):
+    with fields_of(FSLQRDesignRequest):
         car = vehicle_of(req)
         d = fslqr_design(car, lower=req.lower, upper=req.upper, seed=req.seed,
                          starts=req.starts)
@@ -358,8 +294,13 @@ def design_fslqr(req: FSLQRDesignRequest) -> dict:
 
 
 def analyze(req: AnalyzeRequest) -> dict:
-    """``suspensim analyze --json``, plus the closed-loop poles."""
-    with _fields_of(AnalyzeRequest):
+    """``suspensim analyze --json``, plus the closed-loop poles; with a ``vehicle``,
+    ``analyze --vehicle FILE --json`` (:func:`~suspensim.web.wholecar.analyze`)."""
+    car = wholecar.body_of(req)
+    if car is not None:
+        return wholecar.analyze(req, car)
+    wholecar.refuse_tracks(req)
+    with fields_of(AnalyzeRequest):
         car = vehicle_of(req)
         ctrl = make_controller(req.controller, car, weights=req.weights, gains=req.gains)
         given = req.ms_range is not None or req.mu_range is not None
@@ -371,12 +312,17 @@ def analyze(req: AnalyzeRequest) -> dict:
 
 
 def frequency(req: FrequencyRequest) -> dict:
-    """``suspensim frequency --json``, each controller with the settings of the request."""
+    """``suspensim frequency --json``, each controller with the settings of the request;
+    with a ``vehicle``, ``frequency --vehicle FILE --json``."""
     if not req.fmin < req.fmax:
         raise RequestError(f"fmax must be above fmin; got fmin {req.fmin!r}, fmax {req.fmax!r}",
                            ("fmax",))
+    car = wholecar.body_of(req)
+    if car is not None:
+        return wholecar.frequency(req, car)
+    wholecar.refuse_tracks(req)
     _distinct(req.controllers)
-    with _fields_of(FrequencyRequest):
+    with fields_of(FrequencyRequest):
         car = vehicle_of(req)
         ctrls = {s.controller: _controller(i, s, car) for i, s in enumerate(req.controllers)}
         f = np.logspace(np.log10(req.fmin), np.log10(req.fmax), req.points)
@@ -386,7 +332,7 @@ def frequency(req: FrequencyRequest) -> dict:
 
 
 def _controller(index: int, spec: ControllerSpec, car: QuarterCar):
-    with _fields_of(ControllerSpec, within=("controllers", index), label=f"{spec.controller}: ",
+    with fields_of(ControllerSpec, within=("controllers", index), label=f"{spec.controller}: ",
                     default=("controller",)):
         return make_controller(spec.controller, car, weights=spec.weights, gains=spec.gains)
 
@@ -429,9 +375,14 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
     """Every controller of ``req`` on the same cars, roads and noise, and Table 4.
 
     ``progress`` is called with the number of cars finished (the first car's time series
-    counts as one more car per controller when ``samples > 1``).
+    counts as one more car per controller when ``samples > 1``). With a ``vehicle``:
+    :func:`~suspensim.web.wholecar.compare_controllers`.
     """
-    with _fields_of(CompareRequest):
+    car = wholecar.body_of(req)
+    if car is not None:
+        return wholecar.compare_controllers(req, car, progress=progress)
+    wholecar.refuse_tracks(req)
+    with fields_of(CompareRequest):
         car = vehicle_of(req)
         ranges_of(req)
         specs, added = _specs(req)
@@ -450,8 +401,13 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
 
 
 def simulate_one(req: SimulateRequest, *, max_series_points: int = 20_000) -> dict:
-    """``suspensim simulate --json`` plus the first car's time series."""
-    with _fields_of(SimulateRequest):
+    """``suspensim simulate --json`` plus the first car's time series; with a ``vehicle``,
+    ``simulate --vehicle FILE --json`` (no time series yet)."""
+    car = wholecar.body_of(req)
+    if car is not None:
+        return wholecar.simulate_one(req, car)
+    wholecar.refuse_tracks(req)
+    with fields_of(SimulateRequest):
         car = vehicle_of(req)
         _needs_damper([req], req)
         damper_of(req), stops_of(req)

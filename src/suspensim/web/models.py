@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_serializer
 
+from ..bodyloop import TRACKS
 from ..controllers import (
     CONTROLLER_NAMES,
     CONTROLLER_PARAMETERS,
@@ -25,6 +26,8 @@ __all__ = [
     "RoadClass",
     "CarFields",
     "VehicleFields",
+    "BodyFields",
+    "WholeCarFields",
     "NoiseFields",
     "DamperFields",
     "BumpStopFields",
@@ -39,6 +42,10 @@ __all__ = [
     "LQRDesignResponse",
     "FSLQRDesignResponse",
     "AnalyzeResponse",
+    "BodyAnalyzeResponse",
+    "BodySimulationPayload",
+    "BodyCompareResponse",
+    "BodyFrequencyPayload",
     "SimulationPayload",
     "CompareResponse",
     "FrequencyPayload",
@@ -99,6 +106,55 @@ class VehicleFields(CarFields):
         None, min_length=2, max_length=2,
         description="Range of the sampled unsprung mass [low, high], kg (default Table 1's "
                     "+-3.5 % about mu; analyze: the corners of the ranges given).")
+
+
+def _per_corner(low: float, high: float, what: str):
+    """A per-corner field of a whole car: one number for every corner, or a list in corner
+    order (its length is the core's to check, so that the message says which corners)."""
+    item = Annotated[float, Field(ge=low, le=high)]
+    return Annotated[item | list[item] | None, Field(
+        None, description=f"{what}: one number for every corner or a list in corner order "
+                          "(half car F, R; full car FL, FR, RL, RR).")]
+
+
+def _body_scalar(low: float, high: float, what: str):
+    return Annotated[float | None, Field(None, ge=low, le=high, description=what)]
+
+
+class BodyFields(_Request):
+    """A half or a full car: the keys of a vehicle file (docs/vehicle.md), those left out
+    at the example car's values (``examples/vehicles/half.toml``, ``full.toml``)."""
+
+    model: str = Field(max_length=16, description='"half" or "full".')
+    ms: _body_scalar(1.0, 1e5, "Sprung mass, kg.")
+    iy: _body_scalar(1e-3, 1e6, "Pitch inertia about the CG, kg m^2.")
+    ix: _body_scalar(1e-3, 1e6, "Roll inertia about the CG, kg m^2 (full car).")
+    a: _body_scalar(1e-3, 100.0, "CG to front axle, m.")
+    b: _body_scalar(1e-3, 100.0, "CG to rear axle, m.")
+    track: Annotated[float | list[Annotated[float, Field(ge=1e-3, le=100.0)]] | None, Field(
+        None, ge=1e-3, le=100.0, description="Track width, m, or [front, rear] (full car).")]
+    mu: _per_corner(0.1, 1e4, "Unsprung masses, kg")
+    ks: _per_corner(1.0, 1e8, "Suspension stiffness, N/m")
+    cs: _per_corner(1e-3, 1e6, "Suspension damping, N s/m")
+    kt: _per_corner(1.0, 1e8, "Tyre stiffness, N/m")
+    ct: _per_corner(0.0, 1e6, "Tyre damping, N s/m")
+    z_max: _per_corner(1e-4, 10.0, "Suspension travel limit, m")
+    anti_roll_front: _body_scalar(0.0, 1e8, "Front anti-roll bar roll stiffness, N m/rad "
+                                            "(full car).")
+    anti_roll_rear: _body_scalar(0.0, 1e8, "Rear anti-roll bar roll stiffness, N m/rad "
+                                           "(full car).")
+    g: _body_scalar(0.1, 100.0, "Gravity, m/s^2.")
+
+
+class WholeCarFields(_Request):
+    """A half or a full car in place of the quarter car, as ``--vehicle FILE`` and
+    ``--tracks``."""
+
+    vehicle: BodyFields | None = Field(
+        None, description="A half or a full car, the keys of a vehicle file; its parameters "
+                          "replace the quarter car's fields, which are then not given.")
+    tracks: Literal[TRACKS] = Field(  # type: ignore[valid-type]
+        "independent", description="A full car's left and right tracks.")
 
 
 class NoiseFields(_Request):
@@ -180,7 +236,7 @@ class ControllerSpec(_Request):
     gains: _setting("gains")
 
 
-class Scenario(VehicleFields, NoiseFields):
+class Scenario(VehicleFields, NoiseFields, WholeCarFields):
     """Road, time and Monte Carlo settings shared by ``simulate`` and the comparisons."""
 
     road: Literal["bump", "random", "profile"] = Field(
@@ -247,7 +303,7 @@ class FSLQRDesignRequest(VehicleFields):
     starts: int = Field(16, ge=1, le=256, description="Random starting points.")
 
 
-class AnalyzeRequest(ControllerSpec, VehicleFields, NoiseFields):
+class AnalyzeRequest(ControllerSpec, VehicleFields, NoiseFields, WholeCarFields):
     """``suspensim analyze``: exact stationary statistics on a random road."""
 
     road_class: RoadClass = Field("C", description="ISO 8608 road class.")
@@ -267,7 +323,7 @@ class CompareRequest(Scenario):
                                               description="The controllers to compare.")
 
 
-class FrequencyRequest(CarFields):
+class FrequencyRequest(CarFields, WholeCarFields):
     """``suspensim frequency``: closed-loop responses from the road to the outputs."""
 
     controllers: list[ControllerSpec] = Field(
@@ -279,6 +335,9 @@ class FrequencyRequest(CarFields):
     fmax: float = Field(50.0, gt=0.0, le=1e4, description="Highest frequency, Hz.")
     points: int = Field(200, ge=2, le=2000, description="Log-spaced frequencies.")
     dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
+    speed_kmh: float | None = Field(
+        None, gt=0.0, le=300.0, description="Speed of a half or full car (vehicle), km/h: "
+        "the wheelbase delay (default 100; a quarter car has none).")
 
 
 # ---- responses -------------------------------------------------------------------------
@@ -373,6 +432,44 @@ class CompareResponse(_Response):
     passive_baseline_added: bool
 
 
+class BodyAnalyzeResponse(_Response):
+    """``analyze`` of a half or a full car (``summaries.body_analysis_summary``)."""
+
+    controller: str
+    model: str
+    rms: dict[str, Number]
+    rms_instant: str
+    improvement_over_passive: dict[str, Number]
+
+
+class BodySimulationPayload(_Response):
+    """``simulate`` of a half or a full car (``summaries.body_simulation_summary``)."""
+
+    controller: str
+    model: str
+    samples: int
+    rms: dict[str, Number]
+    peak: dict[str, Number]
+    rms_instant: str
+    within_limits: bool
+    diverged: int
+
+
+class BodyCompareResponse(_Response):
+    results: dict[str, BodySimulationPayload]
+    improvement_over_passive: dict[str, dict[str, Number]]
+    passive_baseline_added: bool
+
+
+class BodyFrequencyPayload(_Response):
+    """``frequency`` of a half or a full car (``summaries.body_frequency_summary``)."""
+
+    model: str
+    frequency_hz: list[float]
+    speed_kmh: float
+    magnitude: dict[str, dict[str, list[Number]]]
+
+
 class FrequencyPayload(_Response):
     frequency_hz: list[float]
     road_input: str
@@ -388,7 +485,7 @@ class JobStatus(_Response):
     progress: float
     error: str | None = None
     error_loc: list[str | int] | None = None
-    result: CompareResponse | None = None
+    result: CompareResponse | BodyCompareResponse | None = None
 
 
 class ErrorDetail(BaseModel):
@@ -418,3 +515,4 @@ class ConfigResponse(_Response):
     limits: dict
     fields: dict[str, dict]
     parameters: dict[str, list[dict]]
+    models: dict[str, dict] = {}

@@ -1,0 +1,263 @@
+"""The web layer's calls into the core for a half or a full car: the CLI's payloads of ``--vehicle FILE``."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from .._checks import SuspensionError, to_jsonable
+from ..bodies import BodyMassRanges, FullCar, HalfCar, body_from_table
+from ..bodyloop import WheelbaseDelay
+from ..bodysim import BODY_CONTROLLERS
+from ..controllers import make_controller
+from ..frequency import frequency_grid
+from ..metrics import improvement
+from ..roads import RandomRoad
+from ..signals import CORNERS, model_outputs, model_states
+from ..simulation import simulate
+# the outputs that a whole car's analyze reports the improvement of, for compare's table
+from ..summaries import _body_performance
+from ..summaries import body_analysis_summary, body_frequency_summary, body_simulation_summary
+from ..vehicle import PAPER_VEHICLE
+from .errors import RequestError, fields_of
+from .models import (
+    AnalyzeRequest,
+    BodyFields,
+    CompareRequest,
+    ControllerSpec,
+    FrequencyRequest,
+    Scenario,
+    SimulateRequest,
+    VehicleFields,
+)
+
+__all__ = [
+    "body_of",
+    "refuse_tracks",
+    "check_delay",
+    "refuse_not_yet",
+    "model_fields",
+    "work_of",
+    "bytes_of",
+    "analyze",
+    "frequency",
+    "simulate_one",
+    "compare_controllers",
+]
+
+#: The speed of a whole car's frequency response when the request gives none, km/h (the CLI's).
+DEFAULT_FREQUENCY_SPEED_KMH = 100.0
+#: What the quarter car's fields are in a request that gives a whole car: refused, as the
+#: CLI refuses --ms with a whole-car file (the car's parameters are its vehicle's).
+_QUARTER_FIELDS = tuple(VehicleFields.model_fields)
+#: A whole car's loop runs without these so far: each is refused when a request gives it
+#: other than this value (a value left at its default is the quarter car's, not asked for).
+_NOT_YET = {"force_limit": None, "actuator_bandwidth": None, "rate_limit": None,
+            "bump_stops": False, "comfort": False, "series": False, "lift_off": False,
+            "profile": None, "track": None, "offset": None, "repeat": False}
+#: The body's fields of the page and their units (those of the vehicle file, docs/vehicle.md).
+_UNITS = {"ms": "kg", "iy": "kg m^2", "ix": "kg m^2", "a": "m", "b": "m", "track": "m",
+          "mu": "kg", "ks": "N/m", "cs": "N s/m", "kt": "N/m", "ct": "N s/m", "z_max": "m",
+          "anti_roll_front": "N m/rad", "anti_roll_rear": "N m/rad"}
+_CORNER_FIELDS = ("mu", "ks", "cs", "kt", "ct", "z_max")
+_MODELS = {"half": HalfCar, "full": FullCar}
+
+
+def body_of(req) -> HalfCar | FullCar | None:
+    """The request's half or full car (its ``vehicle``), None for the quarter car.
+
+    Raises
+    ------
+    RequestError
+        At the vehicle's field, in the core's words (a list of the wrong length, a model
+        that is not a whole car, an unknown key), or at a quarter car's field that the
+        request gives beside the vehicle.
+    """
+    v = getattr(req, "vehicle", None)
+    if v is None:
+        return None
+    given = [f for f in _QUARTER_FIELDS if f in req.model_fields_set]
+    if given:
+        raise RequestError(f"{given[0]}: a whole car takes its parameters from vehicle only; "
+                           f"drop {', '.join(given)} or set them in vehicle", (given[0],))
+    table = {k: val for k, val in v.model_dump().items() if val is not None}
+    try:
+        return body_from_table(table, where="vehicle")
+    except SuspensionError as exc:
+        key = exc.argument if exc.argument in BodyFields.model_fields else None
+        raise RequestError(str(exc), ("vehicle", key) if key else ("vehicle",)) from None
+
+
+def refuse_tracks(req) -> None:
+    """A quarter car has one track and no wheelbase: refuse ``tracks`` (and a frequency
+    response's ``speed_kmh``) when the request gives them without a vehicle."""
+    for name in ("tracks", "speed_kmh"):
+        if name in req.model_fields_set and not (name == "speed_kmh"
+                                                 and not isinstance(req, FrequencyRequest)):
+            raise RequestError(f"{name}: a quarter car has one track and no wheelbase; "
+                               f"{name} is for a half or full car (vehicle)", (name,))
+
+
+def check_delay(req, car: HalfCar | FullCar, max_delay_steps: int) -> None:
+    """Refuse a wheelbase delay line longer than ``max_delay_steps`` steps of ``dt``: its
+    loop has a state per step and track, and the exact statistics cost their cube."""
+    if isinstance(req, FrequencyRequest):
+        return  # the continuous car: the delay is a phase, no state
+    with fields_of(type(req)):
+        steps = WheelbaseDelay.of(car.wheelbase, req.speed_kmh / 3.6, req.dt).steps
+    if steps > max_delay_steps:
+        raise RequestError(
+            f"speed_kmh: the rear wheels meet the front wheels' road {steps:,} time steps "
+            f"later ((a + b) / V / dt), more than the limit of {max_delay_steps:,}; raise "
+            "speed_kmh or dt", ("speed_kmh",))
+
+
+def model_fields() -> dict[str, dict]:
+    """What the page needs to ask for each model: the body's fields and the per-corner
+    fields with their units and defaults (the example cars), and the corners."""
+    out: dict[str, dict] = {"quarter": {"corners": [], "body": [], "corner_fields": []}}
+    for model, cls in _MODELS.items():
+        car = cls()
+        names = [n for n in BodyFields.model_fields if n not in ("model", "g")
+                 and hasattr(car, n)]
+        described = {n: BodyFields.model_fields[n].description for n in names}
+        out[model] = {
+            "corners": list(CORNERS[model]),
+            "body": [{"name": n, "unit": _UNITS[n], "default": _listed(getattr(car, n)),
+                      "description": described[n]} for n in names if n not in _CORNER_FIELDS],
+            "corner_fields": [{"name": n, "unit": _UNITS[n], "default": list(getattr(car, n)),
+                               "description": described[n]} for n in _CORNER_FIELDS],
+            "outputs": [k for k in model_outputs(model) if not k.startswith("road_height")],
+            "states": list(model_states(model)),
+        }
+    return out
+
+
+def _listed(value):
+    return list(value) if isinstance(value, tuple) else value
+
+
+def refuse_not_yet(req: Scenario, car) -> None:
+    given = req.model_fields_set
+    for name, off in _NOT_YET.items():
+        if name in given and getattr(req, name) != off:
+            raise RequestError(f"{name}: not on a {car.model} car yet (a random road, the "
+                               "ideal actuator, statistics only)", (name,))
+    if req.road != "random":
+        raise RequestError(f"road: a {car.model} car runs on a random road only so far; got "
+                           f"{req.road!r}", ("road",))
+    if req.damper.kind != "passive":
+        raise RequestError(f"damper: not on a {car.model} car yet (its dampers are the "
+                           "vehicle's cs)", ("damper", "kind"))
+
+
+def _controller(spec: ControllerSpec, car, where: tuple = ()):
+    """The controller of a whole car, as the CLI makes it: only the LQR's weights are
+    used, the gain being designed on the whole car."""
+    if spec.controller not in BODY_CONTROLLERS:
+        raise RequestError(f"controller {spec.controller!r} does not run on a {car.model} car "
+                           f"yet; give one of {', '.join(BODY_CONTROLLERS)}",
+                           (*where, "controller"))
+    with fields_of(ControllerSpec, within=where, default=("controller",)):
+        return make_controller(spec.controller, PAPER_VEHICLE, weights=spec.weights,
+                               gains=spec.gains)
+
+
+#: A whole car's time step costs about this many of a quarter car's in the simulator
+#: (docs/vehicle.md: 3.9 M against 45 M steps/s for the full car), per corner.
+_STEP_COST_PER_CORNER = 3
+
+
+def work_of(req, car: HalfCar | FullCar, runs: int) -> int:
+    """Car-steps a whole-car simulation costs, in quarter-car steps (the work cap's unit)."""
+    steps = int(round(((10.0 if req.duration is None else req.duration) + req.warmup) / req.dt))
+    return runs * req.samples * steps * _STEP_COST_PER_CORNER * len(car.corners)
+
+
+def bytes_of(req, car: HalfCar | FullCar, runs: int, small: int) -> int:
+    """Memory a whole-car simulation needs at its peak: a chunk's loop matrices and
+    stationary covariances (each car's loop has about a state per delay step and track)."""
+    steps = WheelbaseDelay.of(car.wheelbase, req.speed_kmh / 3.6, req.dt).steps
+    states = len(model_states(car.model)) + 2 * (steps + 3)
+    return small + _chunk(req.samples) * 3 * states**2 * 8 + runs * req.samples * 1024
+
+
+def _chunk(samples: int) -> int:
+    return max(1, min(16, math.ceil(samples / 20)))
+
+
+def analyze(req: AnalyzeRequest, car: HalfCar | FullCar) -> dict:
+    """``suspensim analyze --vehicle FILE --json``."""
+    if req.actuator_bandwidth is not None:
+        raise RequestError(f"actuator_bandwidth: not on a {car.model} car yet (the ideal "
+                           "actuator)", ("actuator_bandwidth",))
+    ctrl = _controller(req, car)
+    with fields_of(AnalyzeRequest):
+        return to_jsonable(body_analysis_summary(
+            req.controller, ctrl, RandomRoad(req.road_class, req.speed_kmh), car=car,
+            dt=req.dt, tracks=req.tracks))
+
+
+def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
+    """``suspensim frequency --vehicle FILE --json``, each controller with its settings."""
+    if req.road_input != "height":
+        raise RequestError(f"road_input: a {car.model} car's response is per m of road height",
+                           ("road_input",))
+    ctrls = {}
+    for i, spec in enumerate(req.controllers):
+        if spec.controller in ctrls:
+            raise RequestError(f"controllers must be distinct; got {spec.controller!r} twice",
+                               ("controllers", i, "controller"))
+        ctrls[spec.controller] = _controller(spec, car, ("controllers", i))
+    speed = DEFAULT_FREQUENCY_SPEED_KMH if req.speed_kmh is None else req.speed_kmh
+    with fields_of(FrequencyRequest):
+        f = frequency_grid(req.fmin, req.fmax, req.points)
+        return to_jsonable(body_frequency_summary(ctrls, f, car=car, speed_kmh=speed,
+                                                  tracks=req.tracks))
+
+
+def _run(name: str, ctrl, req: Scenario, car, progress) -> dict:
+    road = RandomRoad(req.road_class, req.speed_kmh)
+    duration = 10.0 if req.duration is None else req.duration
+    with fields_of(type(req)):
+        result = simulate(ctrl, road, car=car, duration=duration, dt=req.dt,
+                          samples=req.samples, seed=req.seed,
+                          ranges=None if req.no_uncertainty else BodyMassRanges(),
+                          warmup=req.warmup, record="stats", allow_unstable=req.allow_unstable,
+                          start=req.start, tracks=req.tracks, chunk_size=_chunk(req.samples),
+                          progress=progress)
+        return body_simulation_summary(name, ctrl, result, road=road, samples=req.samples,
+                                       seed=req.seed, duration=duration, dt=req.dt)
+
+
+def simulate_one(req: SimulateRequest, car: HalfCar | FullCar) -> dict:
+    """``suspensim simulate --vehicle FILE --json`` (statistics, no time series yet)."""
+    refuse_not_yet(req, car)
+    ctrl = _controller(req, car)
+    return to_jsonable(_run(req.controller, ctrl, req, car, None))
+
+
+def compare_controllers(req: CompareRequest, car: HalfCar | FullCar, *,
+                        progress: Callable[[int], None] | None = None) -> dict:
+    """Every controller of ``req`` on the same whole cars and roads (same seed), with the
+    improvement over passive of every output that ``analyze`` reports it for."""
+    refuse_not_yet(req, car)
+    names = [s.controller for s in req.controllers]
+    for i, name in enumerate(names):
+        if names.count(name) > 1:
+            raise RequestError(f"controllers must be distinct; got {name!r} "
+                               f"{names.count(name)} times", ("controllers", i, "controller"))
+    specs = list(req.controllers)
+    added = "passive" not in names
+    if added:
+        specs.append(ControllerSpec(controller="passive"))
+    ctrls = [_controller(s, car, ("controllers", i)) for i, s in enumerate(specs)]
+    results = {s.controller: _run(s.controller, c, req, car, progress)
+               for s, c in zip(specs, ctrls)}
+    base = results["passive"]
+    keys = _body_performance(base["rms"])
+    table = {name: {k: improvement(r["rms"][k], base["rms"][k]) for k in keys}
+             for name, r in results.items()}
+    return to_jsonable({"results": results, "improvement_over_passive": table,
+                        "passive_baseline_added": added})
+
