@@ -117,13 +117,17 @@ def _per_corner(low: float, high: float, what: str):
                           "(half car F, R; full car FL, FR, RL, RR).")]
 
 
+_Width = Annotated[float, Field(ge=1e-3, le=100.0)]
+
+
 def _body_scalar(low: float, high: float, what: str):
     return Annotated[float | None, Field(None, ge=low, le=high, description=what)]
 
 
 class BodyFields(_Request):
-    """A half or a full car: the keys of a vehicle file (docs/vehicle.md), those left out
-    at the example car's values (``examples/vehicles/half.toml``, ``full.toml``)."""
+    """A half or a full car: the keys of a vehicle TOML (``--vehicle``, docs/vehicle.md),
+    those left out at the example car's values (``examples/vehicles/half.toml``,
+    ``full.toml``)."""
 
     model: str = Field(max_length=16, description='"half" or "full".')
     ms: _body_scalar(1.0, 1e5, "Sprung mass, kg.")
@@ -131,8 +135,8 @@ class BodyFields(_Request):
     ix: _body_scalar(1e-3, 1e6, "Roll inertia about the CG, kg m^2 (full car).")
     a: _body_scalar(1e-3, 100.0, "CG to front axle, m.")
     b: _body_scalar(1e-3, 100.0, "CG to rear axle, m.")
-    track: Annotated[float | list[Annotated[float, Field(ge=1e-3, le=100.0)]] | None, Field(
-        None, ge=1e-3, le=100.0, description="Track width, m, or [front, rear] (full car).")]
+    track: Annotated[_Width | list[_Width] | None, Field(
+        None, description="Track width, m, or [front, rear] (full car).")]
     mu: _per_corner(0.1, 1e4, "Unsprung masses, kg")
     ks: _per_corner(1.0, 1e8, "Suspension stiffness, N/m")
     cs: _per_corner(1e-3, 1e6, "Suspension damping, N s/m")
@@ -147,11 +151,10 @@ class BodyFields(_Request):
 
 
 class WholeCarFields(_Request):
-    """A half or a full car in place of the quarter car, as ``--vehicle FILE`` and
-    ``--tracks``."""
+    """A half or a full car in place of the quarter car, as ``--vehicle`` and ``--tracks``."""
 
     vehicle: BodyFields | None = Field(
-        None, description="A half or a full car, the keys of a vehicle file; its parameters "
+        None, description="A half or a full car, the keys of a vehicle TOML; its parameters "
                           "replace the quarter car's fields, which are then not given.")
     tracks: Literal[TRACKS] = Field(  # type: ignore[valid-type]
         "independent", description="A full car's left and right tracks.")

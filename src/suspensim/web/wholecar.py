@@ -203,8 +203,12 @@ def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
     if req.road_input != "height":
         raise RequestError(f"road_input: a {car.model} car's response is per m of road height",
                            ("road_input",))
+    specs = req.controllers
+    if "controllers" not in req.model_fields_set:
+        # the default ones that run on a whole car (the CLI's passive and lqr so far)
+        specs = [s for s in specs if s.controller in BODY_CONTROLLERS]
     ctrls = {}
-    for i, spec in enumerate(req.controllers):
+    for i, spec in enumerate(specs):
         if spec.controller in ctrls:
             raise RequestError(f"controllers must be distinct; got {spec.controller!r} twice",
                                ("controllers", i, "controller"))
