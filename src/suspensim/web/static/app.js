@@ -141,6 +141,7 @@ function buildForm(cfg) {
   $("f-uncertainty").addEventListener("change", updateToggles);
   $("f-noise").addEventListener("change", updateToggles);
   $("f-damper").addEventListener("change", showDamperFields);
+  buildVehicleModels(cfg);
   showDamperFields();
   updateRoad();
   updateToggles();
@@ -359,6 +360,163 @@ function showDamperFields() {
   document.querySelectorAll(".semi-only").forEach((n) => { n.hidden = !semi; });
 }
 
+// ---- the whole car ---------------------------------------------------------------
+
+// The half and the full car's fields, from /api/config's description of each model: the
+// body's in a grid, the per-corner ones in a table with a column per corner, prefilled
+// with the example cars.
+function buildVehicleModels(cfg) {
+  for (const t of cfg.tracks || []) {
+    $("f-tracks").appendChild(Object.assign(document.createElement("option"), { value: t, textContent: t }));
+  }
+  $("f-model").addEventListener("change", () => buildWholeCar(cfg));
+  $("f-freq-signal").addEventListener("change", drawBodyFrequency);
+  buildWholeCar(cfg);
+}
+
+function currentModel() { return $("f-model").value; }
+
+function buildWholeCar(cfg) {
+  const model = currentModel(), whole = model !== "quarter";
+  document.querySelectorAll(".quarter-only").forEach((n) => { n.hidden = whole; });
+  document.querySelectorAll(".body-only").forEach((n) => { n.hidden = !whole; });
+  document.querySelectorAll(".full-only").forEach((n) => { n.hidden = model !== "full"; });
+  $("vehicle-hint").textContent = whole ? `(the example ${model} car: examples/vehicles/${model}.toml)` : "(paper Table 1, nominal)";
+  // the controllers that do not run on a whole car yet are greyed out, not sent
+  for (const name of cfg.controllers) {
+    const tick = $(`c-${name}`), off = whole && !cfg.body_controllers.includes(name);
+    tick.disabled = off;
+    tick.parentElement.title = off ? `${name} does not run on a ${model} car yet` : "";
+  }
+  if (whole && $("f-road").value !== "random") { $("f-road").value = "random"; updateRoad(); }
+  const grid = $("body-fields"), table = $("corner-table");
+  grid.replaceChildren(); table.replaceChildren();
+  if (!whole) return;
+  const desc = cfg.models[model];
+  for (const f of desc.body) addField(grid, f.name, f.name, f.unit, undefined, null, "vehicle", f.default).title = f.description;
+  headerRow(table, [""].concat(desc.corners.map((c) => c.toUpperCase()), [""]));
+  const body = table.createTBody();
+  for (const f of desc.corner_fields) {
+    const tr = body.insertRow();
+    tr.appendChild(Object.assign(document.createElement("th"), { textContent: f.name, title: f.description }));
+    desc.corners.forEach((c, j) => {
+      const td = tr.insertCell();
+      const id = fieldId(f.name, j, "vehicle");
+      const input = Object.assign(document.createElement("input"), { id, type: "text", inputMode: "decimal", spellcheck: false });
+      input.value = String(f.default[j]);
+      input.dataset.field = f.name; input.dataset.index = j;
+      input.setAttribute("aria-label", `${f.name} ${c.toUpperCase()} (${f.unit})`);
+      input.setAttribute("aria-describedby", `err-${id}`);
+      input.addEventListener("input", () => showError(input, ""));
+      const err = Object.assign(document.createElement("div"), { className: "error", id: `err-${id}` });
+      err.setAttribute("role", "alert");
+      td.append(input, err);
+    });
+    tr.appendChild(Object.assign(document.createElement("td"), { className: "unit", textContent: f.unit }));
+  }
+}
+
+// The request's "vehicle" and "tracks" of the whole car on the page, or null if a field is invalid.
+function wholeCarRequest() {
+  const model = currentModel(), desc = state.config.models[model];
+  const vehicle = { model };
+  let ok = true;
+  for (const f of desc.body) {
+    const v = readInputs([$(fieldId(f.name, undefined, "vehicle"))]);
+    if (v === null) ok = false; else vehicle[f.name] = v[0];
+  }
+  for (const f of desc.corner_fields) {
+    const v = readInputs(desc.corners.map((_, j) => $(fieldId(f.name, j, "vehicle"))));
+    if (v === null) ok = false; else vehicle[f.name] = v;
+  }
+  return ok ? { vehicle, tracks: model === "full" ? $("f-tracks").value : "independent" } : null;
+}
+
+// A request of the form for a whole car: its vehicle in place of the quarter car's fields,
+// without what the whole car does not run yet.
+function asWholeCar(req) {
+  const car = wholeCarRequest();
+  if (car === null) return null;
+  const out = { ...req, ...car };
+  for (const k of FIELDS["vehicle-fields"].map(([n]) => n).concat(["ms_range", "mu_range", "force_limit",
+    "actuator_bandwidth", "rate_limit", "damper", "bump_stops", "lift_off", "comfort", "profile", "track", "repeat"])) delete out[k];
+  out.series = false;
+  if (out.controllers) out.controllers = out.controllers.filter((c) => state.config.body_controllers.includes(c.controller));
+  return out;
+}
+
+// One table, a row per signal: each controller's RMS and its improvement over passive.
+function renderBodyTable(rows, where) {
+  const names = Object.keys(rows);
+  const signals = state.config.models[currentModel()].outputs.filter((k) => names.some((n) => k in rows[n].rms));
+  const t = $("body-table");
+  t.replaceChildren();
+  headerRow(t, ["signal"].concat(...names.map((n) => [`${n} RMS`, `${n} vs passive<br><span class=unit>%</span>`])));
+  const body = t.createTBody();
+  for (const k of signals) {
+    const tr = body.insertRow();
+    tr.appendChild(Object.assign(document.createElement("th"), { textContent: k }));
+    for (const n of names) {
+      tr.appendChild(cell(rows[n].rms[k], n, `body.rms.${k}`));
+      const better = (rows[n].improvement || {})[k];
+      tr.appendChild(cell(better === undefined ? null : better, n, `body.improvement.${k}`, 2));
+    }
+  }
+  $("body-where").textContent = where;
+  $("body-box").hidden = false;
+}
+
+async function bodyExactStatistics(req) {
+  const common = {};
+  for (const k of ["vehicle", "tracks", "road_class", "speed_kmh", "dt"]) common[k] = req[k];
+  const rows = {};
+  for (const [i, spec] of req.controllers.entries()) {
+    const r = await api("POST", "/api/analyze", { ...common, ...spec });
+    if (!r.ok) { showApiErrors(asControllerLoc(r.data.detail, i), req); return; }
+    rows[spec.controller] = { rms: r.data.rms, improvement: r.data.improvement_over_passive };
+  }
+  state.exact = rows;
+  renderBodyTable(rows, `(exact stationary RMS of the ${req.vehicle.model} car, ISO 8608 class ${req.road_class} ` +
+    `at ${req.speed_kmh} km/h, ${req.tracks} tracks, dt = ${req.dt} s)`);
+}
+
+function renderBodyCompare(result, req) {
+  const rows = {};
+  for (const [n, r] of Object.entries(result.results)) rows[n] = { rms: r.rms, improvement: result.improvement_over_passive[n] };
+  state.result = result;
+  $("summary").textContent = `${Object.keys(rows).join(", ")} on ${req.samples} sampled ${req.vehicle.model} car(s), mean RMS by signal.`;
+  renderBodyTable(rows, `(mean over ${req.samples} car(s), ISO 8608 class ${req.road_class} at ${req.speed_kmh} km/h, ${req.tracks} tracks)`);
+  $("download-json").disabled = false;
+}
+
+async function bodyFrequencyResponse(req) {
+  const body = { controllers: req.controllers, vehicle: req.vehicle, tracks: req.tracks === "coherent" ? "independent" : req.tracks,
+                 speed_kmh: req.speed_kmh };
+  const r = await api("POST", "/api/frequency", body);
+  if (!r.ok) { showApiErrors(r.data.detail, req); return; }
+  state.frequency = r.data;
+  const select = $("f-freq-signal"), keep = select.value;
+  select.replaceChildren();
+  const first = Object.values(r.data.magnitude)[0] || {};
+  for (const k of Object.keys(first)) select.appendChild(Object.assign(document.createElement("option"), { value: k, textContent: k }));
+  select.value = keep in first ? keep : "acc";
+  $("body-frequency-where").textContent = `(the ${r.data.model} car at ${r.data.speed_kmh} km/h, per m of road height under ` +
+    "the front wheel of the left track, the rear wheel meeting it (a+b)/V later)";
+  $("body-frequency-box").hidden = false;
+  drawBodyFrequency();
+}
+
+function drawBodyFrequency() {
+  const data = state.frequency, k = $("f-freq-signal").value;
+  if (!data || !data.model || !k) return;
+  const names = Object.keys(data.magnitude);
+  SuspPlot.lineChart($("freq-body"), {
+    width: chartWidth($("freq-body")), title: `|${k}| per m of road height`, xLabel: "frequency (Hz)", yLabel: `|${k} / z_r|`,
+    logX: true, logY: true,
+    series: names.map((n, i) => ({ name: n, color: controllerColor(n, i), x: data.frequency_hz, y: data.magnitude[n][k] })),
+  });
+}
+
 // Put the API's 422 messages beside the fields they name.
 function showApiErrors(detail, req) {
   const general = [];
@@ -368,6 +526,10 @@ function showApiErrors(detail, req) {
     if (loc[0] === "controllers" && req && req.controllers && req.controllers[loc[1]]) {
       const name = req.controllers[loc[1]].controller;
       input = $(fieldId(loc[2], loc[3] ?? 0, name)) || $(`c-${name}`);
+    } else if (loc[0] === "vehicle") {
+      input = (loc[1] && ($(fieldId(loc[1], undefined, "vehicle")) || $(fieldId(loc[1], 0, "vehicle")))) || $("f-model");
+    } else if (loc[0] === "tracks") {
+      input = $("f-tracks");
     } else if (loc[0] === "damper" && typeof loc[1] === "string") {
       input = $(fieldId(loc[1]));
     } else if (loc[0] === "damper" || loc[0] === "bump_stops") {
@@ -407,8 +569,8 @@ function setProgress(job) {
 async function run(event) {
   if (event) event.preventDefault();
   if (state.job) return;
-  const req = buildRequest();
-  if (!req) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
+  const req = currentModel() === "quarter" ? buildRequest() : asWholeCar(buildRequest() || {});
+  if (!req || !req.controllers) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
   $("err-form").textContent = "";
   setRunning(true);
   const r = await api("POST", "/api/jobs", req);
@@ -424,7 +586,11 @@ async function poll() {
   const r = await api("GET", `/api/jobs/${state.job}`);
   if (!r.ok) { finish(); $("err-form").textContent = String(r.data.detail); return; }
   setProgress(r.data);
-  if (r.data.status === "done") { finish(); render(r.data.result, state.request); }
+  if (r.data.status === "done") {
+    finish();
+    if (state.request.vehicle) renderBodyCompare(r.data.result, state.request);
+    else render(r.data.result, state.request);
+  }
   else if (r.data.status === "failed") {
     finish();
     showApiErrors([{ loc: r.data.error_loc || [], msg: r.data.error }], state.request);
@@ -511,6 +677,14 @@ async function exactStatistics() {
   const req = buildRequest();
   if (!req) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
   $("err-form").textContent = "";
+  if (currentModel() !== "quarter") {
+    const whole = asWholeCar(req);
+    if (!whole) { $("err-form").textContent = "Fix the marked fields."; return; }
+    $("exact").disabled = true;
+    await bodyExactStatistics(whole);
+    $("exact").disabled = false;
+    return;
+  }
   const common = {};
   for (const k of ["ms", "mu", "ks", "cs", "kt", "ct", "z_max", "ms_range", "mu_range", "travel_noise",
                    "acc_noise", "no_noise", "road_class", "speed_kmh", "dt", "actuator_bandwidth"]) common[k] = req[k];
@@ -543,6 +717,14 @@ async function frequencyResponse() {
   const req = buildRequest();
   if (!req) { if (!$("err-form").textContent) $("err-form").textContent = "Fix the marked fields."; return; }
   $("err-form").textContent = "";
+  if (currentModel() !== "quarter") {
+    const whole = asWholeCar(req);
+    if (!whole) { $("err-form").textContent = "Fix the marked fields."; return; }
+    $("frequency").disabled = true;
+    await bodyFrequencyResponse(whole);
+    $("frequency").disabled = false;
+    return;
+  }
   const body = { controllers: req.controllers, dt: req.dt };
   for (const k of ["ms", "mu", "ks", "cs", "kt", "ct", "z_max"]) body[k] = req[k];
   $("frequency").disabled = true;

@@ -1,0 +1,74 @@
+"""End to end in headless Chromium: the page's model selector and per-corner fields run a whole car."""
+
+from __future__ import annotations
+
+import pytest
+
+from suspensim.bodysim import BODY_CONTROLLERS
+from test_web_browser import _watch, browser, server  # noqa: F401  (the fixtures)
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+
+def _cells(page, selector):
+    return page.eval_on_selector_all(
+        f"{selector} td[data-key]",
+        "tds => tds.map(td => [td.dataset.controller, td.dataset.key, td.dataset.value])")
+
+
+def test_page_selects_the_full_car_and_shows_the_apis_numbers(browser, server):  # noqa: F811
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.select_option("#f-model", "full")
+    # the example full car in the body fields and the per-corner table
+    assert page.input_value("#f-vehicle-ms") == "1200"
+    assert page.input_value("#f-vehicle-track") == "1.55"
+    assert [page.input_value(f"#f-vehicle-mu-{j}") for j in range(4)] == ["35", "35", "40", "40"]
+    assert page.inner_text("#corner-table thead").split() == ["FL", "FR", "RL", "RR"]
+    assert page.locator("#vehicle-fields").is_hidden()
+    # controllers that do not run on a whole car are greyed out
+    for name in ("fslqr", "pid"):
+        if name not in BODY_CONTROLLERS:
+            assert page.is_disabled(f"#c-{name}")
+    page.uncheck("#c-passive")
+    page.check("#c-lqr")
+    # a car of our own: heavier rear wheels, one corner's spring changed
+    page.fill("#f-vehicle-mu-2", "45")
+    page.fill("#f-vehicle-ks-0", "33000")
+    page.fill("#f-speed_kmh", "90")
+    with page.expect_response("**/api/analyze") as answered:
+        page.click("#exact")
+    assert answered.value.status == 200
+    page.wait_for_selector("#body-table tbody tr")
+
+    expected = api.post("/api/analyze", json={
+        "controller": "lqr", "road_class": "C", "speed_kmh": 90.0, "dt": 0.001,
+        "tracks": "independent",
+        "vehicle": {"model": "full", "ms": 1200.0, "iy": 1800.0, "ix": 400.0, "a": 1.2,
+                    "b": 1.5, "track": 1.55, "anti_roll_front": 0.0, "anti_roll_rear": 0.0,
+                    "mu": [35, 35, 45, 40], "ks": [33000, 30000, 30000, 30000],
+                    "cs": 1200.0, "kt": 200000.0, "ct": 0.0, "z_max": 0.1}}).json()
+    cells = {(c, k): float(v) for c, k, v in _cells(page, "#body-table") if v}
+    for signal in ("acc", "pitch_acc", "roll_acc", "swsc_rl", "dtlc_fl"):
+        assert cells[("lqr", f"body.rms.{signal}")] == expected["rms"][signal], signal
+    assert cells[("lqr", "body.improvement.acc")] == expected["improvement_over_passive"]["acc"]
+    assert "pitch_acc" in page.inner_text("#body-table")
+
+    # the frequency response per signal: the API's magnitudes, one trace per controller
+    with page.expect_response("**/api/frequency") as answered:
+        page.click("#frequency")
+    assert answered.value.status == 200
+    page.wait_for_selector("#freq-body path.trace")
+    page.select_option("#f-freq-signal", "pitch_acc")
+    assert "pitch_acc" in page.inner_text("#freq-body")
+    assert page.locator("#freq-body path.trace").count() == 1
+
+    # a bad per-corner value from the server goes beside its row's first corner
+    page.fill("#f-vehicle-mu-1", "0")
+    page.click("#exact")
+    page.wait_for_function("document.getElementById('err-f-vehicle-mu-0').textContent !== ''"
+                           " || document.getElementById('err-f-vehicle-mu-1').textContent !== ''")
+    assert not problems, problems
