@@ -25,7 +25,7 @@ def test_page_selects_the_full_car_and_shows_the_apis_numbers(browser, server): 
     page.select_option("#f-model", "full")
     # the example full car in the body fields and the per-corner table
     assert page.input_value("#f-vehicle-ms") == "1200"
-    assert page.input_value("#f-vehicle-track") == "1.55"
+    assert [page.input_value(f"#f-vehicle-track-{j}") for j in range(2)] == ["1.55", "1.55"]
     assert [page.input_value(f"#f-vehicle-mu-{j}") for j in range(4)] == ["35", "35", "40", "40"]
     assert page.inner_text("#corner-table thead").split() == ["FL", "FR", "RL", "RR"]
     assert page.locator("#vehicle-fields").is_hidden()

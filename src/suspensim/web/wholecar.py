@@ -124,7 +124,9 @@ def model_fields() -> dict[str, dict]:
         out[model] = {
             "corners": list(CORNERS[model]),
             "body": [{"name": n, "unit": _UNITS[n], "default": _listed(getattr(car, n)),
-                      "description": described[n]} for n in names if n not in _CORNER_FIELDS],
+                      "description": described[n],
+                      **({"labels": ["front", "rear"]} if n == "track" else {})}
+                     for n in names if n not in _CORNER_FIELDS],
             "corner_fields": [{"name": n, "unit": _UNITS[n], "default": list(getattr(car, n)),
                                "description": described[n]} for n in _CORNER_FIELDS],
             "outputs": [k for k in model_outputs(model) if not k.startswith("road_height")],

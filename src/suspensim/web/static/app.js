@@ -393,7 +393,12 @@ function buildWholeCar(cfg) {
   grid.replaceChildren(); table.replaceChildren();
   if (!whole) return;
   const desc = cfg.models[model];
-  for (const f of desc.body) addField(grid, f.name, f.name, f.unit, undefined, null, "vehicle", f.default).title = f.description;
+  for (const f of desc.body) {
+    // a list (the full car's track, front and rear) is a field per axle
+    if (Array.isArray(f.default)) {
+      f.default.forEach((v, j) => { addField(grid, f.name, `${f.name} ${f.labels[j]}`, f.unit, j, null, "vehicle", v).title = f.description; });
+    } else addField(grid, f.name, f.name, f.unit, undefined, null, "vehicle", f.default).title = f.description;
+  }
   headerRow(table, [""].concat(desc.corners.map((c) => c.toUpperCase()), [""]));
   const body = table.createTBody();
   for (const f of desc.corner_fields) {
@@ -422,8 +427,9 @@ function wholeCarRequest() {
   const vehicle = { model };
   let ok = true;
   for (const f of desc.body) {
-    const v = readInputs([$(fieldId(f.name, undefined, "vehicle"))]);
-    if (v === null) ok = false; else vehicle[f.name] = v[0];
+    const list = Array.isArray(f.default);
+    const v = readInputs(list ? f.default.map((_, j) => $(fieldId(f.name, j, "vehicle"))) : [$(fieldId(f.name, undefined, "vehicle"))]);
+    if (v === null) ok = false; else vehicle[f.name] = list ? v : v[0];
   }
   for (const f of desc.corner_fields) {
     const v = readInputs(desc.corners.map((_, j) => $(fieldId(f.name, j, "vehicle"))));
