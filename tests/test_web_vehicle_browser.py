@@ -72,3 +72,37 @@ def test_page_selects_the_full_car_and_shows_the_apis_numbers(browser, server): 
     page.wait_for_function("document.getElementById('err-f-vehicle-mu-0').textContent !== ''"
                            " || document.getElementById('err-f-vehicle-mu-1').textContent !== ''")
     assert not problems, problems
+
+
+def test_page_runs_a_half_car_job_and_shows_the_apis_means(browser, server):  # noqa: F811
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.select_option("#f-model", "half")
+    assert page.inner_text("#corner-table thead").split() == ["F", "R"]
+    assert page.input_value("#f-road") == "random"
+    page.check("#c-lqr")
+    page.fill("#f-duration", "0.5")
+    page.fill("#f-samples", "2")
+    page.fill("#f-speed_kmh", "100")
+    page.fill("#f-dt", "0.002")
+    with page.expect_response("**/api/jobs") as posted:
+        page.click("#run")
+    assert posted.value.status == 202
+    page.wait_for_selector("#body-table tbody tr", timeout=120_000)
+    expected = api.post("/api/compare", json={
+        "controllers": [{"controller": "passive"}, {"controller": "lqr"}],
+        "vehicle": {"model": "half", "ms": 600.0, "iy": 900.0, "a": 1.2, "b": 1.5,
+                    "mu": [35, 40], "ks": [30000, 30000], "cs": [1200, 1200],
+                    "kt": [200000, 200000], "ct": [0, 0], "z_max": [0.1, 0.1]},
+        "speed_kmh": 100.0, "duration": 0.5, "samples": 2, "dt": 0.002, "seed": 0}).json()
+    cells = {(c, k): float(v) for c, k, v in _cells(page, "#body-table") if v}
+    for name in ("passive", "lqr"):
+        for signal in ("acc", "pitch_acc", "swsc_r"):
+            assert cells[(name, f"body.rms.{signal}")] == \
+                expected["results"][name]["rms"][signal], (name, signal)
+    assert cells[("lqr", "body.improvement.pitch_acc")] == \
+        expected["improvement_over_passive"]["lqr"]["pitch_acc"]
+    assert not problems, problems
