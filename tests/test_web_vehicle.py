@@ -298,3 +298,34 @@ def test_the_api_spec_describes_the_vehicle_field(client):
     fields = spec["components"]["schemas"]["BodyFields"]["properties"]
     assert {f.name for f in dataclasses.fields(FullCar)} <= set(fields) | {"g"}
     assert "vehicle" in spec["components"]["schemas"]["AnalyzeRequest"]["properties"]
+
+
+@pytest.mark.parametrize("car", [HalfCar(), FullCar(), FullCar(a=1.0, b=1.9)],
+                         ids=["half", "full", "long"])
+@pytest.mark.parametrize("speed_kmh, dt, tracks", [(100.0, 1e-3, "independent"),
+                                                   (35.0, 1e-3, "coherent"),
+                                                   (63.0, 2e-3, "identical")])
+def test_the_loop_size_estimate_bounds_the_loop_the_core_builds(car, speed_kmh, dt, tracks):
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.web.models import SimulateRequest
+    from suspensim.web.wholecar import loop_states
+
+    req = SimulateRequest(controller="passive", vehicle={"model": car.model},
+                          speed_kmh=speed_kmh, dt=dt, tracks=tracks)
+    n = body_closed_loop(car, RandomRoad("C", speed_kmh), dt=dt, tracks=tracks).F.shape[-1]
+    assert n <= loop_states(req, car) <= n + 8
+
+
+def test_a_whole_car_costs_its_loop_in_the_work_cap(client):
+    # one full car at 35 km/h starting stationary: a Lyapunov equation of ~570 states
+    one = {"controller": "passive", "vehicle": {"model": "full"}, "speed_kmh": 35.0,
+           "duration": 0.1, "samples": 1}
+    from suspensim.web.models import SimulateRequest
+    from suspensim.web.engine import work_of
+
+    work = work_of(SimulateRequest(**one))
+    assert 5e6 < work < 8e6
+    rest = work_of(SimulateRequest(**one, start="rest"))
+    assert rest < work / 10
+    loc, msg = _refused(client, "/api/simulate", {**one, "samples": 4})
+    assert loc == ("samples",) and "car-steps" in msg

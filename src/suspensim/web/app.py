@@ -117,9 +117,10 @@ class WebConfig:
     max_profiles : int
         Uploaded profiles kept in memory; the least recently used is dropped for a new one.
     max_delay_steps : int
-        Time steps of a whole car's wheelbase delay, ``(a + b) / V / dt`` (1000: 10 km/h
+        Time steps of a whole car's wheelbase delay, ``(a + b) / V / dt`` (500: 19.4 km/h
         at 1 ms on a 2.7 m wheelbase): its loop has a state per step and track, and the
-        exact statistics cost the cube of the states.
+        exact statistics cost the cube of the states (about 1.5 s for the full car's 572
+        states at 35 km/h, 10 s at 500 steps).
     """
 
     max_work: int = 20_000_000
@@ -135,7 +136,7 @@ class WebConfig:
     allowed_hosts: tuple[str, ...] = LOOPBACK_HOSTS
     max_profile_bytes: int = 4 << 20
     max_profiles: int = 8
-    max_delay_steps: int = 1000
+    max_delay_steps: int = 500
 
     def __post_init__(self):
         for name in ("max_work", "max_steps", "max_series_points", "max_jobs",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 from .._checks import SuspensionError, to_jsonable
@@ -37,6 +36,7 @@ __all__ = [
     "check_delay",
     "refuse_not_yet",
     "model_fields",
+    "loop_states",
     "work_of",
     "bytes_of",
     "analyze",
@@ -165,27 +165,47 @@ def _controller(spec: ControllerSpec, car, where: tuple = ()):
                                gains=spec.gains)
 
 
-#: A whole car's time step costs about this many of a quarter car's in the simulator
-#: (docs/vehicle.md: 3.9 M against 45 M steps/s for the full car), per corner.
-_STEP_COST_PER_CORNER = 3
+def loop_states(req, car: HalfCar | FullCar) -> int:
+    """About the number of states of the request's whole-car loop, an upper bound to a
+    few: the car's, and per track its road and the wheelbase delay line (a state per
+    step of dt, two more for the interpolation and the road)."""
+    with fields_of(type(req)):
+        steps = WheelbaseDelay.of(car.wheelbase, req.speed_kmh / 3.6, req.dt).steps
+    tracks = 2 if car.model == "full" else 1
+    return len(model_states(car.model)) + tracks * (steps + 2) + 4
+
+
+# What one whole car costs in the simulator, in the work cap's unit (a quarter car's time
+# step), measured on a 2-core machine: a stationary start solves the loop's Lyapunov
+# equation (1.5 s for the full car's 572 states at 35 km/h and 1 ms, about 6 M
+# quarter-car steps: n^3 / 30), building the loop costs about n^2 / 2, and each time
+# step about n / 40 (the delay line's shifts), never less than one.
+def _car_cost(req, n: int, steps: int) -> float:
+    stationary = n**3 / 30 if req.start == "stationary" else 0.0
+    return steps * max(1.0, n / 40) + n**2 / 2 + stationary
 
 
 def work_of(req, car: HalfCar | FullCar, runs: int) -> int:
-    """Car-steps a whole-car simulation costs, in quarter-car steps (the work cap's unit)."""
-    steps = int(round(((10.0 if req.duration is None else req.duration) + req.warmup) / req.dt))
-    return runs * req.samples * steps * _STEP_COST_PER_CORNER * len(car.corners)
+    """Work of a whole-car simulation in quarter-car steps (the work cap's unit)."""
+    steps = round(((10.0 if req.duration is None else req.duration) + req.warmup) / req.dt)
+    return int(runs * req.samples * _car_cost(req, loop_states(req, car), steps))
+
+
+#: Bytes of one chunk's loop matrices and stationary covariances, at most: the chunk's
+#: cars are as many as fit (at least one).
+_CHUNK_BYTES = 64 * 2**20
+
+
+def _chunk(req, car) -> int:
+    n = loop_states(req, car)
+    return max(1, min(req.samples, 256, _CHUNK_BYTES // (3 * 8 * n * n)))
 
 
 def bytes_of(req, car: HalfCar | FullCar, runs: int, small: int) -> int:
     """Memory a whole-car simulation needs at its peak: a chunk's loop matrices and
-    stationary covariances (each car's loop has about a state per delay step and track)."""
-    steps = WheelbaseDelay.of(car.wheelbase, req.speed_kmh / 3.6, req.dt).steps
-    states = len(model_states(car.model)) + 2 * (steps + 3)
-    return small + _chunk(req.samples) * 3 * states**2 * 8 + runs * req.samples * 1024
-
-
-def _chunk(samples: int) -> int:
-    return max(1, min(16, math.ceil(samples / 20)))
+    stationary covariances (three n x n matrices per car), and every car's statistics."""
+    n = loop_states(req, car)
+    return small + _chunk(req, car) * 3 * 8 * n * n + runs * req.samples * 1024
 
 
 def analyze(req: AnalyzeRequest, car: HalfCar | FullCar) -> dict:
@@ -230,7 +250,7 @@ def _run(name: str, ctrl, req: Scenario, car, progress) -> dict:
                           samples=req.samples, seed=req.seed,
                           ranges=None if req.no_uncertainty else BodyMassRanges(),
                           warmup=req.warmup, record="stats", allow_unstable=req.allow_unstable,
-                          start=req.start, tracks=req.tracks, chunk_size=_chunk(req.samples),
+                          start=req.start, tracks=req.tracks, chunk_size=_chunk(req, car),
                           progress=progress)
         return body_simulation_summary(name, ctrl, result, road=road, samples=req.samples,
                                        seed=req.seed, duration=duration, dt=req.dt)
