@@ -381,6 +381,8 @@ function buildWholeCar(cfg) {
   document.querySelectorAll(".quarter-only").forEach((n) => { n.hidden = whole; });
   document.querySelectorAll(".body-only").forEach((n) => { n.hidden = !whole; });
   document.querySelectorAll(".full-only").forEach((n) => { n.hidden = model !== "full"; });
+  // results of another car would be read as this one's
+  for (const id of ["body-box", "body-frequency-box", "exact-box", "frequency-box"]) $(id).hidden = true;
   $("vehicle-hint").textContent = whole ? `(the example ${model} car: examples/vehicles/${model}.toml)` : "(paper Table 1, nominal)";
   // the controllers that do not run on a whole car yet are greyed out, not sent
   for (const name of cfg.controllers) {
@@ -493,6 +495,7 @@ function renderBodyCompare(result, req) {
   $("summary").textContent = `${Object.keys(rows).join(", ")} on ${req.samples} sampled ${req.vehicle.model} car(s), mean RMS by signal.`;
   renderBodyTable(rows, `(mean over ${req.samples} car(s), ISO 8608 class ${req.road_class} at ${req.speed_kmh} km/h, ${req.tracks} tracks)`);
   $("download-json").disabled = false;
+  $("download-csv").disabled = true;  // no time series of a whole car yet
 }
 
 async function bodyFrequencyResponse(req) {
