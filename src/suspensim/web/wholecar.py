@@ -91,11 +91,12 @@ def body_of(req) -> HalfCar | FullCar | None:
 def refuse_tracks(req) -> None:
     """A quarter car has one track and no wheelbase: refuse ``tracks`` (and a frequency
     response's ``speed_kmh``) when the request gives them without a vehicle."""
-    for name in ("tracks", "speed_kmh"):
-        if name in req.model_fields_set and not (name == "speed_kmh"
-                                                 and not isinstance(req, FrequencyRequest)):
-            raise RequestError(f"{name}: a quarter car has one track and no wheelbase; "
-                               f"{name} is for a half or full car (vehicle)", (name,))
+    if "tracks" in req.model_fields_set:
+        raise RequestError("tracks: a quarter car has one track; tracks is for a half or "
+                           "full car (vehicle)", ("tracks",))
+    if isinstance(req, FrequencyRequest) and "speed_kmh" in req.model_fields_set:
+        raise RequestError("speed_kmh: a quarter car has no wheelbase; speed_kmh is for a "
+                           "half or full car (vehicle)", ("speed_kmh",))
 
 
 def check_delay(req, car: HalfCar | FullCar, max_delay_steps: int) -> None:
