@@ -29,6 +29,9 @@ def test_page_selects_the_full_car_and_shows_the_apis_numbers(browser, server): 
     assert [page.input_value(f"#f-vehicle-mu-{j}") for j in range(4)] == ["35", "35", "40", "40"]
     assert page.inner_text("#corner-table thead").split() == ["FL", "FR", "RL", "RR"]
     assert page.locator("#vehicle-fields").is_hidden()
+    # what a whole car does not run yet is not offered
+    for hidden in ("#f-force_limit", "#f-damper", "#f-comfort", "#f-ms_range-0"):
+        assert page.locator(hidden).is_hidden(), hidden
     # controllers that do not run on a whole car are greyed out
     for name in ("fslqr", "pid"):
         if name not in BODY_CONTROLLERS:
