@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sampling import sample_batch, vehicle_streams
 from .sensors import DEFAULT_NOISE, SensorNoise
-from .signals import MEASUREMENTS, OUTPUTS
+from .signals import CORNERS, MEASUREMENTS, OUTPUTS, model_forces, model_outputs, model_states
 from .vehicle import DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges
 
 __all__ = ["RealTimeController", "drive"]
@@ -43,6 +43,12 @@ class RealTimeController:
 
     A full-state law (``measures="state"``, full-state LQR) reads the four states
     ``[zs - zu, zu - zr, zs', zu']`` instead, which a car's sensors do not measure.
+
+    A half or a full car's law (a :class:`DiscreteLaw` with ``reads``, one force per
+    corner) runs the same way on every signal it reads at once: ``step`` takes a mapping
+    from each name of :attr:`measurement_names` to its sample, or the samples in that
+    order, and returns the force at every corner by name (``{"force_fl": ..., ...}``,
+    :attr:`force_names`); :meth:`output` and :meth:`run` name them too.
 
     Parameters
     ----------
@@ -77,8 +83,18 @@ class RealTimeController:
         self.law = law
         self.dt = law.dt
         self._Ac, self._Bc = law.Ac, law.Bc
-        self._Cc, self._Dc = law.Cc[0], law.Dc[0]
         self._c = np.zeros(law.n_states)
+        if law.reads is None:
+            self._Cc, self._Dc = law.Cc[0], law.Dc[0]
+            self.force_names = ("force",)
+        else:
+            self._Cc, self._Dc = law.Cc, law.Dc
+            self.force_names = _force_names(law)
+
+    @property
+    def whole_car(self) -> bool:
+        """Whether the law is a half or a full car's (it names its reads)."""
+        return self.law.reads is not None
 
     @property
     def measures(self) -> str:
@@ -87,7 +103,8 @@ class RealTimeController:
 
     @property
     def measurement_names(self) -> tuple[str, ...]:
-        return MEASUREMENTS[self.law.measures]
+        """What :meth:`step` reads, in order: the law's ``reads`` for a whole car."""
+        return MEASUREMENTS[self.law.measures] if self.law.reads is None else self.law.reads
 
     @property
     def feedthrough(self) -> bool:
@@ -103,8 +120,8 @@ class RealTimeController:
         """Back to ``c = 0``, the state the simulator starts from."""
         self._c[:] = 0.0
 
-    def output(self) -> float:
-        """``u[k]`` before the samples of step ``k`` arrive, N.
+    def output(self) -> float | dict[str, float]:
+        """``u[k]`` before the samples of step ``k`` arrive, N (a whole car's: by corner).
 
         Raises
         ------
@@ -115,47 +132,117 @@ class RealTimeController:
             raise SuspensionError(
                 f"controller {self.name!r} has feed-through (Dc = {self._Dc.tolist()}): its "
                 "force needs the current samples; call step(measurements)")
-        return float(self._Cc @ self._c)
+        return self._named(self._Cc @ self._c)
 
-    def step(self, measurements) -> float:
+    def step(self, measurements) -> float | dict[str, float]:
         """Read ``m[k]``, return ``u[k]`` in N, and advance to sample ``k + 1``.
 
         Parameters
         ----------
-        measurements : sequence of float
+        measurements : sequence of float, or mapping of str to float (whole car)
             ``[travel (m), acceleration (m/s^2)]`` for a sensor law, the four plant
-            states for a full-state law; see :attr:`measurement_names`.
+            states for a full-state law; see :attr:`measurement_names`. A whole car's
+            law takes its reads in that order, or a mapping with every name it reads
+            (and no other).
+
+        Returns
+        -------
+        float, or dict of str to float
+            The force, N; a whole car's by corner (:attr:`force_names`).
         """
         m = self._measurements(measurements)
-        u = float(self._Cc @ self._c + self._Dc @ m)
+        u = self._Cc @ self._c + self._Dc @ m
         self._c = self._Ac @ self._c + self._Bc @ m
-        return u
+        return self._named(u)
 
-    def run(self, trace) -> np.ndarray:
+    def run(self, trace) -> np.ndarray | dict[str, np.ndarray]:
         """Step through a recorded trace, one row per sample; the forces, shape (T,).
 
-        Continues from the current state (call :meth:`reset` first to start afresh).
+        A whole car's trace is an array (T, len(reads)) in :attr:`measurement_names`'
+        order or a mapping from every name it reads to its (T,) samples; the forces are
+        then a dict by corner of (T,) arrays. Continues from the current state (call
+        :meth:`reset` first to start afresh).
         """
-        nm = len(self.measurement_names)
+        names = self.measurement_names
+        nm = len(names)
+        if self.whole_car and isinstance(trace, Mapping):
+            self._check_names(trace, "trace")
+            trace = np.column_stack([np.asarray(trace[n], dtype=float).reshape(-1)
+                                     for n in names])
         arr = np.asarray(trace, dtype=float)
         if arr.ndim != 2 or arr.shape[1] != nm:
             raise SuspensionError(
-                f"Incompatible dimensions of trace; expected (T, {nm}), found {arr.shape}")
-        return np.array([self.step(row) for row in arr])
+                f"Incompatible dimensions of trace; expected (T, {nm}), found {arr.shape}",
+                argument="trace")
+        if not self.whole_car:
+            return np.array([self.step(row) for row in arr])
+        forces = np.empty((arr.shape[0], len(self.force_names)))
+        for k, row in enumerate(arr):
+            m = check_shape("trace", row, (nm,))
+            forces[k] = self._Cc @ self._c + self._Dc @ m
+            self._c = self._Ac @ self._c + self._Bc @ m
+        return dict(zip(self.force_names, forces.T))
+
+    def _named(self, u: np.ndarray):
+        if not self.whole_car:
+            return float(u)
+        return dict(zip(self.force_names, u.tolist()))
+
+    def _check_names(self, given: Mapping, what: str) -> None:
+        names = self.measurement_names
+        missing = [n for n in names if n not in given]
+        unknown = sorted(str(n) for n in given if n not in names)
+        if missing or unknown:
+            parts = ([f"missing {', '.join(missing)}"] if missing else []) + (
+                [f"unknown {', '.join(unknown)}"] if unknown else [])
+            raise SuspensionError(
+                f"{what} must name every signal the law reads ({', '.join(names)}); "
+                f"{'; '.join(parts)}", argument=what)
 
     def _measurements(self, measurements) -> np.ndarray:
-        nm = len(self.measurement_names)
+        names = self.measurement_names
+        nm = len(names)
+        if self.whole_car and isinstance(measurements, Mapping):
+            self._check_names(measurements, "measurements")
+            measurements = [measurements[n] for n in names]
         try:
             arr = np.asarray(measurements, dtype=float)
         except (TypeError, ValueError):
             raise SuspensionError(
-                f"measurements must be {nm} numbers {self.measurement_names}; "
-                f"got {measurements!r}") from None
+                f"measurements must be {nm} numbers {names}; "
+                f"got {measurements!r}", argument="measurements") from None
         return check_shape("measurements", arr, (nm,))
 
     def __repr__(self) -> str:
+        forces = f", forces={len(self.force_names)}" if self.whole_car else ""
         return (f"RealTimeController({self.name!r}, dt={self.dt!r}, "
-                f"measures={self.measures!r}, states={self.law.n_states})")
+                f"measures={self.measures!r}, states={self.law.n_states}{forces})")
+
+
+def _force_names(law: DiscreteLaw) -> tuple[str, ...]:
+    """The forces of a whole car's law, by corner; and its reads checked against the car
+    those corners make (a state law reads every state, in order; a sensor law signals of
+    that car)."""
+    models = [m for m, corners in CORNERS.items() if m != "quarter" and len(corners) == law.n_forces]
+    if not models:
+        raise SuspensionError(
+            f"a whole car's law commands one force per corner (2: half car, 4: full car); "
+            f"this one commands {law.n_forces}", argument="law")
+    model = models[0]
+    if law.measures == "state":
+        if law.reads != model_states(model):
+            raise SuspensionError(
+                f"a {model} car's state law must read every state in order "
+                f"({', '.join(model_states(model))}); got {', '.join(law.reads)}",
+                argument="law")
+    else:
+        known = set(model_outputs(model)) | set(model_states(model))
+        unknown = [n for n in law.reads if n not in known]
+        if unknown:
+            raise SuspensionError(
+                f"the law reads {', '.join(unknown)}, no signal of the {model} car",
+                argument="law")
+    return model_forces(model)
 
 
 def drive(
