@@ -161,3 +161,114 @@ def test_drive_refuses_what_it_cannot_run():
         drive(fs.step, Bump(), output=fs.output, duration=0.0105)
     with pytest.raises(SuspensionError, match="measures must be one of sensors, state; got 'x'"):
         drive(fs.step, Bump(), output=fs.output, measures="x")
+
+
+# --- a half or a full car's law: every read by name, a force per corner ----------------
+
+def _body_law(rng, reads, corners=4, states=3):
+    """A stable random law with feed-through, reading ``reads``."""
+    from suspensim.law import DiscreteLaw
+
+    Ac = 0.5 * np.linalg.qr(rng.standard_normal((states, states)))[0]
+    return DiscreteLaw(Ac, rng.standard_normal((states, len(reads))),
+                       rng.standard_normal((corners, states)),
+                       rng.standard_normal((corners, len(reads))), "sensors", 1e-3,
+                       reads=reads)
+
+
+FULL_READS = ("travel_measured_fl", "travel_measured_fr", "travel_measured_rl",
+              "travel_measured_rr", "acc_measured_fl", "acc_measured_fr", "acc_measured_rl")
+
+
+def test_a_whole_car_law_steps_as_scipy_dlsim_runs_it_and_names_its_forces():
+    import scipy.signal
+
+    rng = np.random.default_rng(4)
+    law = _body_law(rng, FULL_READS)
+    trace = rng.standard_normal((200, len(FULL_READS)))
+    _, expected, _ = scipy.signal.dlsim((law.Ac, law.Bc, law.Cc, law.Dc, law.dt), trace)
+    rt = RealTimeController(law)
+    assert rt.whole_car and rt.feedthrough
+    assert rt.measurement_names == FULL_READS
+    assert rt.force_names == ("force_fl", "force_fr", "force_rl", "force_rr")
+    by_array = rt.run(trace)
+    assert list(by_array) == list(rt.force_names)
+    np.testing.assert_allclose(np.column_stack(list(by_array.values())), expected,
+                               rtol=1e-12, atol=1e-12)
+    rt.reset()
+    # by name, in any order of the mapping; step by step as run does
+    named = {n: trace[:, i] for i, n in reversed(list(enumerate(FULL_READS)))}
+    np.testing.assert_array_equal(np.column_stack(list(rt.run(named).values())),
+                                  np.column_stack(list(by_array.values())))
+    rt.reset()
+    for k in range(5):
+        u = rt.step({n: trace[k, i] for i, n in enumerate(FULL_READS)})
+        assert list(u) == list(rt.force_names)
+        np.testing.assert_allclose(list(u.values()), expected[k], rtol=1e-12, atol=1e-12)
+
+
+def test_a_whole_car_state_law_is_minus_the_lqr_gain_on_the_named_states():
+    from suspensim.bodies import HalfCar
+    from suspensim.controllers.body_lqr import body_lqr_design
+    from suspensim.law import DiscreteLaw
+    from suspensim.signals import model_states
+
+    car = HalfCar()
+    gain = body_lqr_design(car).gain
+    reads = model_states("half")
+    law = DiscreteLaw(np.zeros((0, 0)), np.zeros((0, 8)), np.zeros((2, 0)), -gain, "state",
+                      1e-3, reads=reads)
+    rt = RealTimeController(law)
+    x = np.random.default_rng(1).standard_normal(8)
+    u = rt.step(dict(zip(reads, x)))
+    np.testing.assert_allclose([u["force_f"], u["force_r"]], -gain @ x, rtol=1e-12)
+    assert rt.feedthrough
+    with pytest.raises(SuspensionError, match="has feed-through"):
+        rt.output()
+
+
+def test_a_whole_car_law_without_feedthrough_gives_its_force_before_the_samples():
+    from suspensim.bodies import FullCar
+    from suspensim.controllers.body_skyhook import body_skyhook_law
+
+    rt = RealTimeController(body_skyhook_law(FullCar(), 2500.0, 1e-3))
+    trace = np.random.default_rng(2).standard_normal((30, 3))
+    for row in trace:
+        promised = rt.output()
+        assert rt.step(row) == promised
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"acc_measured_fl": 0.0}, ("measurements must name every signal the law reads "
+     r"\(travel_measured_fl, .*\); missing travel_measured_fl, .*acc_measured_rl$")),
+    ({**dict.fromkeys(FULL_READS, 0.0), "acc_measured_rr": 1.0},
+     "measurements must name every signal .*; unknown acc_measured_rr$"),
+    ([0.0] * 4, r"Incompatible dimensions of measurements; expected \(7,\), found \(4,\)"),
+    ({**dict.fromkeys(FULL_READS, 0.0), "acc_measured_fl": float("inf")},
+     "measurements must be finite"),
+    (["a"] * 7, "measurements must be 7 numbers"),
+])
+def test_bad_whole_car_measurements_are_refused(bad, match):
+    rt = RealTimeController(_body_law(np.random.default_rng(0), FULL_READS))
+    with pytest.raises(SuspensionError, match=match) as e:
+        rt.step(bad)
+    assert e.value.argument == "measurements"
+
+
+def test_a_whole_car_law_that_fits_no_car_is_refused():
+    from suspensim.law import DiscreteLaw
+
+    rng = np.random.default_rng(0)
+    with pytest.raises(SuspensionError, match="one force per corner .* this one commands 3"):
+        RealTimeController(_body_law(rng, FULL_READS, corners=3))
+    with pytest.raises(SuspensionError, match="reads acc_measured_fl, no signal of the half car"):
+        RealTimeController(_body_law(rng, ("travel_measured_f", "acc_measured_fl"), corners=2))
+    with pytest.raises(SuspensionError, match="a half car's state law must read every state"):
+        RealTimeController(DiscreteLaw(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)),
+                                       np.zeros((2, 2)), "state", 1e-3,
+                                       reads=("suspension_travel_f", "suspension_travel_r")))
+    rt = RealTimeController(_body_law(rng, FULL_READS))
+    with pytest.raises(SuspensionError, match=r"expected \(T, 7\), found \(3, 2\)"):
+        rt.run(np.zeros((3, 2)))
+    with pytest.raises(SuspensionError, match="trace must name every signal .* missing"):
+        rt.run({"acc_measured_fl": np.zeros(3)})

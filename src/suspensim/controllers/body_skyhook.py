@@ -10,18 +10,18 @@ import numpy as np
 from .._checks import SuspensionError, check_choice, check_finite, check_positive
 from ..bodies import FullCar, HalfCar
 from ..law import DiscreteLaw
-from ..signals import BODY_MOTIONS, BODY_VELOCITY, CORNERS, corner_signal, model_states
+from ..signals import BODY_MOTIONS, BODY_VELOCITY, corner_signal, model_states
 from ..vehicle import QuarterCar
 from .lqr import PAPER_LQR_WEIGHTS
 from .skyhook import skyhook_design
 
 __all__ = [
     "DEFAULT_ACCELEROMETERS",
-    "check_accelerometers",
-    "rigid_body_interpolation",
     "body_skyhook_law",
+    "check_accelerometers",
     "corner_quarter_cars",
     "corner_skyhook_c_sky",
+    "rigid_body_interpolation",
 ]
 
 #: The corners that carry a body accelerometer by default: three on the full car (FL, FR,
