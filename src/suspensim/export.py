@@ -9,22 +9,32 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+import scipy.linalg
 
 from ._version import __version__
+from ._blas import one_blas_thread
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_time_step
+from .bodies import FullCar, HalfCar, state_space
+from .bodysim import body_gain, body_lqr_weights
 from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
+from .controllers.body_skyhook import DEFAULT_ACCELEROMETERS, body_skyhook_law
+from .controllers.lqr import FullStateLQR
+from .controllers.passive import Passive
+from .controllers.skyhook import Skyhook
 from .law import DiscreteLaw
 from .controllers.fslqr import FSLQR, FSLQRDesign
 from .roads import RandomRoad
 from .sensors import NO_NOISE
-from .signals import MEASUREMENTS, STATES
+from .signals import MEASUREMENTS, STATES, corner_signals, model_forces, signal
 from .vehicle import PAPER_VEHICLE, QuarterCar, VehicleBatch
 
 __all__ = [
     "PRECISIONS",
     "JSON_FORMAT",
+    "BODY_EXPORT_CONTROLLERS",
     "exportable_law",
+    "whole_car_law",
     "c_sources",
     "write_c",
     "design_record",
@@ -70,19 +80,22 @@ def _spectral_radius(law: DiscreteLaw, car: QuarterCar, dt: float) -> float:
 def _rounded(law: DiscreteLaw, dtype) -> DiscreteLaw:
     """The law with its coefficients rounded to ``dtype``, as the exported code holds them."""
     r = [np.asarray(a, dtype=dtype).astype(float) for a in (law.Ac, law.Bc, law.Cc, law.Dc)]
-    return DiscreteLaw(*r, law.measures, law.dt)
+    return DiscreteLaw(*r, law.measures, law.dt, reads=law.reads)
 
 
 def _require_stable(law: DiscreteLaw, name: str, car: QuarterCar, dt: float,
                     precision: str) -> float:
-    rho = _spectral_radius(law, car, dt)
+    radius = _body_spectral_radius if _is_body(car) else _spectral_radius
+    rho = radius(law, car, dt)
     if rho >= 1.0:
+        masses = (f"ms = {car.ms:g} kg, mu = {', '.join(f'{m:g}' for m in car.mu)} kg"
+                  if _is_body(car) else f"ms = {car.ms:g} kg, mu = {car.mu:g} kg")
         raise UnstableDesignError(
-            f"controller {name!r} does not stabilise the nominal car (ms = {car.ms:g} kg, "
-            f"mu = {car.mu:g} kg) at dt = {dt!r} s: closed-loop spectral radius {rho:.6g} "
+            f"controller {name!r} does not stabilise the {_describe_car(car)} car ({masses}) "
+            f"at dt = {dt!r} s: closed-loop spectral radius {rho:.6g} "
             ">= 1; refusing to export a law that would destabilise the car")
     if precision == "float32":
-        rho32 = _spectral_radius(_rounded(law, np.float32), car, dt)
+        rho32 = radius(_rounded(law, np.float32), car, dt)
         if rho32 >= 1.0:
             raise UnstableDesignError(
                 f"controller {name!r} rounded to float32 does not stabilise the nominal car: "
@@ -90,40 +103,179 @@ def _require_stable(law: DiscreteLaw, name: str, car: QuarterCar, dt: float,
     return rho
 
 
-def exportable_law(controller: Controller, *, car: QuarterCar = PAPER_VEHICLE,
+#: The controllers whose law :func:`whole_car_law` builds for a half or a full car.
+BODY_EXPORT_CONTROLLERS = ("passive", "lqr", "skyhook")
+
+
+def _is_body(car) -> bool:
+    return isinstance(car, (HalfCar, FullCar))
+
+
+def whole_car_law(controller: Controller | DiscreteLaw, car: HalfCar | FullCar,
+                  dt: float) -> DiscreteLaw:
+    """The law of ``controller`` on the half or full car ``car``, one force per corner.
+
+    A :class:`DiscreteLaw` with ``reads`` is taken as it is. Passive: no force, reading
+    the car's sensors (travel at every corner, the default accelerometers). Full-state
+    LQR: ``u = -K x`` on every state, designed on ``car`` with the controller's weights
+    at every corner (:func:`~suspensim.bodysim.body_gain`). Sky-hook: its ``c_sky``,
+    ``leak_hz`` and ``measures`` at every corner
+    (:func:`~suspensim.controllers.body_skyhook.body_skyhook_law`).
+
+    Raises
+    ------
+    SuspensionError
+        Another controller, or a law that is not a whole car's (argument ``controller``).
+    """
+    if isinstance(controller, DiscreteLaw):
+        if controller.reads is None or controller.n_forces != len(car.corners):
+            raise SuspensionError(
+                f"controller: a {car.model} car's law reads named signals and commands "
+                f"{len(car.corners)} forces ({', '.join(model_forces(car.model))})",
+                argument="controller")
+        if abs(controller.dt - dt) > 1e-15 * dt:
+            raise SuspensionError(f"dt must equal the law's sample time {controller.dt!r}; "
+                                  f"got {dt!r}", argument="dt")
+        return controller
+    if isinstance(controller, Passive):
+        reads = (corner_signals("travel_measured", car.model)
+                 + tuple(f"acc_measured_{c}" for c in DEFAULT_ACCELEROMETERS[car.model]))
+        n = len(car.corners)
+        return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, len(reads))), np.zeros((n, 0)),
+                           np.zeros((n, len(reads))), "sensors", dt, reads=reads)
+    if isinstance(controller, Skyhook):
+        return body_skyhook_law(car, controller.c_sky, dt, leak_hz=controller.leak_hz,
+                                measures=controller.measures)
+    if isinstance(controller, FullStateLQR):
+        gain = body_gain(controller, car)
+        reads = state_space(car).states
+        return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, len(reads))),
+                           np.zeros((len(car.corners), 0)), -gain, "state", dt, reads=reads)
+    name = getattr(controller, "name", type(controller).__name__)
+    raise SuspensionError(f"controller {name!r} is not exported for a {car.model} car yet; "
+                          f"give one of {', '.join(BODY_EXPORT_CONTROLLERS)}",
+                          argument="controller")
+
+
+def _body_description(controller, car: HalfCar | FullCar, law: DiscreteLaw,
+                      name: str | None) -> dict:
+    """What the header records of a whole car's design (the quarter car's
+    ``describe()`` would give the quarter car's gain)."""
+    if isinstance(controller, DiscreteLaw):
+        return {"controller": name or "law"}
+    out = {"controller": name or controller.name}
+    if isinstance(controller, FullStateLQR):
+        out["weights"] = body_lqr_weights(controller.design.weights)
+    elif isinstance(controller, Skyhook):
+        out.update(c_sky=[-float(law.Cc[i, i]) if law.measures == "sensors"
+                          else float(controller.c_sky) for i in range(law.n_forces)],
+                   leak_hz=controller.leak_hz, measures=controller.measures)
+    return out
+
+
+def _body_spectral_radius(law: DiscreteLaw, car: HalfCar | FullCar, dt: float) -> float:
+    """The spectral radius of the whole car's sampled loop under ``law``, the road still.
+
+    The loop's state is ``[x, c, u[k-1]]``: the law reads ``m[k] = Cm x[k] + Dm u[k-1]``
+    (a sensor sample carries the forces of the step before, as in the simulator), then
+    ``u[k] = Cc c + Dc m``, ``x[k+1] = Phi x + Gamma u[k]``, ``c[k+1] = Ac c + Bc m``.
+    The full car's road warp (``l A = 0``, ``l B = 0``: a pole at 1 that no force moves,
+    :func:`~suspensim.bodies.state_space`) is left out: the loop is taken on the
+    invariant subspace orthogonal to ``[l, 0, 0]``.
+    """
+    ss = state_space(car)
+    nx, nu = ss.B.shape
+    M = np.zeros((nx + nu, nx + nu))
+    M[:nx, :nx], M[:nx, nx:] = ss.A, ss.B
+    with one_blas_thread():
+        X = scipy.linalg.expm(M * dt)
+    Phi, Gam = X[:nx, :nx], X[:nx, nx:]
+    rows = []
+    for name in law.reads:
+        if name in ss.states:
+            rows.append((np.eye(nx)[ss.states.index(name)], np.zeros(nu)))
+        elif name in ss.outputs:
+            rows.append(ss.output(name))
+        else:
+            raise SuspensionError(f"the law reads {name!r}, no signal of the {car.model} car",
+                                  argument="controller")
+    Cm, Dm = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+    nc = law.n_states
+    n = nx + nc + nu
+    x, c, up = slice(0, nx), slice(nx, nx + nc), slice(nx + nc, n)
+    U = np.zeros((nu, n))  # u[k] over the loop's state
+    U[:, x], U[:, c], U[:, up] = law.Dc @ Cm, law.Cc, law.Dc @ Dm
+    F = np.zeros((n, n))
+    F[x] = Gam @ U
+    F[x, x] += Phi
+    F[c, x], F[c, c], F[c, up] = law.Bc @ Cm, law.Ac, law.Bc @ Dm
+    F[up] = U
+    fixed = scipy.linalg.null_space(np.hstack([ss.A, ss.B]).T)
+    if fixed.shape[1]:
+        lead = np.zeros((n, fixed.shape[1]))
+        lead[x] = fixed
+        V = scipy.linalg.null_space(lead.T)
+        F = V.T @ F @ V
+    with one_blas_thread():
+        return float(np.max(np.abs(np.linalg.eigvals(F)))) if F.size else 0.0
+
+
+def _describe_car(car) -> str:
+    return f"nominal {car.model}" if _is_body(car) else "nominal"
+
+
+def exportable_law(controller: Controller | DiscreteLaw, *, car: QuarterCar = PAPER_VEHICLE,
                    dt: float = 1e-3, precision: Precision = "double",
-                   measures: tuple[str, ...] = ("sensors",)) -> tuple[DiscreteLaw, float]:
+                   measures: tuple[str, ...] = ("sensors",),
+                   name: str | None = None) -> tuple[DiscreteLaw, float]:
     """The law of ``controller`` at ``dt``, checked for export, and its spectral radius.
 
     Parameters
     ----------
-    controller : Controller
-        Designed on ``car``.
-    car : QuarterCar
+    controller : Controller, or DiscreteLaw for a half or full car
+        Designed on ``car``. A whole car's law is :func:`whole_car_law`'s.
+    car : QuarterCar, HalfCar or FullCar
         The nominal car the law must stabilise.
     dt : float
         Sample time, s.
     precision : {"double", "float32"}
         The float32 law is checked again with its coefficients rounded.
     measures : tuple of str
-        The kinds of law accepted: the C code reads the two sensors only.
+        The kinds of law accepted: the C code reads the car's sensors only by default.
+    name : str, optional
+        The controller's name in messages (default its own, ``"law"`` for a law).
 
     Raises
     ------
     SuspensionError
-        A law that reads what the export cannot give it (the full plant state).
+        A law that reads what the export cannot give it (the full plant state), argument
+        ``measures``.
     UnstableDesignError
         A law whose closed loop with the nominal car has spectral radius >= 1.
     """
     dt = check_time_step(dt)
     check_choice("precision", precision, PRECISIONS)
-    law, name = _law_and_name(controller, dt)
+    if _is_body(car):
+        law = whole_car_law(controller, car, dt)
+        name = name or getattr(controller, "name", "law")
+        if law.measures not in measures:
+            raise SuspensionError(
+                f"controller {name!r} cannot be exported as the {car.model} car's "
+                f"step(sensors): it reads the full plant state ({len(law.reads)} states), "
+                "which a car's travel sensors and accelerometers do not measure; export a "
+                "sensor law, or the state law for a simulation tool that has the plant "
+                "state (measures including 'state')", argument="measures")
+        return law, _require_stable(law, name, car, dt, precision)
+    law, own = _law_and_name(controller, dt)
+    name = name or own
     if law.measures not in measures:
         raise SuspensionError(
             f"controller {name!r} cannot be exported as step(travel, acceleration): it reads "
             "the full plant state [zs - zu, zu - zr, zs', zu'] (eq. 14), which a car's "
             "travel sensor and accelerometer do not measure; export 'fslqr', the "
-            "sensor-only law of eq. 22, or the state law as JSON (suspensim export json)")
+            "sensor-only law of eq. 22, the state law as JSON (suspensim export json), or "
+            "the state law as C for a simulation tool that has the plant state (measures "
+            "including 'state')", argument="measures")
     return law, _require_stable(law, name, car, dt, precision)
 
 
@@ -215,7 +367,7 @@ def _comment(lines: list[str]) -> str:
 
 
 def c_sources(
-    controller: Controller,
+    controller: Controller | DiscreteLaw,
     *,
     car: QuarterCar = PAPER_VEHICLE,
     dt: float = 1e-3,
@@ -223,6 +375,8 @@ def c_sources(
     prefix: str = "controller",
     date: str | None = None,
     measures: tuple[str, ...] = ("sensors",),
+    name: str | None = None,
+    description: dict | None = None,
 ) -> dict[str, str]:
     """C99 header and source of the law of ``controller``: ``{name: text}``.
 
@@ -232,6 +386,13 @@ def c_sources(
     written as eq. 22; every other sensor law as the discrete state-space form
     ``u = Cc c + Dc m``, ``c <- Ac c + Bc m``. Coefficients are printed so that they round
     to exactly the Python values (shortest round-trip literals).
+
+    For a half or a full car (``car``) the law is :func:`whole_car_law`'s (or a
+    :class:`DiscreteLaw` with ``reads``) and the code works on fixed-size arrays:
+    ``<prefix>_step(state, const real m[<PREFIX>_READS], real u[<PREFIX>_FORCES])`` and
+    ``<prefix>_output(state, u)``, the header naming every signal ``m`` holds and every
+    corner ``u`` holds, in order (an index macro each, ``<PREFIX>_READ_ACC_MEASURED_FL``,
+    ``<PREFIX>_FORCE_FL``).
 
     Parameters
     ----------
@@ -252,6 +413,10 @@ def c_sources(
         run; ``("sensors", "state")`` also writes a full-state law (its ``step`` then reads
         the four states of eq. 1 by name), for a simulation tool that has the plant state
         (the FMU export, :mod:`suspensim.fmu`).
+    name : str, optional
+        The controller's name for the header (a whole car's law; default its own).
+    description : dict, optional
+        What the header records of the design (default ``controller.describe()``).
 
     Raises
     ------
@@ -270,9 +435,13 @@ def c_sources(
     """
     prefix = _check_prefix(prefix)
     law, rho = exportable_law(controller, car=car, dt=dt, precision=precision,
-                              measures=measures)
+                              measures=measures, name=name)
     dt = law.dt
     date = _check_date(date)
+    if _is_body(car):
+        if description is None:
+            description = _body_description(controller, car, law, name)
+        return _body_sources(law, rho, car, description, _Writer(prefix, precision), date)
     args = _C_ARGUMENTS[law.measures]
     w = _Writer(prefix, precision)
     P, p, real = w.P, w.p, w.real
@@ -459,6 +628,217 @@ void {p}_init({p}_state *state)
                         f"{__version__}, {date})."])
               + f'#include "{prefix}.h"\n\n' + body)
     return {f"{prefix}.h": header, f"{prefix}.c": source}
+
+
+_BODY_TIMING = (
+    "Timing, at sample k (every DT seconds): m[k] holds the signals below, sampled just\n"
+    "before the forces step, while u[k-1] still acts: travel_measured_<c> = body minus\n"
+    "wheel at corner c (m, positive when the suspension extends), acc_measured_<c> = the\n"
+    "body's vertical acceleration at corner c (m/s^2, positive up) with the forces of the\n"
+    "step before (the simulator's samples of the same names). step() writes u[k], one force\n"
+    "per corner (N, positive pushes the body up and the wheel down), held until sample\n"
+    "k + 1, and advances the law to k + 1."
+)
+_BODY_STATE_TIMING = (
+    "Timing, at sample k (every DT seconds): m[k] is the plant state x[k] (the names below)\n"
+    "read at the sample (full-state LQR, which a car's sensors do not measure: for\n"
+    "simulation tools); step() writes u[k] = -K x[k], one force per corner (N, positive\n"
+    "pushes the body up and the wheel down), and advances the law to k + 1."
+)
+
+
+def _value(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return "(" + ", ".join(_value(x) for x in v) + ")"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_value(x)}" for k, x in v.items()) + "}"
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return repr(float(v))
+    return str(v)
+
+
+def _body_sources(law: DiscreteLaw, rho: float, car: HalfCar | FullCar, description: dict,
+                  w: _Writer, date: str) -> dict[str, str]:
+    """The C99 header and source of a whole car's law, on fixed-size arrays."""
+    P, p, real, dt = w.P, w.p, w.real, law.dt
+    reads, forces = law.reads, model_forces(car.model)
+    nc, nm, nu = law.n_states, len(reads), len(forces)
+    feedthrough = bool(np.any(law.Dc != 0.0))
+    design = [f"Controller: {description.get('controller', 'law')}"] + [
+        f"{key} = {_value(value)}" for key, value in description.items() if key != "controller"]
+    about = [
+        f"{p}.h: active-suspension controller of a {car.model} car exported by suspensim "
+        f"{__version__} on {date}.",
+        "",
+        *design,
+        "Vehicle (nominal, SI): " + ", ".join(f"{k} = {_value(v)}"
+                                               for k, v in car.to_dict().items()),
+        f"Sample time {dt!r} s ({1.0 / dt:.6g} Hz); arithmetic in {w.ctype}.",
+        f"Closed-loop spectral radius with the nominal car: {rho:.12g} (< 1: stable).",
+        "",
+        (_BODY_TIMING if law.measures == "sensors" else _BODY_STATE_TIMING).replace(
+            "DT", f"{P}_DT"),
+        "",
+        f"m[] ({P}_READS): " + ", ".join(reads) + ".",
+        f"u[] ({P}_FORCES): " + ", ".join(forces) + " (corners " + ", ".join(
+            c.upper() for c in car.corners) + ").",
+        "",
+    ]
+    if feedthrough:
+        about.append("This law has feed-through (Dc != 0): u[k] needs the samples of step k;\n"
+                     "sample, then apply what step writes.")
+    else:
+        about.append(f"No feed-through: u[k] is fixed before the samples of step k; sample,\n"
+                     f"apply what {p}_output(&state, u) writes, then call {p}_step.")
+    about += ["", "C99, no dynamic memory, no library calls. Regenerate rather than edit."]
+    read_macros = "\n".join(
+        f"#define {P}_READ_{n.upper()} {i} /* {signal(n).unit}, {signal(n).description} */"
+        for i, n in enumerate(reads))
+    force_macros = "\n".join(f"#define {P}_{n.upper()} {i} /* N, corner {n[6:].upper()} */"
+                              for i, n in enumerate(forces))
+    if nc:
+        struct = f"    {real} c[{P}_STATES]; /* the law's state c[k] */"
+    else:
+        struct = f"    {real} force[{P}_FORCES]; /* the last forces written, N (a static law) */"
+    header = _comment(about).replace("\n * m[]", "\n * m[]") + f"""#ifndef {P}_H
+#define {P}_H
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+/* The floating-point type of every value. */
+typedef {w.ctype} {real};
+
+#define {P}_DT {w.macro(dt)} /* sample time, s */
+#define {P}_SAMPLE_RATE_HZ {w.macro(1.0 / dt)}
+#define {P}_FEEDTHROUGH {int(feedthrough)} /* 1 if u[k] depends on the samples of step k */
+#define {P}_READS {nm} /* signals in m[], the samples step reads */
+#define {P}_FORCES {nu} /* forces in u[], one per corner */
+#define {P}_STATES {nc} /* order of the law's own state c */
+
+/* The index in m[] of each signal read. */
+{read_macros}
+
+/* The index in u[] of each corner's force. */
+{force_macros}
+
+typedef struct {{
+{struct}
+}} {p}_state;
+
+/* Start (or restart) the law: the state the simulator starts from. */
+void {p}_init({p}_state *state);
+
+/* u[k] before the samples of step k (the whole force when {P}_FEEDTHROUGH is 0), N. */
+void {p}_output(const {p}_state *state, {real} u[{P}_FORCES]);
+
+/* Read m[k], write u[k] (N per corner), advance to k + 1. */
+void {p}_step({p}_state *state, const {real} m[{P}_READS], {real} u[{P}_FORCES]);
+
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {P}_H */
+"""
+
+    def table(rows) -> str:
+        return "{\n    " + ",\n    ".join(w.array(r) for r in rows) + "\n}"
+
+    dc = f"static const {real} {p}_Dc[{P}_FORCES][{P}_READS] = {table(law.Dc)};\n"
+    if nc:
+        tables = (
+            f"/* c[k+1] = Ac c[k] + Bc m[k], u[k] = Cc c[k] + Dc m[k] */\n"
+            f"static const {real} {p}_Ac[{P}_STATES][{P}_STATES] = {table(law.Ac)};\n"
+            f"static const {real} {p}_Bc[{P}_STATES][{P}_READS] = {table(law.Bc)};\n"
+            f"static const {real} {p}_Cc[{P}_FORCES][{P}_STATES] = {table(law.Cc)};\n" + dc)
+        body = f"""{tables}
+void {p}_init({p}_state *state)
+{{
+    int i;
+    for (i = 0; i < {P}_STATES; ++i) {{
+        state->c[i] = {w.lit(0.0)};
+    }}
+}}
+
+void {p}_output(const {p}_state *state, {real} u[{P}_FORCES])
+{{
+    int i, j;
+    for (i = 0; i < {P}_FORCES; ++i) {{
+        {real} sum = {w.lit(0.0)};
+        for (j = 0; j < {P}_STATES; ++j) {{
+            sum += {p}_Cc[i][j] * state->c[j];
+        }}
+        u[i] = sum;
+    }}
+}}
+
+void {p}_step({p}_state *state, const {real} m[{P}_READS], {real} u[{P}_FORCES])
+{{
+    {real} next[{P}_STATES];
+    int i, j;
+    {p}_output(state, u);
+    for (i = 0; i < {P}_FORCES; ++i) {{
+        {real} sum = {w.lit(0.0)};
+        for (j = 0; j < {P}_READS; ++j) {{
+            sum += {p}_Dc[i][j] * m[j];
+        }}
+        u[i] += sum;
+    }}
+    for (i = 0; i < {P}_STATES; ++i) {{
+        {real} sum = {w.lit(0.0)};
+        {real} read = {w.lit(0.0)};
+        for (j = 0; j < {P}_STATES; ++j) {{
+            sum += {p}_Ac[i][j] * state->c[j];
+        }}
+        for (j = 0; j < {P}_READS; ++j) {{
+            read += {p}_Bc[i][j] * m[j];
+        }}
+        next[i] = sum + read;
+    }}
+    for (i = 0; i < {P}_STATES; ++i) {{
+        state->c[i] = next[i];
+    }}
+}}
+"""
+    else:
+        body = f"""/* u[k] = Dc m[k] (a static law, no state) */
+{dc}
+void {p}_init({p}_state *state)
+{{
+    int i;
+    for (i = 0; i < {P}_FORCES; ++i) {{
+        state->force[i] = {w.lit(0.0)};
+    }}
+}}
+
+void {p}_output(const {p}_state *state, {real} u[{P}_FORCES])
+{{
+    int i;
+    (void)state;
+    for (i = 0; i < {P}_FORCES; ++i) {{
+        u[i] = {w.lit(0.0)};
+    }}
+}}
+
+void {p}_step({p}_state *state, const {real} m[{P}_READS], {real} u[{P}_FORCES])
+{{
+    int i, j;
+    for (i = 0; i < {P}_FORCES; ++i) {{
+        {real} sum = {w.lit(0.0)};
+        for (j = 0; j < {P}_READS; ++j) {{
+            sum += {p}_Dc[i][j] * m[j];
+        }}
+        u[i] = sum;
+        state->force[i] = sum;
+    }}
+}}
+"""
+    source = (_comment([f"{p}.c: the law described in {p}.h (suspensim "
+                        f"{__version__}, {date})."])
+              + f'#include "{p}.h"\n\n' + body)
+    return {f"{p}.h": header, f"{p}.c": source}
 
 
 def write_c(controller: Controller, out_dir, **options) -> list[Path]:

@@ -84,8 +84,14 @@ def rigid_body_interpolation(car: HalfCar | FullCar, accelerometers=None) -> np.
     """
     chosen = check_accelerometers(car, accelerometers)
     T = car.corner_geometry
-    Ts = T[[car.corners.index(c) for c in chosen]]
-    return T @ np.linalg.pinv(Ts)
+    rows = [car.corners.index(c) for c in chosen]
+    Ts = T[rows]
+    if Ts.shape[0] != Ts.shape[1]:
+        return T @ np.linalg.pinv(Ts)
+    P = np.linalg.solve(Ts.T, T.T).T
+    # exactly determined: a corner with an accelerometer reads its own (not its roundoff)
+    P[rows] = np.eye(len(rows))
+    return P
 
 
 def _per_corner(name: str, value, corners: tuple[str, ...]) -> np.ndarray:
