@@ -263,8 +263,8 @@ def exportable_law(controller: Controller | DiscreteLaw, *, car: QuarterCar = PA
                 f"controller {name!r} cannot be exported as the {car.model} car's "
                 f"step(sensors): it reads the full plant state ({len(law.reads)} states), "
                 "which a car's travel sensors and accelerometers do not measure; export a "
-                "sensor law, or the state law for a simulation tool that has the plant "
-                "state (measures including 'state')", argument="measures")
+                "sensor law, or accept state laws in measures for a simulation tool that "
+                "has the plant state", argument="measures")
         return law, _require_stable(law, name, car, dt, precision)
     law, own = _law_and_name(controller, dt)
     name = name or own
@@ -274,8 +274,8 @@ def exportable_law(controller: Controller | DiscreteLaw, *, car: QuarterCar = PA
             "the full plant state [zs - zu, zu - zr, zs', zu'] (eq. 14), which a car's "
             "travel sensor and accelerometer do not measure; export 'fslqr', the "
             "sensor-only law of eq. 22, the state law as JSON (suspensim export json), or "
-            "the state law as C for a simulation tool that has the plant state (measures "
-            "including 'state')", argument="measures")
+            "accept state laws in measures for a simulation tool that has the plant state",
+            argument="measures")
     return law, _require_stable(law, name, car, dt, precision)
 
 

@@ -621,12 +621,19 @@ def fmu_files(
     Raises
     ------
     SuspensionError
-        A bad identifier or option; UnstableDesignError for a law that does not
-        stabilise the nominal car.
+        A bad identifier or option, or a half or full car (argument ``vehicle``: the FMU
+        holds a quarter car's law; :func:`suspensim.export.c_sources` writes a whole
+        car's); UnstableDesignError for a law that does not stabilise the nominal car.
     ImportError
         Without FMPy (``pip install 'suspensim[fmu]'``), whose copy of the FMI 2.0
         headers goes into the FMU.
     """
+    if not isinstance(car, QuarterCar):
+        raise SuspensionError(
+            f"the FMU export takes a quarter car's law (one force, inputs by the quarter "
+            f"car's names); got {car!r}: export a half or full car's law as C "
+            "(suspensim.export.c_sources, suspensim export c --vehicle FILE)",
+            argument="vehicle")
     ident = _check_identifier(model_identifier)
     date = _check_date(date)
     law_c = c_sources(controller, car=car, dt=dt, precision=precision, prefix=ident,

@@ -33,6 +33,7 @@ OPTION_OF = {
     "ranges.mu": "--mu-range",
     "vehicles": "--design-set",
     "design_set": "--design-set",
+    "measures": "--full-state",
 }
 
 

@@ -7,11 +7,12 @@ from pathlib import Path
 import click
 
 from .._checks import SuspensionError
-from ..controllers import DEFAULT_LOWER, DEFAULT_UPPER, FSLQR, make_controller
+from ..controllers import DEFAULT_LOWER, DEFAULT_UPPER, FSLQR, PAPER_LQR_WEIGHTS, make_controller
 from . import cli
 from ._common import (
     FloatList,
     OutputFile,
+    body_from_options,
     emit,
     to_jsonable,
     vehicle_from_options,
@@ -72,31 +73,86 @@ def export():
               help="Prefix of the file names and of every C name.")
 @click.option("--date", default=None, metavar="YYYY-MM-DD",
               help="Date for the header comment (default today).")
+@click.option("--full-state", "full_state", is_flag=True,
+              help="Write a full-state law (lqr) too: step then reads the plant state, "
+                   "which a car's sensors do not measure (for a simulation tool).")
 @click.option("--json", "as_json", is_flag=True, help="Print what was written as JSON.")
 @vehicle_options
 def export_c(controller, weights, gains, optimise, lower, upper, seed, starts, dt, out_dir,
-             float32, prefix, date, as_json, **opts):
+             float32, prefix, date, full_state, as_json, **opts):
     """Write the law as C99 controller.h / controller.c: a state struct, init, output and
-    step(travel, acceleration) -> force, with no dynamic memory and no includes.
+    step(travel, acceleration) -> force, with no dynamic memory and no includes. With a
+    half or full car (--vehicle FILE, model = "half" or "full"): step(state, m, u) on
+    fixed-size arrays, the signals m holds and the corners u holds named in the header
+    (passive, lqr with --full-state, skyhook at every corner; docs/export.md).
 
     \b
     Examples:
       suspensim export c --controller fslqr --out ecu
       suspensim export c --controller fslqr --optimise --float32 --out ecu32
       suspensim export c --controller pid --gains 0,80000,0 --out ecu_pid
+      suspensim export c --vehicle examples/vehicles/full.toml --controller skyhook --out car
+      suspensim export c --vehicle full.toml --controller lqr --full-state --out car_lqr
     """
     from ..export import exportable_law, write_c
 
+    measures = ("sensors", "state") if full_state else ("sensors",)
+    precision = "float32" if float32 else "double"
+    body = body_from_options(opts)
+    if body is not None:
+        _export_body_c(body, controller, weights, gains, optimise, dt, out_dir, precision,
+                       prefix, date, measures, as_json)
+        return
     car = vehicle_from_options(opts)
     ctrl = _controller(car, controller, weights, gains, optimise, lower, upper, seed, starts)
-    precision = "float32" if float32 else "double"
     paths = write_c(ctrl, Path(out_dir), car=car, dt=dt, precision=precision, prefix=prefix,
-                    date=date)
-    _, rho = exportable_law(ctrl, car=car, dt=dt, precision=precision)
+                    date=date, measures=measures)
+    _, rho = exportable_law(ctrl, car=car, dt=dt, precision=precision, measures=measures)
     payload = {"files": [str(p) for p in paths], "precision": precision, "dt": dt,
                "spectral_radius": rho, **ctrl.describe()}
     emit(payload, as_json, "\n".join(f"wrote {p}" for p in paths)
          + f"\n{controller} law at {dt:g} s in {precision}, closed-loop spectral radius "
+         f"{rho:.9g} on the nominal car")
+
+
+def _export_body_c(car, controller, weights, gains, optimise, dt, out_dir, precision, prefix,
+                   date, measures, as_json):
+    """``export c`` of a half or full car: the law of every corner in one step."""
+    from ..controllers.body_skyhook import (DEFAULT_ACCELEROMETERS, body_skyhook_law,
+                                            corner_skyhook_c_sky)
+    from ..export import BODY_EXPORT_CONTROLLERS, exportable_law, write_c
+    from ..vehicle import PAPER_VEHICLE
+
+    if controller not in BODY_EXPORT_CONTROLLERS:
+        raise click.BadParameter(f"{controller!r} is not exported for a {car.model} car yet; "
+                                 f"give one of {', '.join(BODY_EXPORT_CONTROLLERS)}",
+                                 param_hint="--controller")
+    if optimise:
+        raise click.BadParameter(f"applies to fslqr on a quarter car, not to {controller!r} "
+                                 f"on a {car.model} car", param_hint="--optimise")
+    description = None
+    if controller == "skyhook":
+        # a design for the car it runs on: each corner's quarter car's H2 optimum
+        chosen = weights if weights is not None else PAPER_LQR_WEIGHTS
+        c_sky = corner_skyhook_c_sky(car, weights=chosen)
+        ctrl = body_skyhook_law(car, c_sky, dt)
+        description = {"controller": "skyhook", "c_sky": list(c_sky), "leak_hz": 0.05,
+                       "measures": "sensors", "weights": list(chosen),
+                       "accelerometers": list(DEFAULT_ACCELEROMETERS[car.model])}
+    else:
+        # only the LQR's weights are used: the gain is designed on the whole car
+        ctrl = make_controller(controller, PAPER_VEHICLE, weights=weights, gains=gains)
+    options = dict(car=car, dt=dt, precision=precision, measures=measures, name=controller)
+    paths = write_c(ctrl, Path(out_dir), prefix=prefix, date=date, description=description,
+                    **options)
+    law, rho = exportable_law(ctrl, **options)
+    payload = {"files": [str(p) for p in paths], "precision": precision, "dt": dt,
+               "spectral_radius": rho, "model": car.model, "reads": list(law.reads),
+               "forces": [f"force_{c}" for c in car.corners],
+               **(description or {"controller": controller})}
+    emit(payload, as_json, "\n".join(f"wrote {p}" for p in paths)
+         + f"\n{controller} law of the {car.model} car at {dt:g} s in {precision}, "
+         f"{len(law.reads)} reads, {len(car.corners)} forces, closed-loop spectral radius "
          f"{rho:.9g} on the nominal car")
 
 
