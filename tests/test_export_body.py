@@ -126,7 +126,7 @@ def test_a_state_law_in_c_drives_the_car_as_the_simulator_does(name, tmp_path):
     w, simulated, x0 = _simulated(car, law)
     reads, forces_c = _loop(car, law, claw.step, w, x0)
     assert np.max(np.abs(simulated)) > 50.0
-    assert _rel(forces_c, simulated) <= 1e-9  # two discretisations, each exact to roundoff
+    assert _rel(forces_c, simulated) <= 1e-12  # two exact discretisations: roundoff apart
     _, forces_py = _loop(car, law, _python(law), w, x0)
     assert _rel(forces_c, forces_py) <= 1e-12
 
