@@ -15,13 +15,19 @@ import pytest
 import scipy.linalg
 import scipy.signal
 
-from suspensim import (PAPER_VEHICLE, FullStateLQR, Passive, RandomRoad, SuspensionError,
-                       UnstableDesignError)
+from suspensim import (
+    PAPER_VEHICLE,
+    FullStateLQR,
+    Passive,
+    RandomRoad,
+    SuspensionError,
+    UnstableDesignError,
+)
 from suspensim.bodies import FullCar, HalfCar, load_vehicle, state_space
 from suspensim.bodyloop import simulate_samples
 from suspensim.controllers import PAPER_LQR_WEIGHTS, Skyhook
 from suspensim.controllers.body_skyhook import body_skyhook_law, corner_skyhook_c_sky
-from suspensim.export import c_sources, exportable_law, whole_car_law, write_c
+from suspensim.export import c_sources, design_record, exportable_law, whole_car_law, write_c
 from suspensim.law import DiscreteLaw
 from suspensim.realtime import RealTimeController
 
@@ -124,7 +130,7 @@ def test_a_state_law_in_c_drives_the_car_as_the_simulator_does(name, tmp_path):
     write_c(law, tmp_path, car=car, measures=("sensors", "state"), date="2024-01-01")
     claw = BodyCLaw(tmp_path, len(law.reads), law.n_forces)
     w, simulated, x0 = _simulated(car, law)
-    reads, forces_c = _loop(car, law, claw.step, w, x0)
+    _reads, forces_c = _loop(car, law, claw.step, w, x0)
     assert np.max(np.abs(simulated)) > 50.0
     assert _rel(forces_c, simulated) <= 1e-12  # two exact discretisations: roundoff apart
     _, forces_py = _loop(car, law, _python(law), w, x0)
@@ -305,14 +311,14 @@ def test_cli_export_c_of_a_whole_car_lqr_and_passive(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["--controller", "lqr"], r"'lqr' cannot be exported as the half car's step\(sensors\).*"
-     r"\(--full-state\)$"),
-    (["--controller", "fslqr"], "Invalid value for --controller: 'fslqr' is not exported for "
-     "a half car yet; give one of passive, lqr, skyhook"),
-    (["--controller", "skyhook", "--ms", "900"], "--ms: a half car takes its parameters from "
-     "its vehicle file only"),
-    (["--controller", "lqr", "--full-state", "--optimise"], "--optimise: applies to fslqr on a "
-     "quarter car"),
+    (["--controller", "lqr"], (r"'lqr' cannot be exported as the half car's step\(sensors\).*"
+     r"\(--full-state\)$")),
+    (["--controller", "fslqr"], ("Invalid value for --controller: 'fslqr' is not exported for "
+     "a half car yet; give one of passive, lqr, skyhook")),
+    (["--controller", "skyhook", "--ms", "900"], ("--ms: a half car takes its parameters from "
+     "its vehicle file only")),
+    (["--controller", "lqr", "--full-state", "--optimise"], ("--optimise: applies to fslqr on a "
+     "quarter car")),
 ])
 def test_cli_whole_car_errors_are_one_line(argv, match, tmp_path, capsys):
     code, _, err = _cli(["export", "c", "--vehicle", str(EXAMPLES / "half.toml"), *argv,
@@ -328,12 +334,11 @@ def test_cli_quarter_car_full_state_lqr_writes_the_state_law(tmp_path, capsys):
     assert "tyre_deflection" in (tmp_path / "controller.h").read_text()
 
 
-@pytest.mark.parametrize("command", ["fmu", "plant-fmu", "json"])
-def test_the_fmu_and_json_exports_refuse_a_whole_car_in_one_line(command, tmp_path, capsys):
+@pytest.mark.parametrize("command", ["fmu", "plant-fmu"])
+def test_the_fmu_exports_refuse_a_whole_car_in_one_line(command, tmp_path, capsys):
     extra = [] if command == "plant-fmu" else ["--controller", "passive"]
-    out = ["--out", str(tmp_path / "x.fmu")] if command != "json" else []
     code, _, err = _cli(["export", command, "--vehicle", str(EXAMPLES / "full.toml"), *extra,
-                         *out], capsys)
+                         "--out", str(tmp_path / "x.fmu")], capsys)
     assert code == 2 and err.count("\n") == 1
     assert "is a full car (model = 'full'); this works on a quarter car only" in err
 
@@ -344,3 +349,25 @@ def test_fmu_files_refuse_a_whole_car():
     with pytest.raises(SuspensionError, match="the FMU export takes a quarter car's law") as e:
         fmu_files(Passive(), car=FULL)
     assert e.value.argument == "vehicle"
+
+
+def test_the_json_record_of_a_whole_car_rebuilds_its_law(capsys, tmp_path):
+    code, out, _ = _cli(["export", "json", "--vehicle", str(EXAMPLES / "full.toml"),
+                         "--controller", "skyhook", "--date", "2024-01-01"], capsys)
+    assert code == 0
+    rec = json.loads(out)
+    car = load_vehicle(EXAMPLES / "full.toml")
+    assert rec["vehicle"]["model"] == "full" and rec["vehicle"]["mu"] == [35, 35, 40, 40]
+    assert rec["law"]["measurements"] == ["acc_measured_fl", "acc_measured_fr",
+                                          "acc_measured_rl"]
+    assert rec["law"]["forces"] == ["force_fl", "force_fr", "force_rl", "force_rr"]
+    assert rec["design"]["c_sky"] == pytest.approx(list(corner_skyhook_c_sky(car)), rel=1e-12)
+    law = rec["law"]
+    rebuilt = DiscreteLaw(*(np.array(law[k]) for k in ("Ac", "Bc", "Cc", "Dc")),
+                          law["measures"], rec["dt"], reads=tuple(law["measurements"]))
+    original = body_skyhook_law(car, rec["design"]["c_sky"], DT)
+    for k in ("Ac", "Bc", "Cc", "Dc"):
+        assert np.array_equal(getattr(rebuilt, k), getattr(original, k)), k
+    rec = design_record(FullStateLQR.designed(PAPER_VEHICLE), car=HALF)
+    assert rec["law"]["measures"] == "state" and "plant state" in rec["timing"]
+    assert rec["design"]["weights"]["acc_corners"] == 5.0

@@ -11,19 +11,19 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from ._version import __version__
 from ._blas import one_blas_thread
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_time_step
+from ._version import __version__
 from .bodies import FullCar, HalfCar, state_space
 from .bodysim import body_gain, body_lqr_weights
 from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
 from .controllers.body_skyhook import DEFAULT_ACCELEROMETERS, body_skyhook_law
+from .controllers.fslqr import FSLQR, FSLQRDesign
 from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
 from .controllers.skyhook import Skyhook
 from .law import DiscreteLaw
-from .controllers.fslqr import FSLQR, FSLQRDesign
 from .roads import RandomRoad
 from .sensors import NO_NOISE
 from .signals import MEASUREMENTS, STATES, corner_signals, model_forces, signal
@@ -624,8 +624,8 @@ void {p}_init({p}_state *state)
     return state->force;
 }}
 """
-    source = (_comment([f"{prefix}.c: the law described in {prefix}.h (suspensim "
-                        f"{__version__}, {date})."])
+    source = (_comment([(f"{prefix}.c: the law described in {prefix}.h (suspensim "
+                        f"{__version__}, {date}).")])
               + f'#include "{prefix}.h"\n\n' + body)
     return {f"{prefix}.h": header, f"{prefix}.c": source}
 
@@ -667,8 +667,8 @@ def _body_sources(law: DiscreteLaw, rho: float, car: HalfCar | FullCar, descript
     design = [f"Controller: {description.get('controller', 'law')}"] + [
         f"{key} = {_value(value)}" for key, value in description.items() if key != "controller"]
     about = [
-        f"{p}.h: active-suspension controller of a {car.model} car exported by suspensim "
-        f"{__version__} on {date}.",
+        (f"{p}.h: active-suspension controller of a {car.model} car exported by suspensim "
+        f"{__version__} on {date}."),
         "",
         *design,
         "Vehicle (nominal, SI): " + ", ".join(f"{k} = {_value(v)}"
@@ -835,8 +835,8 @@ void {p}_step({p}_state *state, const {real} m[{P}_READS], {real} u[{P}_FORCES])
     }}
 }}
 """
-    source = (_comment([f"{p}.c: the law described in {p}.h (suspensim "
-                        f"{__version__}, {date})."])
+    source = (_comment([(f"{p}.c: the law described in {p}.h (suspensim "
+                        f"{__version__}, {date}).")])
               + f'#include "{p}.h"\n\n' + body)
     return {f"{p}.h": header, f"{p}.c": source}
 
@@ -855,11 +855,13 @@ def write_c(controller: Controller, out_dir, **options) -> list[Path]:
 
 
 def design_record(
-    controller: Controller,
+    controller: Controller | DiscreteLaw,
     *,
     car: QuarterCar = PAPER_VEHICLE,
     dt: float = 1e-3,
     date: str | None = None,
+    name: str | None = None,
+    description: dict | None = None,
 ) -> dict:
     """The design as a JSON-ready dict, for tools other than the C compiler.
 
@@ -868,6 +870,11 @@ def design_record(
     FSLQR the three coefficients of eq. 22. Full-state laws are accepted here (their
     measurements are the four plant states); unstable ones are not.
 
+    For a half or a full car (``car``; the law :func:`whole_car_law`'s) ``law`` lists
+    the signals it reads as ``measurements`` and adds ``forces``, one per corner in corner
+    order; ``vehicle`` is the whole car's parameters, per corner. ``name`` and
+    ``description`` as in :func:`c_sources`.
+
     Examples
     --------
     >>> from suspensim import FSLQR, PAPER_VEHICLE
@@ -875,21 +882,29 @@ def design_record(
     >>> rec["law"]["measurements"]
     ['suspension_travel', 'sprung_acceleration']
     """
-    law, rho = exportable_law(controller, car=car, dt=dt, measures=("sensors", "state"))
+    law, rho = exportable_law(controller, car=car, dt=dt, measures=("sensors", "state"),
+                              name=name)
+    body = _is_body(car)
+    if body:
+        timing = _BODY_TIMING if law.measures == "sensors" else _BODY_STATE_TIMING
+        design = description or _body_description(controller, car, law, name)
+    else:
+        timing, design = _TIMING, controller.describe()
     record = {
         "format": JSON_FORMAT[0],
         "format_version": JSON_FORMAT[1],
         "suspensim_version": __version__,
         "date": _check_date(date),
-        "design": controller.describe(),
+        "design": design,
         "vehicle": car.to_dict(),
         "dt": law.dt,
         "sample_rate_hz": 1.0 / law.dt,
         "spectral_radius": rho,
-        "timing": " ".join(_TIMING.replace("DT", "dt").split()),
+        "timing": " ".join(timing.replace("DT", "dt").split()),
         "law": {
             "measures": law.measures,
-            "measurements": list(MEASUREMENTS[law.measures]),
+            "measurements": list(law.reads if body else MEASUREMENTS[law.measures]),
+            **({"forces": list(model_forces(car.model))} if body else {}),
             "states": law.n_states,
             "feedthrough": bool(np.any(law.Dc != 0.0)),
             "Ac": law.Ac.tolist(),
@@ -898,11 +913,13 @@ def design_record(
             "Dc": law.Dc.tolist(),
         },
     }
-    design = getattr(controller, "design", None)
-    if isinstance(design, FSLQRDesign):
-        record["design"].update(objective=design.objective,
-                                constraint_residual=design.constraint_residual,
-                                seed=design.seed)
+    if body:
+        return record
+    fslqr = getattr(controller, "design", None)
+    if isinstance(fslqr, FSLQRDesign):
+        record["design"].update(objective=fslqr.objective,
+                                constraint_residual=fslqr.constraint_residual,
+                                seed=fslqr.seed)
     if isinstance(controller, FSLQR):
         a_travel, a_acc, a_force = controller.coefficients
         record["eq22"] = {"a_travel": a_travel, "a_acc": a_acc, "a_force": a_force}

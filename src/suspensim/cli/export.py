@@ -115,12 +115,15 @@ def export_c(controller, weights, gains, optimise, lower, upper, seed, starts, d
          f"{rho:.9g} on the nominal car")
 
 
-def _export_body_c(car, controller, weights, gains, optimise, dt, out_dir, precision, prefix,
-                   date, measures, as_json):
-    """``export c`` of a half or full car: the law of every corner in one step."""
-    from ..controllers.body_skyhook import (DEFAULT_ACCELEROMETERS, body_skyhook_law,
-                                            corner_skyhook_c_sky)
-    from ..export import BODY_EXPORT_CONTROLLERS, exportable_law, write_c
+def _body_law(car, controller, weights, gains, optimise, dt):
+    """The controller of a half or full car to export, and what its record says of it
+    (None: the core's own description)."""
+    from ..controllers.body_skyhook import (
+        DEFAULT_ACCELEROMETERS,
+        body_skyhook_law,
+        corner_skyhook_c_sky,
+    )
+    from ..export import BODY_EXPORT_CONTROLLERS
     from ..vehicle import PAPER_VEHICLE
 
     if controller not in BODY_EXPORT_CONTROLLERS:
@@ -130,25 +133,32 @@ def _export_body_c(car, controller, weights, gains, optimise, dt, out_dir, preci
     if optimise:
         raise click.BadParameter(f"applies to fslqr on a quarter car, not to {controller!r} "
                                  f"on a {car.model} car", param_hint="--optimise")
-    description = None
     if controller == "skyhook":
         # a design for the car it runs on: each corner's quarter car's H2 optimum
         chosen = weights if weights is not None else PAPER_LQR_WEIGHTS
         c_sky = corner_skyhook_c_sky(car, weights=chosen)
-        ctrl = body_skyhook_law(car, c_sky, dt)
-        description = {"controller": "skyhook", "c_sky": list(c_sky), "leak_hz": 0.05,
-                       "measures": "sensors", "weights": list(chosen),
-                       "accelerometers": list(DEFAULT_ACCELEROMETERS[car.model])}
-    else:
-        # only the LQR's weights are used: the gain is designed on the whole car
-        ctrl = make_controller(controller, PAPER_VEHICLE, weights=weights, gains=gains)
-    options = dict(car=car, dt=dt, precision=precision, measures=measures, name=controller)
+        return body_skyhook_law(car, c_sky, dt), {
+            "controller": "skyhook", "c_sky": list(c_sky), "leak_hz": 0.05,
+            "measures": "sensors", "weights": list(chosen),
+            "accelerometers": list(DEFAULT_ACCELEROMETERS[car.model])}
+    # only the LQR's weights are used: the gain is designed on the whole car
+    return make_controller(controller, PAPER_VEHICLE, weights=weights, gains=gains), None
+
+
+def _export_body_c(car, controller, weights, gains, optimise, dt, out_dir, precision, prefix,
+                   date, measures, as_json):
+    """``export c`` of a half or full car: the law of every corner in one step."""
+    from ..export import exportable_law, write_c
+    from ..signals import model_forces
+
+    ctrl, description = _body_law(car, controller, weights, gains, optimise, dt)
+    options = {"car": car, "dt": dt, "precision": precision, "measures": measures, "name": controller}
     paths = write_c(ctrl, Path(out_dir), prefix=prefix, date=date, description=description,
                     **options)
     law, rho = exportable_law(ctrl, **options)
     payload = {"files": [str(p) for p in paths], "precision": precision, "dt": dt,
                "spectral_radius": rho, "model": car.model, "reads": list(law.reads),
-               "forces": [f"force_{c}" for c in car.corners],
+               "forces": list(model_forces(car.model)),
                **(description or {"controller": controller})}
     emit(payload, as_json, "\n".join(f"wrote {p}" for p in paths)
          + f"\n{controller} law of the {car.model} car at {dt:g} s in {precision}, "
@@ -242,19 +252,29 @@ def export_plant_fmu(out_path, dt, model_identifier, no_binary, date, as_json, *
 @vehicle_options
 def export_json(controller, weights, gains, optimise, lower, upper, seed, starts, dt,
                 out_path, date, **opts):
-    """The design as JSON (law matrices, weights, gains, vehicle, timing) for other tools.
+    """The design as JSON (law matrices, weights, gains, vehicle, timing) for other tools;
+    a half or full car's (--vehicle FILE) with the signals it reads and its forces by name.
 
     \b
     Examples:
       suspensim export json --controller fslqr
       suspensim export json --controller lqr --out lqr.json
+      suspensim export json --vehicle examples/vehicles/full.toml --controller skyhook
     """
     from ..export import design_record, write_json
 
-    car = vehicle_from_options(opts)
-    ctrl = _controller(car, controller, weights, gains, optimise, lower, upper, seed, starts)
+    body = body_from_options(opts)
+    if body is not None:
+        car = body
+        ctrl, description = _body_law(body, controller, weights, gains, optimise, dt)
+        named = {"name": controller, "description": description}
+    else:
+        car = vehicle_from_options(opts)
+        ctrl = _controller(car, controller, weights, gains, optimise, lower, upper, seed,
+                           starts)
+        named = {}
     if out_path:
-        path = write_json(ctrl, Path(out_path), car=car, dt=dt, date=date)
+        path = write_json(ctrl, Path(out_path), car=car, dt=dt, date=date, **named)
         click.echo(f"wrote {path}")
     else:
-        emit(to_jsonable(design_record(ctrl, car=car, dt=dt, date=date)), True, "")
+        emit(to_jsonable(design_record(ctrl, car=car, dt=dt, date=date, **named)), True, "")
