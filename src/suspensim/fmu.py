@@ -632,7 +632,7 @@ def fmu_files(
         raise SuspensionError(
             f"the FMU export takes a quarter car's law (one force, inputs by the quarter "
             f"car's names); got {car!r}: export a half or full car's law as C "
-            "(suspensim.export.c_sources, suspensim export c --vehicle FILE)",
+            "(suspensim.export.c_sources; on the command line, export c)",
             argument="vehicle")
     ident = _check_identifier(model_identifier)
     date = _check_date(date)
