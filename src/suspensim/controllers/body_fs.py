@@ -1,0 +1,678 @@
+"""The finite-state law of the half and the full car: its sensors, its structure, two designs.
+
+The law reads what a car carries (docs/vehicle.md, "The finite-state law for the
+vehicle"): the suspension travel ``d`` at every corner, body accelerometers at some
+corners (:data:`DEFAULT_ACCELEROMETERS`: three on the full car, which fix heave, pitch and
+roll; two on the half car) and its own last forces ``u[k-1]``, which with the physical
+timing of docs/conventions.md are the forces acting when the sensors are read at kT-.
+From the body's equation ``M_b q_b'' = T' (u - K_s d - C_s d')`` (eq. 1 at every
+corner) it knows the dampers' force on the body, ``p = T' C_s d'`` (eq. 19-21 for the
+vehicle), and commands ``u = -K_d d - K_v p`` (eq. 22 for the vehicle). Noise-free that
+is the state feedback ``u = -K_fs x`` with ``K_fs = [K_d, K_v] C_y``
+(:func:`structure_rows`): no gain on the tyre deflections, the velocity gains in
+relative-velocity form and in the row space the body sees. Two designs:
+:func:`body_fslqr_design` (eq. 15-18 generalised: weights whose LQR gain the structure
+reproduces best, then its projection) and :func:`body_h2_design` (the structured gains
+that minimise the stationary cost on the discrete loop, exact gradients).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .._blas import one_blas_thread
+from .._checks import SuspensionError, check_int, check_time_step
+from ..bodies import FullCar, HalfCar, state_space
+from ..bodyloop import body_closed_loop
+from ..closedloop import continuous_poles
+from ..law import DiscreteLaw
+from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
+from ..sensors import DEFAULT_NOISE, SensorNoise
+from ..signals import BODY_MOTIONS, CORNERS, corner_signal, corner_signals
+from ._optimise import _bfgs, smallest_damping
+from .base import Controller
+from .body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
+
+__all__ = [
+    "DEFAULT_ACCELEROMETERS",
+    "DESIGN_ROAD",
+    "FREE_WEIGHTS",
+    "DEFAULT_LOWER",
+    "DEFAULT_UPPER",
+    "FiniteStateDesign",
+    "structure_rows",
+    "velocity_estimator",
+    "finite_state_law",
+    "projected_gains",
+    "missed_force_share",
+    "design_cost",
+    "body_fslqr_design",
+    "body_h2_design",
+    "body_finite_state",
+]
+
+#: The body accelerometers of each model: three non-collinear corners fix the full car's
+#: heave, pitch and roll accelerations; the half car's two axles its heave and pitch.
+DEFAULT_ACCELEROMETERS = {"half": ("f", "r"), "full": ("fl", "fr", "rl")}
+#: The road the designs are made for: class C at 100 km/h (the middle of the full car's
+#: study, 50-130 km/h; the wheelbase delay line is 97 steps per track at 1 ms).
+DESIGN_ROAD = RandomRoad("C", 100.0)
+#: The weights the generalised FSLQR search moves (the same at every corner, by the base
+#: names of :func:`~suspensim.controllers.body_lqr.body_lqr_design`), and their box.
+FREE_WEIGHTS = ("swsc", "dtlc", "acc_corners", "force")
+DEFAULT_LOWER = (1.0, 1.0, 1.0, 1e-8)
+DEFAULT_UPPER = (1e4, 1e4, 1e4, 1e-4)
+
+
+def _check_car(car):
+    if not isinstance(car, (HalfCar, FullCar)):
+        raise SuspensionError(f"vehicle must be a HalfCar or FullCar; got {car!r}",
+                              argument="vehicle")
+
+
+def _sensor_corners(car, accelerometers) -> tuple[str, ...]:
+    """The accelerometers' corners, checked: known corners that fix every body motion."""
+    corners = CORNERS[car.model]
+    motions = BODY_MOTIONS[car.model]
+    chosen = DEFAULT_ACCELEROMETERS[car.model] if accelerometers is None else accelerometers
+    chosen = (chosen,) if isinstance(chosen, str) else tuple(chosen)
+    for c in chosen:
+        if c not in corners:
+            raise SuspensionError(f"accelerometers must be corners of the {car.model} car "
+                                  f"({', '.join(corners)}); got {c!r}",
+                                  argument="accelerometers")
+    rows = car.corner_geometry[[corners.index(c) for c in chosen]]
+    if len(chosen) < len(motions) or np.linalg.matrix_rank(rows) < len(motions):
+        raise SuspensionError(
+            f"accelerometers at {list(chosen)} do not fix the body's "
+            f"{', '.join(motions)} accelerations: a {car.model} car needs "
+            f"{len(motions)} at distinct corners{' not on one line' if len(motions) > 2 else ''}"
+            f", e.g. {list(DEFAULT_ACCELEROMETERS[car.model])}", argument="accelerometers")
+    return chosen
+
+
+def structure_rows(car: HalfCar | FullCar) -> np.ndarray:
+    """``C_y``, rows over the state of :func:`~suspensim.bodies.state_space`: the travel at
+    every corner, then the dampers' force on each body motion, ``p = T' C_s d'`` with
+    ``d' = T v_b - v_u``. A finite-state gain is ``K_fs = Theta C_y``."""
+    _check_car(car)
+    nc, nb = len(car.corners), len(BODY_MOTIONS[car.model])
+    T, Cs = car.corner_geometry, np.diag(car.cs)
+    rows = np.zeros((nc + nb, 3 * nc + nb))
+    rows[:nc, :nc] = np.eye(nc)
+    rows[nc:, 2 * nc:2 * nc + nb] = T.T @ Cs @ T
+    rows[nc:, 2 * nc + nb:] = -T.T @ Cs
+    return rows
+
+
+def velocity_estimator(car: HalfCar | FullCar, accelerometers=None):
+    """``(E_d, E_a, E_u)`` of the estimate ``p = E_d d + E_a a + E_u u[k-1]``.
+
+    The body's accelerations from the accelerometers, ``q_b'' = T_s^+ a`` (exact for as
+    many as the body has motions, least squares for more), then the body's equation:
+    ``T' C_s d' = T' (u - K_s d) - M_b q_b''`` with the nominal car's ``M_b``, ``K_s``
+    (anti-roll bars included) and ``T``. ``a`` is in the order of ``accelerometers``.
+    """
+    _check_car(car)
+    chosen = _sensor_corners(car, accelerometers)
+    T = car.corner_geometry
+    Ts = T[[car.corners.index(c) for c in chosen]]
+    return -T.T @ car.suspension_stiffness, -car.body_mass @ np.linalg.pinv(Ts), T.T.copy()
+
+
+def _theta(car, travel_gain, velocity_gain):
+    nc, nb = len(car.corners), len(BODY_MOTIONS[car.model])
+    Kd = np.asarray(travel_gain, dtype=float)
+    Kv = np.asarray(velocity_gain, dtype=float)
+    if Kd.shape != (nc, nc) or Kv.shape != (nc, nb):
+        raise SuspensionError(f"Incompatible dimensions of the finite-state gains; expected "
+                              f"travel ({nc}, {nc}) and body velocity ({nc}, {nb}), found "
+                              f"{Kd.shape} and {Kv.shape}", argument="gain")
+    return Kd, Kv
+
+
+@dataclass(frozen=True, eq=False)
+class FiniteStateDesign:
+    """A finite-state law of a whole car, ``u = -K_d d - K_v p``, and what it costs.
+
+    Attributes
+    ----------
+    method : {"fslqr", "h2", "given"}
+        How the gains were made.
+    car : HalfCar or FullCar
+        The nominal car the law's estimate uses.
+    travel_gain : ndarray (corners, corners)
+        ``K_d``, N/m: the force at each corner per m of travel at each corner.
+    velocity_gain : ndarray (corners, body motions)
+        ``K_v``: the force at each corner per N (N m) of the dampers' force (moment) on
+        each body motion, ``p = T' C_s d'``.
+    accelerometers : tuple of str
+        The accelerometers' corners.
+    weights : dict
+        The cost's weight of every output (by full name); for "fslqr", the cost the law
+        is judged by, not the weights its LQR gain came from (``lqr_weights``).
+    cost, lqr_cost, passive_cost : float
+        The stationary cost ``E[y' W y]`` at the samples on the design loop, of this law,
+        of full-state LQR (:func:`~suspensim.controllers.body_lqr.body_lqr_design` for
+        the same weights) and of the passive car.
+    spectral_radius, damping : float
+        The loop's largest |pole| (car and law) and smallest damping ratio.
+    road, dt, tracks
+        The design loop.
+    details : dict
+        What the design found: "fslqr" its ``lqr_weights``, ``objective`` (the LQR force's
+        share that the structure misses), ``starts``; "h2" its ``iterations``,
+        ``converged``, ``gradient_norm``, ``start``.
+    """
+
+    method: str
+    car: HalfCar | FullCar
+    travel_gain: np.ndarray
+    velocity_gain: np.ndarray
+    accelerometers: tuple[str, ...]
+    weights: dict[str, float]
+    cost: float
+    lqr_cost: float
+    passive_cost: float
+    spectral_radius: float
+    damping: float
+    road: RandomRoad
+    dt: float
+    tracks: str
+    details: dict = field(default_factory=dict)
+
+    @property
+    def gain(self) -> np.ndarray:
+        """As a state feedback ``u = -gain x`` over the car's state (noise-free)."""
+        return np.hstack([self.travel_gain, self.velocity_gain]) @ structure_rows(self.car)
+
+    @property
+    def relative_cost(self) -> float:
+        """``cost / lqr_cost``: 1 is full-state LQR's."""
+        return self.cost / self.lqr_cost
+
+    def law(self, dt: float | None = None) -> DiscreteLaw:
+        """The law that runs in the car (:func:`finite_state_law`), at ``dt`` (the design's)."""
+        return finite_state_law(self.car, self, self.dt if dt is None else dt,
+                                self.accelerometers)
+
+    def named_gains(self) -> dict:
+        """``{"travel": {force_c: {suspension_travel_c: N/m}}, "body_velocity": {force_c:
+        {heave|pitch|roll: ...}}}``."""
+        model = self.car.model
+        forces = corner_signals("force", model)
+        travels = corner_signals("suspension_travel", model)
+        motions = BODY_MOTIONS[model]
+        return {"travel": {f: dict(zip(travels, map(float, row)))
+                           for f, row in zip(forces, self.travel_gain)},
+                "body_velocity": {f: dict(zip(motions, map(float, row)))
+                                  for f, row in zip(forces, self.velocity_gain)}}
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "model": self.car.model,
+                "sensors": {"travel": list(corner_signals("travel_measured", self.car.model)),
+                            "accelerometers": [corner_signal("acc_measured", c)
+                                               for c in self.accelerometers],
+                            "last_forces": list(corner_signals("force", self.car.model))},
+                "gains": self.named_gains(), "cost": self.cost, "lqr_cost": self.lqr_cost,
+                "passive_cost": self.passive_cost, "relative_cost": self.relative_cost,
+                "spectral_radius": self.spectral_radius, "damping": self.damping,
+                "weights": dict(self.weights),
+                **{k: (list(v) if isinstance(v, tuple) else v) for k, v in self.details.items()}}
+
+
+def finite_state_law(car: HalfCar | FullCar, design_or_gain, dt: float,
+                     accelerometers=None) -> DiscreteLaw:
+    """The finite-state law that runs in the car, on its sensors and its last forces.
+
+    ``u[k] = -K_d d[k] - K_v p[k]`` with ``p = E_d d + E_a a + E_u u[k-1]``
+    (:func:`velocity_estimator`): ``reads`` the travel at every corner and the
+    accelerometers (``travel_measured_fl``, ..., ``acc_measured_fl``, ...), state its last
+    forces (``c[k] = u[k-1]``, so ``Ac = Cc``, ``Bc = Dc``). Noise-free, with the sensors
+    read at kT-, its force is ``-K_fs x[k]`` exactly (the vehicle's eq. 22).
+
+    Parameters
+    ----------
+    design_or_gain : FiniteStateDesign or (travel_gain, velocity_gain)
+        The gains ``K_d`` (corners, corners) and ``K_v`` (corners, body motions).
+    accelerometers : sequence of corner names, optional
+        Default the design's, or :data:`DEFAULT_ACCELEROMETERS`.
+    """
+    _check_car(car)
+    dt = check_time_step(dt)
+    if isinstance(design_or_gain, FiniteStateDesign):
+        Kd, Kv = design_or_gain.travel_gain, design_or_gain.velocity_gain
+        if accelerometers is None:
+            accelerometers = design_or_gain.accelerometers
+    else:
+        try:
+            Kd, Kv = design_or_gain
+        except (TypeError, ValueError):
+            raise SuspensionError("the finite-state law takes a FiniteStateDesign or "
+                                  "(travel_gain, velocity_gain)", argument="gain") from None
+        Kd, Kv = _theta(car, Kd, Kv)
+    chosen = _sensor_corners(car, accelerometers)
+    Ed, Ea, Eu = velocity_estimator(car, chosen)
+    Dc = np.hstack([-(Kd + Kv @ Ed), -Kv @ Ea])
+    Cc = -Kv @ Eu
+    reads = (corner_signals("travel_measured", car.model)
+             + tuple(corner_signal("acc_measured", c) for c in chosen))
+    return DiscreteLaw(Cc, Dc, Cc, Dc, "sensors", dt, reads=reads)
+
+
+def _state_covariance(car, gain, road: RandomRoad) -> np.ndarray:
+    """The state covariance of the continuous car under ``u = -gain x``, every wheel on
+    its own road of eq. 24 (no wheelbase correlation: a metric of the states' sizes).
+
+    ``q = [x, zr]``; the full car's ``l'x - l'E zr`` (the road warp, constant) is left out.
+    """
+    ss = state_space(car)
+    nx, nc = ss.B.shape
+    a, b = road.pole, road.gain
+    A = np.zeros((nx + nc, nx + nc))
+    A[:nx, :nx] = ss.A - ss.B @ gain
+    A[:nx, nx:] = -a * ss.E
+    A[nx:, nx:] = -a * np.eye(nc)
+    G = b * math.sqrt(WHITE_NOISE_INTENSITY) * np.vstack([ss.E, np.eye(nc)])
+    fixed = scipy.linalg.null_space(np.hstack([ss.A, ss.B]).T)
+    V = np.eye(nx + nc)
+    if fixed.size:
+        warp = fixed[:, 0]
+        V = scipy.linalg.null_space(np.concatenate([warp, -ss.E.T @ warp])[None, :])
+    Az, Gz = V.T @ A @ V, V.T @ G
+    S = scipy.linalg.solve_continuous_lyapunov(Az, -Gz @ Gz.T)
+    return (V @ S @ V.T)[:nx, :nx]
+
+
+def projected_gains(car: HalfCar | FullCar, gain, road: RandomRoad = DESIGN_ROAD):
+    """The finite-state gains nearest to the state feedback ``gain`` and the share missed.
+
+    ``Theta = E[u y'] E[y y']^-1``, ``y = C_y x`` (:func:`structure_rows`): the best
+    prediction of the force ``u = -gain x`` from what the law knows, with the states'
+    covariance of the loop ``gain`` closes on ``road`` (:func:`missed_force_share`).
+
+    Returns
+    -------
+    (travel_gain, velocity_gain, missed)
+    """
+    _check_car(car)
+    Cy = structure_rows(car)
+    Sx = _state_covariance(car, gain, road)
+    Suy, Syy = gain @ Sx @ Cy.T, Cy @ Sx @ Cy.T
+    theta = np.linalg.solve(Syy, Suy.T).T
+    total = float(np.trace(gain @ Sx @ gain.T))
+    missed = max(total - float(np.trace(theta @ Suy.T)), 0.0) / total
+    nc = len(car.corners)
+    return theta[:, :nc], theta[:, nc:], missed
+
+
+def missed_force_share(car: HalfCar | FullCar, gain, road: RandomRoad = DESIGN_ROAD) -> float:
+    """The generalised eq. 16: of the force ``u = -gain x`` on ``road``, the share of its
+    variance that no finite-state law reproduces,
+    ``min_Theta E|u - (-Theta C_y x)|^2 / E|u|^2`` (0: the gain is finite-state)."""
+    return projected_gains(car, gain, road)[2]
+
+
+class _Loop:
+    """The design loop, affine in the gains ``Theta`` (the structure's, scaled by
+    ``scale``): ``F = F0 + sum_i phi_i F_i``, the weighted outputs likewise.
+
+    The law's sensor noise enters through its gains: ``u = -Theta (y + M n)`` with ``n``
+    the travel and accelerometer noise of one sample, ``M = [[I, 0], [E_d, E_a]]``
+    (:func:`velocity_estimator`), so the loop's noise input ``-B_u Theta M sigma`` and its
+    outputs' ``-D_u Theta M sigma`` are affine in ``Theta`` too.
+    """
+
+    def __init__(self, car, weights: Mapping[str, float], road, dt, tracks, basis, *,
+                 noise: SensorNoise, accelerometers):
+        self.car, self.road, self.dt, self.tracks = car, road, dt, tracks
+        loop0 = body_closed_loop(car, road, dt=dt, tracks=tracks)
+        self.rows = [loop0.output_index(k) for k in weights]
+        self.w = np.sqrt(np.array(list(weights.values())))
+        self.plant = loop0.states["plant"]
+        self.GG = loop0.G[0] @ loop0.G[0].T
+        self.F0, self.C0 = self._matrices(loop0)
+        Cy = structure_rows(car)
+        parts = [self._matrices(body_closed_loop(car, road, dt=dt, tracks=tracks,
+                                                 gain=B @ Cy)) for B in basis]
+        self.Fi = np.array([F - self.F0 for F, _ in parts]).reshape((-1,) + self.F0.shape)
+        self.Ci = np.array([C - self.C0 for _, C in parts]).reshape((-1,) + self.C0.shape)
+        # the loop's response to each corner's force, from u_i = -travel at the first
+        # corner (whose row over the loop's state is its travel sensor's)
+        nc = len(car.corners)
+        r = loop0.H[0][loop0.output_index(corner_signals("travel_measured", car.model)[0])]
+        Bu, Du = [], []
+        for i in range(nc):
+            e = np.zeros((nc, 1))
+            e[i] = 1.0
+            F, C = self._matrices(body_closed_loop(car, road, dt=dt, tracks=tracks,
+                                                   gain=e @ Cy[:1]))
+            Bu.append(-(F - self.F0) @ r / (r @ r))
+            Du.append(-(C - self.C0) @ r / (r @ r))
+        self.Bu, self.Du = np.array(Bu).T, np.array(Du).T
+        Ed, Ea, _ = velocity_estimator(car, accelerometers)
+        ns = Ea.shape[1]
+        M = np.block([[np.eye(nc), np.zeros((nc, ns))], [Ed, Ea]])
+        travel_std, acc_std = noise.std
+        self.Msigma = M * np.concatenate([np.full(nc, travel_std), np.full(ns, acc_std)])
+
+    def _matrices(self, loop):
+        return loop.F[0], self.w[:, None] * loop.H[0][self.rows]
+
+    def at(self, phi):
+        return (self.F0 + np.tensordot(phi, self.Fi, axes=1),
+                self.C0 + np.tensordot(phi, self.Ci, axes=1))
+
+    def radius(self, F) -> float:
+        """Of the car and the law (the road block, below them, does not move)."""
+        return float(np.max(np.abs(np.linalg.eigvals(F[self.plant, self.plant]))))
+
+    def _stationary(self, F, Cz, theta):
+        """``S``, the cost and the noise's input and output matrices."""
+        Gn = -self.Bu @ theta @ self.Msigma
+        Jn = -self.Du @ theta @ self.Msigma
+        S = scipy.linalg.solve_discrete_lyapunov(F, self.GG + Gn @ Gn.T, method="bilinear")
+        S = 0.5 * (S + S.T)
+        return S, float(np.einsum("ij,jk,ik->", Cz, S, Cz) + np.sum(Jn * Jn)), Gn, Jn
+
+    def cost(self, phi, scale, *, gradient: bool = True):
+        """``E[z'z]`` and its exact gradient in ``phi`` (Levine and Athans' adjoint
+        equation): with ``S = F S F' + G G'`` and ``P = F' P F + Cz' Cz``, ``dJ =
+        2 tr(P dF S F') + 2 tr(P dG G') + 2 tr(dCz S Cz') + 2 tr(dJ J')``; inf where the
+        loop is not stable."""
+        F, Cz = self.at(phi)
+        if self.radius(F) >= 1.0 - 1e-12:
+            return math.inf, None
+        theta = phi.reshape(self.Bu.shape[1], -1) * scale
+        with one_blas_thread(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            S, value, Gn, Jn = self._stationary(F, Cz, theta)
+            if not gradient:
+                return value, None
+            P = scipy.linalg.solve_discrete_lyapunov(F.T, Cz.T @ Cz, method="bilinear")
+            P = 0.5 * (P + P.T)
+            grad = 2.0 * (np.tensordot(self.Fi, P @ F @ S, axes=([1, 2], [0, 1]))
+                          + np.tensordot(self.Ci, Cz @ S, axes=([1, 2], [0, 1])))
+            noise = -(self.Bu.T @ P @ Gn + self.Du.T @ Jn) @ self.Msigma.T
+            grad += 2.0 * (noise * scale).ravel()
+        return value, grad
+
+    def cost_of(self, gain, theta=None) -> float:
+        """The cost of a state feedback (None: passive) on the same loop; ``theta``, the
+        finite-state gains ``gain`` comes from, adds the noise of the sensors it reads."""
+        loop = body_closed_loop(self.car, self.road, dt=self.dt, tracks=self.tracks,
+                                gain=gain)
+        F, Cz = self._matrices(loop)
+        if self.radius(F) >= 1.0:
+            return math.inf
+        theta = np.zeros((self.Bu.shape[1], self.Msigma.shape[0])) if theta is None else theta
+        with one_blas_thread():
+            return self._stationary(F, Cz, theta)[1]
+
+
+def _reference(car, weights):
+    """The cost's weights by output name and full-state LQR's gain for them."""
+    lqr = body_lqr_design(car, DEFAULT_BODY_WEIGHTS if weights is None else weights)
+    return lqr.weights, lqr.gain
+
+
+def design_cost(car: HalfCar | FullCar, law, *, weights=None, road: RandomRoad = DESIGN_ROAD,
+                dt: float = 1e-3, tracks="independent", noise: SensorNoise = DEFAULT_NOISE,
+                accelerometers=None) -> float:
+    """The stationary cost ``E[y' W y]`` at the samples on ``car``'s discrete loop.
+
+    ``law`` is a state feedback ``u[k] = -gain x[k]`` on the ideal state (an array;
+    None: passive), or a finite-state law (a :class:`FiniteStateDesign` or
+    ``(travel_gain, velocity_gain)``), which reads the sensors with ``noise`` (white,
+    each sample's standard deviation :attr:`~suspensim.sensors.SensorNoise.std`).
+    ``W`` by output name as :func:`~suspensim.controllers.body_lqr.body_lqr_design`
+    takes it. Infinite if the loop is unstable.
+    """
+    _check_car(car)
+    w, _ = _reference(car, weights)
+    if isinstance(law, FiniteStateDesign):
+        accelerometers = law.accelerometers if accelerometers is None else accelerometers
+        law = (law.travel_gain, law.velocity_gain)
+    chosen = _sensor_corners(car, accelerometers)
+    loop = _Loop(car, w, road, check_time_step(dt), tracks, [], noise=noise,
+                 accelerometers=chosen)
+    if isinstance(law, tuple):
+        theta = np.hstack(_theta(car, *law))
+        return loop.cost_of(theta @ structure_rows(car), theta)
+    return loop.cost_of(law)
+
+
+def _design(method, car, Kd, Kv, chosen, loop, w, lqr_gain, details):
+    """The design's record: its cost, LQR's and passive's on the same loop, its margins."""
+    theta = np.hstack([Kd, Kv])
+    gain = theta @ structure_rows(car)
+    F = body_closed_loop(car, loop.road, dt=loop.dt, tracks=loop.tracks, gain=gain).F[0]
+    poles = np.linalg.eigvals(F[loop.plant, loop.plant])
+    return FiniteStateDesign(
+        method, car, Kd, Kv, chosen, dict(w), loop.cost_of(gain, theta),
+        loop.cost_of(lqr_gain), loop.cost_of(None), float(np.max(np.abs(poles))),
+        smallest_damping(continuous_poles(poles, loop.dt)), loop.road, loop.dt, loop.tracks,
+        details)
+
+
+def _log_box(lower, upper):
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    if lo.shape != (len(FREE_WEIGHTS),) or hi.shape != lo.shape:
+        raise SuspensionError(f"lower and upper must give {len(FREE_WEIGHTS)} weights "
+                              f"({', '.join(FREE_WEIGHTS)})", argument="lower")
+    for i, name in enumerate(FREE_WEIGHTS):
+        if not 0 < lo[i] <= hi[i] or not math.isfinite(hi[i]):
+            raise SuspensionError(f"the {name} weight's bounds must be 0 < lower <= upper; "
+                                  f"got {lo[i]:g}, {hi[i]:g}", argument="lower")
+    return np.log10(lo), np.log10(hi)
+
+
+def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None = None, *,
+                      road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3,
+                      tracks="independent", noise: SensorNoise = DEFAULT_NOISE,
+                      accelerometers=None, lower=DEFAULT_LOWER,
+                      upper=DEFAULT_UPPER, seed: int = 0, starts: int = 8,
+                      max_iter: int = 100) -> FiniteStateDesign:
+    """FSLQR's weight optimisation for the vehicle (eq. 15-18 generalised), then its law.
+
+    Searches the weights of :data:`FREE_WEIGHTS` (SWSc, DTLc, the body's acceleration at
+    each corner, the force; each the same at every corner) in the box ``lower..upper``
+    (log scale) for the full-state LQR gain ``K(q)`` that the finite-state structure
+    reproduces best: the objective is :func:`missed_force_share`, the share of the LQR
+    force's variance on ``road`` that ``u = -K_d d - K_v p`` cannot give (eq. 16's
+    ``|K2| / min(|K1|, |K3|, |K4|)`` made a relative norm over every unmeasured
+    direction; eq. 17, the relative-velocity form, is part of the structure). The law
+    is the projection of the best gain (:func:`projected_gains`). Seeded starts: the
+    box's 16 corners and ``starts`` uniform points, then Nelder-Mead from the best
+    two (``max_iter`` each): bounded and deterministic.
+
+    ``weights`` is the cost the law is judged by (default
+    :data:`~suspensim.controllers.body_lqr.DEFAULT_BODY_WEIGHTS`), on the discrete loop
+    of ``road`` at ``dt``, against full-state LQR for those weights.
+
+    Raises
+    ------
+    SuspensionError
+        Bad bounds, an unknown weight, too few accelerometers; no weights in the box whose
+        projected law stabilises the car.
+    """
+    _check_car(car)
+    dt = check_time_step(dt)
+    seed = check_int("seed", seed)
+    starts = check_int("starts", starts)
+    max_iter = check_int("max_iter", max_iter, minimum=1)
+    chosen = _sensor_corners(car, accelerometers)
+    w, lqr_gain = _reference(car, weights)
+    bl, bu = _log_box(lower, upper)
+
+    def gain_of(t):
+        q = 10.0 ** np.clip(t, bl, bu)
+        try:
+            return body_lqr_design(car, dict(zip(FREE_WEIGHTS, q))).gain
+        except SuspensionError:
+            return None
+
+    def objective(t):
+        k = gain_of(t)
+        if k is None:
+            return 50.0
+        return math.log(max(missed_force_share(car, k, road), 1e-300))
+
+    rng = np.random.default_rng(seed)
+    corners = np.array([[(bl, bu)[(i >> j) & 1][j] for j in range(4)] for i in range(16)])
+    points = np.vstack([corners, bl + (bu - bl) * rng.random((starts, 4))])
+    ranked = sorted(points, key=objective)
+    best = (objective(ranked[0]), ranked[0])
+    refined = []
+    for t in ranked:
+        if len(refined) == 2:
+            break
+        if any(np.max(np.abs(t - r)) < 0.5 for r in refined):
+            continue
+        refined.append(t)
+        res = scipy.optimize.minimize(objective, t, method="Nelder-Mead",
+                                      bounds=list(zip(bl, bu)),
+                                      options={"maxiter": max_iter, "xatol": 1e-4,
+                                               "fatol": 1e-6})
+        if res.fun < best[0]:
+            best = (float(res.fun), np.clip(res.x, bl, bu))
+    q = dict(zip(FREE_WEIGHTS, (float(v) for v in 10.0 ** best[1])))
+    Kd, Kv, missed = projected_gains(car, body_lqr_design(car, q).gain, road)
+    loop = _Loop(car, w, road, dt, tracks, [], noise=noise, accelerometers=chosen)
+    design = _design("fslqr", car, Kd, Kv, chosen, loop, w, lqr_gain,
+                     {"lqr_weights": q, "objective": missed, "starts": starts, "seed": seed})
+    if not math.isfinite(design.cost):
+        raise SuspensionError(f"the finite-state projection of the best weights' LQR gain "
+                              f"({q}) does not stabilise the {car.model} car at dt = {dt:g}",
+                              argument="weights")
+    return design
+
+
+def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None = None, *,
+                   road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3, tracks="independent",
+                   noise: SensorNoise = DEFAULT_NOISE, accelerometers=None, initial=None,
+                   max_iter: int = 300
+                   ) -> FiniteStateDesign:
+    """The H2-optimal finite-state law: static output feedback on ``[d, p]``.
+
+    Minimises the stationary cost ``E[y' W y]`` at the samples (``weights`` by output
+    name, default :data:`~suspensim.controllers.body_lqr.DEFAULT_BODY_WEIGHTS`) of
+    ``u[k] = -Theta C_y x[k]`` on the discrete loop
+    (:func:`~suspensim.bodyloop.body_closed_loop`, affine in every entry of ``Theta``),
+    which is what the sensor law runs noise-free: exact gradients from the adjoint
+    Lyapunov equation, the quasi-Newton descent of the quarter car's H2 designs, whose
+    line search refuses every step that destabilises the car. Starts from ``initial``
+    (``(travel_gain, velocity_gain)`` or a design), else from the better of the
+    projected full-state LQR gain (:func:`projected_gains`) and the passive car.
+
+    Raises
+    ------
+    SuspensionError
+        An unknown weight, too few accelerometers, an initial gain that does not
+        stabilise the car.
+    """
+    _check_car(car)
+    dt = check_time_step(dt)
+    max_iter = check_int("max_iter", max_iter, minimum=1)
+    chosen = _sensor_corners(car, accelerometers)
+    w, lqr_gain = _reference(car, weights)
+    nc, nb = len(car.corners), len(BODY_MOTIONS[car.model])
+    ny = nc + nb
+    # the optimiser works on Theta / scale: travel gains in 10 kN/m, the body's in N/N
+    scale = np.concatenate([np.full(nc, 1e4), np.ones(nb)])
+    basis = []
+    for i in range(nc):
+        for j in range(ny):
+            B = np.zeros((nc, ny))
+            B[i, j] = scale[j]
+            basis.append(B)
+    loop = _Loop(car, w, road, dt, tracks, basis, noise=noise, accelerometers=chosen)
+
+    def phi_of(Kd, Kv):
+        return (np.hstack([Kd, Kv]) / scale).ravel()
+
+    if initial is not None:
+        Kd0, Kv0 = ((initial.travel_gain, initial.velocity_gain)
+                    if isinstance(initial, FiniteStateDesign) else _theta(car, *initial))
+        phi = phi_of(Kd0, Kv0)
+        if not math.isfinite(loop.cost(phi, scale, gradient=False)[0]):
+            raise SuspensionError("initial gains do not stabilise the car; start from a "
+                                  "stabilising gain (zeros, the passive car, always is one)",
+                                  argument="initial")
+        start = "given"
+    else:
+        Kd0, Kv0, _ = projected_gains(car, lqr_gain, road)
+        candidates = {"projected lqr": phi_of(Kd0, Kv0), "passive": np.zeros(nc * ny)}
+        scored = {k: loop.cost(p, scale, gradient=False)[0] for k, p in candidates.items()}
+        start = min(scored, key=scored.get)
+        phi = candidates[start]
+    value0 = loop.cost(phi, scale, gradient=False)[0]
+
+    def merit(p):
+        value, grad = loop.cost(p, scale)
+        return value / value0, (None if grad is None else grad / value0)
+
+    phi, _, g, iterations, converged = _bfgs(merit, phi, max_iter=max_iter, tol=1e-10)
+    theta = phi.reshape(nc, ny) * scale
+    details = {"start": start, "iterations": int(iterations), "converged": bool(converged),
+               "gradient_norm": float(np.linalg.norm(g))}
+    return _design("h2", car, theta[:, :nc], theta[:, nc:], chosen, loop, w, lqr_gain,
+                   details)
+
+
+def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
+                      ) -> DiscreteLaw:
+    """The finite-state law of the whole car ``car`` for a quarter car's ``controller``.
+
+    The names ``fslqr`` and ``h2`` mean the finite-state law of whatever model is given:
+    :class:`~suspensim.controllers.fslqr.FSLQR` becomes :func:`body_fslqr_design` on
+    ``car`` (its own weight search: the quarter car's weights were found for one
+    corner), judged by the controller's weights at every corner;
+    :class:`~suspensim.controllers.h2.H2FSLQR` becomes :func:`body_h2_design` with the
+    controller's weights at every corner (SWSc, DTLc, the body's acceleration at each
+    corner, the force; ``q4 = 0`` becomes the whole car's force weight, as
+    ``bodysim.body_lqr_weights``). Designs are made at ``dt`` and shared per car.
+
+    Raises
+    ------
+    SuspensionError
+        Another controller (argument ``controller``).
+    """
+    from .fslqr import FSLQR
+    from .h2 import H2FSLQR
+
+    _check_car(car)
+    dt = check_time_step(dt)
+    if isinstance(controller, FSLQR):
+        q = tuple(float(v) for v in controller.design.weights)
+        if isinstance(controller, H2FSLQR):
+            return _shared("h2", car, q, dt).law(dt)
+        if type(controller) is FSLQR:
+            return _shared("fslqr", car, q, dt).law(dt)
+    name = getattr(controller, "name", type(controller).__name__)
+    raise SuspensionError(f"controller {name!r} has no finite-state law for a {car.model} "
+                          "car; give fslqr or h2", argument="controller")
+
+
+def _corner_weights(q) -> dict[str, float]:
+    q1, q2, q3, q4 = q
+    return {"swsc": q1, "dtlc": q2, "acc_corners": q3,
+            "force": q4 if q4 > 0 else DEFAULT_BODY_WEIGHTS["force"]}
+
+
+@functools.lru_cache(maxsize=16)
+def _shared(method: str, car, q: tuple, dt: float) -> FiniteStateDesign:
+    weights = _corner_weights(q)
+    if method == "h2":
+        return body_h2_design(car, weights, dt=dt)
+    return body_fslqr_design(car, weights, dt=dt)
+
