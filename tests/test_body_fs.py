@@ -1,0 +1,251 @@
+"""The whole car's finite-state law: its estimate, its forces, the H2 gradient, the two
+designs against full-state LQR, the decoupled half car, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from suspensim import QuarterCar, SuspensionError
+from suspensim.analysis import stationary_stats
+from suspensim.bodies import FullCar, HalfCar, load_vehicle, state_space
+from suspensim.bodyloop import body_closed_loop, stationary_rms
+from suspensim.controllers import make_controller
+from suspensim.controllers.body_fs import (
+    _Loop, body_finite_state, body_fslqr_design, body_h2_design, design_cost,
+    finite_state_law, missed_force_share, projected_gains, structure_rows,
+    velocity_estimator)
+from suspensim.controllers.body_lqr import body_lqr_design
+from suspensim.controllers.h2 import StaticOutputFeedback
+from suspensim.roads import RandomRoad
+from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
+
+#: A car of our own: lighter, shorter, stiffer at the front, with anti-roll bars and
+#: unequal tracks.
+OWN = FullCar(ms=900.0, iy=1300.0, ix=320.0, a=1.0, b=1.6, track=(1.5, 1.45),
+              mu=(32.0, 32.0, 38.0, 38.0), ks=(34000.0, 34000.0, 26000.0, 26000.0),
+              cs=(1400.0, 1400.0, 1100.0, 1100.0), kt=190000.0,
+              anti_roll_front=14000.0, anti_roll_rear=5000.0)
+ROAD = RandomRoad("C", 100.0)
+DT = 2e-3
+
+
+def _gains(car, seed):
+    """Some finite-state gains (the tests of the law hold for any)."""
+    rng = np.random.default_rng(seed)
+    nc, nb = len(car.corners), car.body_mass.shape[0]
+    return 3000.0 * rng.standard_normal((nc, nc)), 0.5 * rng.standard_normal((nc, nb))
+
+
+def _by_hand(car):
+    """The body's matrices written out from the car's parameters (not state_space)."""
+    T = car.corner_geometry
+    Mb = car.body_mass
+    Ks = np.diag(car.ks).astype(float)
+    if isinstance(car, FullCar):
+        for axle, bar in enumerate((car.anti_roll_front, car.anti_roll_rear)):
+            k = bar / car.track[axle] ** 2
+            Ks[2 * axle:2 * axle + 2, 2 * axle:2 * axle + 2] += k * np.array([[1, -1], [-1, 1]])
+    return T, Mb, Ks, np.diag(car.cs)
+
+
+@pytest.mark.parametrize("car, sensors", [
+    (HalfCar(), None), (FullCar(), None), (OWN, ("fr", "rl", "rr")),
+    (OWN, ("fl", "fr", "rl", "rr")),
+], ids=["half", "full", "own-three", "own-four"])
+def test_the_law_reads_the_sensors_and_gives_the_state_feedback(car, sensors):
+    """(a) the estimate is T' Cs d' of the exact state and (b) the sensor law's force is
+    -K_fs x[k], in a simulation of the sampled car written here: sensors read at kT-
+    (the accelerometers carry u[k-1]), the law's force held over the step."""
+    ss = state_space(car)
+    nx, nc = ss.B.shape
+    nb = car.body_mass.shape[0]
+    T, Mb, Ks, Cs = _by_hand(car)
+    chosen = sensors or {"half": ("f", "r"), "full": ("fl", "fr", "rl")}[car.model]
+    at = [car.corners.index(c) for c in chosen]
+    M = np.zeros((nx + 2 * nc, nx + 2 * nc))
+    M[:nx, :nx], M[:nx, nx:nx + nc], M[:nx, nx + nc:] = ss.A, ss.B, ss.E
+    X = scipy.linalg.expm(M * 1e-3)
+    Phi, Gu, Gw = X[:nx, :nx], X[:nx, nx:nx + nc], X[:nx, nx + nc:]
+    Kd, Kv = _gains(car, 3)
+    law = finite_state_law(car, (Kd, Kv), 1e-3, sensors)
+    assert law.reads[:nc] == tuple(f"travel_measured_{c}" for c in car.corners)
+    assert law.reads[nc:] == tuple(f"acc_measured_{c}" for c in chosen)
+    Ed, Ea, Eu = velocity_estimator(car, sensors)
+    rng = np.random.default_rng(5)
+    x = 1e-3 * rng.standard_normal(nx)
+    u_prev, c = np.zeros(nc), np.zeros(law.n_states)
+    worst_p = worst_u = 0.0
+    for _ in range(400):
+        d, vb, vu = x[:nc], x[2 * nc:2 * nc + nb], x[2 * nc + nb:]
+        rate = T @ vb - vu
+        body_acc = np.linalg.solve(Mb, T.T @ (u_prev - Ks @ d - Cs @ rate))
+        m = np.concatenate([d, (T @ body_acc)[at]])
+        p_true = T.T @ Cs @ rate
+        p_est = Ed @ d + Ea @ m[nc:] + Eu @ u_prev
+        u = law.Cc @ c + law.Dc @ m
+        c = law.Ac @ c + law.Bc @ m
+        want = -(Kd @ d + Kv @ p_true)
+        worst_p = max(worst_p, np.max(np.abs(p_est - p_true)) / np.max(np.abs(p_true)))
+        worst_u = max(worst_u, np.max(np.abs(u - want)) / np.max(np.abs(want)))
+        np.testing.assert_allclose(u, -(np.hstack([Kd, Kv]) @ structure_rows(car) @ x),
+                                   rtol=1e-9, atol=1e-9 * np.max(np.abs(want)))
+        x = Phi @ x + Gu @ u + Gw @ (0.05 * rng.standard_normal(nc))
+        u_prev = u
+    assert worst_p < 1e-9 and worst_u < 1e-9
+
+
+def test_the_h2_gradient_is_exact():
+    """(c) the cost's gradient in every gain against central finite differences, with
+    sensor noise (which enters through the gains) and without."""
+    car = FullCar(a=1.1, b=1.5, anti_roll_front=8000.0)
+    lqr = body_lqr_design(car)
+    Kd, Kv, _ = projected_gains(car, lqr.gain, ROAD)
+    nc, ny = Kd.shape[0], Kd.shape[0] + Kv.shape[1]
+    scale = np.concatenate([np.full(nc, 1e4), np.ones(ny - nc)])
+    basis = [np.outer(np.eye(nc)[i], np.eye(ny)[j] * scale[j])
+             for i in range(nc) for j in range(ny)]
+    phi = (np.hstack([Kd, Kv]) / scale).ravel()
+    rng = np.random.default_rng(1)
+    for noise in (DEFAULT_NOISE, NO_NOISE):
+        loop = _Loop(car, lqr.weights, ROAD, DT, "independent", basis, noise=noise,
+                     accelerometers=("fl", "fr", "rl"))
+        value, grad = loop.cost(phi, scale)
+        assert value == pytest.approx(design_cost(car, (Kd, Kv), road=ROAD, dt=DT,
+                                                  noise=noise), rel=1e-9)
+        for i in rng.choice(len(phi), 8, replace=False):
+            # central differences at h and h/2, Richardson-extrapolated: the loop's slow
+            # poles make the cost strongly curved, so plain differences converge slowly
+            fd = [(loop.cost(phi + h * e, scale, gradient=False)[0]
+                   - loop.cost(phi - h * e, scale, gradient=False)[0]) / (2 * h)
+                  for e in [np.eye(len(phi))[i]] for h in (1e-4, 5e-5)]
+            fd = (4 * fd[1] - fd[0]) / 3
+            assert grad[i] == pytest.approx(fd, rel=1e-6, abs=1e-8 * np.max(np.abs(grad)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("car", [
+    load_vehicle("examples/vehicles/half.toml"), load_vehicle("examples/vehicles/full.toml"),
+    OWN], ids=["half.toml", "full.toml", "own"])
+def test_h2_design_between_lqr_and_the_projected_lqr(car):
+    """(d) H2 <= the projected LQR (its start), >= full-state LQR on the same loop and
+    cost; the generalised FSLQR between LQR and passive; every design stable."""
+    h2 = body_h2_design(car, road=ROAD, dt=DT)
+    lqr = body_lqr_design(car)
+    Kd, Kv, _ = projected_gains(car, lqr.gain, ROAD)
+    projected = design_cost(car, (Kd, Kv), road=ROAD, dt=DT)
+    assert h2.lqr_cost == pytest.approx(design_cost(car, lqr.gain, road=ROAD, dt=DT))
+    assert h2.cost == pytest.approx(design_cost(car, h2, road=ROAD, dt=DT), rel=1e-12)
+    assert h2.lqr_cost <= h2.cost <= projected
+    assert h2.cost < 1.2 * h2.lqr_cost and h2.spectral_radius < 1
+    assert h2.details["converged"]
+    fs = body_fslqr_design(car, road=ROAD, dt=DT, starts=2)
+    assert fs.lqr_cost <= fs.cost < fs.passive_cost and fs.spectral_radius < 1
+    assert 0 <= fs.details["objective"] < 0.05
+    # the law that runs is the design's state feedback, its noise-free cost the loop's
+    y = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=h2.gain))
+    assert y["acc"] < stationary_rms(body_closed_loop(car, ROAD, dt=DT))["acc"]
+
+
+def test_generalised_eq16_is_zero_for_a_finite_state_gain_and_not_for_lqr():
+    car = HalfCar(mu=(36.0, 41.0))
+    # a finite-state gain: a little more damping of the travel rates, some travel stiffness
+    Kd, Kv = np.array([[2000.0, 300.0], [-100.0, 1500.0]]), np.array([[0.3, 0.1], [0.1, 0.2]])
+    stab = np.hstack([Kd, Kv]) @ structure_rows(car)
+    assert missed_force_share(car, stab, ROAD) < 1e-12
+    Kd2, Kv2, missed = projected_gains(car, stab, ROAD)
+    np.testing.assert_allclose(Kd2, Kd, rtol=1e-8)
+    np.testing.assert_allclose(Kv2, Kv, rtol=1e-8)
+    assert missed < 1e-12
+    # Table 2's comfort-heavy weights at every corner are nearly finite-state already (the
+    # gain cancels most of the springs); a travel-heavy cost's gain is not
+    assert missed_force_share(car, body_lqr_design(car).gain, ROAD) > 1e-5
+    travel_heavy = {"swsc": 1e3, "dtlc": 1.0, "acc_corners": 1.0, "force": 1e-8}
+    assert missed_force_share(car, body_lqr_design(car, travel_heavy).gain, ROAD) > 1e-2
+
+
+def test_decoupled_half_car_is_the_quarter_cars_finite_state_law():
+    """(e) iy = ms a b: the estimate is eq. 19-21 of each axle's quarter car (its share
+    of the body's mass, the force of the step before), and the law with the quarter
+    car's structure (K1 on the travel, K3 on its rate, K2 = 0, K4 = -K3) at each axle
+    gives each axle's quarter-car numbers."""
+    ms, a, b = 610.0, 1.15, 1.55
+    car = HalfCar(ms=ms, iy=ms * a * b, a=a, b=b, mu=(36.0, 44.0), ks=(31000.0, 27000.0),
+                  cs=(1250.0, 1100.0), kt=(205000.0, 195000.0))
+    shares = np.array([b, a]) / (a + b)
+    Ed, Ea, Eu = velocity_estimator(car)
+    Tinv_t = np.linalg.inv(car.corner_geometry.T)
+    # in corner coordinates, cs_i s_i' = u_i - ks_i s_i - m_i acc_i: one corner each
+    np.testing.assert_allclose(Tinv_t @ Ea, -np.diag(ms * shares), atol=1e-9)
+    np.testing.assert_allclose(Tinv_t @ Ed, -np.diag(car.ks), atol=1e-9)
+    np.testing.assert_allclose(Tinv_t @ Eu, np.eye(2), atol=1e-12)
+    K1, K3 = np.array([4000.0, 2500.0]), np.array([1800.0, 1500.0])
+    Kd, Kv = np.diag(K1), np.diag(K3) @ np.linalg.inv(np.diag(car.cs)) @ Tinv_t
+    gain = np.hstack([Kd, Kv]) @ structure_rows(car)
+    nx = gain.shape[1]
+    for i in range(2):  # per corner [K1, 0 (tyre), K3 (body at the corner), -K3 (wheel)]
+        row = np.zeros(nx)
+        row[[i, 2 + i, 6 + i]] = K1[i], 0.0, -K3[i]
+        np.testing.assert_allclose(gain[i, [0, 1, 2, 3, 6, 7]], row[[0, 1, 2, 3, 6, 7]],
+                                   atol=1e-9)
+    road = RandomRoad("C", 60.0)
+    half = stationary_rms(body_closed_loop(car, road, dt=DT, gain=gain))
+    for i, corner in enumerate(("f", "r")):
+        quarter = QuarterCar(ms=ms * shares[i], mu=car.mu[i], ks=car.ks[i], cs=car.cs[i],
+                             kt=car.kt[i], ct=car.ct[i])
+        law = StaticOutputFeedback([K1[i], K3[i]], ("suspension_travel", "travel_rate"))
+        want = stationary_stats(law, road, car=quarter, noise=NO_NOISE, dt=DT,
+                                instant="samples")
+        for signal in ("swsc", "dtlc", "acc", "force"):
+            assert half[f"{signal}_{corner}"] == pytest.approx(
+                float(want.rms[signal][0]), rel=1e-8), signal
+
+
+def test_body_finite_state_maps_the_quarter_cars_names():
+    car = HalfCar()
+    law = body_finite_state(make_controller("h2", QuarterCar()), car, DT)
+    assert law.measures == "sensors" and law.n_forces == 2
+    assert law.reads == ("travel_measured_f", "travel_measured_r", "acc_measured_f",
+                         "acc_measured_r")
+    fs = body_finite_state(make_controller("fslqr", QuarterCar()), car, DT)
+    assert fs.reads == law.reads and not np.allclose(fs.Dc, law.Dc)
+    with pytest.raises(SuspensionError, match="controller 'pid' has no finite-state law "
+                                              "for a half car; give fslqr or h2"):
+        body_finite_state(make_controller("pid", QuarterCar()), car, DT)
+
+
+def test_bad_input():
+    """(f) one clear message naming the argument."""
+    full = FullCar()
+    with pytest.raises(SuspensionError, match="'pitch' is no output of the full car") as e:
+        body_h2_design(full, {"pitch": 1.0})
+    assert e.value.argument == "weights"
+    with pytest.raises(SuspensionError, match="'pitch' is no output"):
+        body_fslqr_design(full, {"pitch": 1.0})
+    with pytest.raises(SuspensionError, match=r"accelerometers at \['fl', 'fr'\] do not fix "
+                       "the body's heave, pitch, roll accelerations: a full car needs 3 "
+                       "at distinct corners not on one line") as e:
+        finite_state_law(full, _gains(full, 0), 1e-3, ("fl", "fr"))
+    assert e.value.argument == "accelerometers"
+    with pytest.raises(SuspensionError, match="do not fix"):
+        velocity_estimator(full, ("fl", "fl", "fr"))
+    with pytest.raises(SuspensionError, match=r"a half car needs 2 at distinct corners, "):
+        velocity_estimator(HalfCar(), ("f", "f"))
+    with pytest.raises(SuspensionError, match=r"accelerometers must be corners of the full "
+                                              r"car \(fl, fr, rl, rr\); got 'f'"):
+        velocity_estimator(full, ("f", "fr", "rl"))
+    with pytest.raises(SuspensionError, match="Incompatible dimensions of the finite-state "
+                                              r"gains; expected travel \(4, 4\)") as e:
+        finite_state_law(full, (np.zeros((4, 3)), np.zeros((4, 3))), 1e-3)
+    assert e.value.argument == "gain"
+    with pytest.raises(SuspensionError, match="vehicle must be a HalfCar or FullCar"):
+        body_h2_design(QuarterCar())
+    with pytest.raises(SuspensionError, match="the force weight's bounds must be "
+                                              "0 < lower <= upper; got 0, 1e-06"):
+        body_fslqr_design(HalfCar(), lower=(1, 1, 1, 0.0), upper=(1e4, 1e4, 1e4, 1e-6))
+    with pytest.raises(SuspensionError, match="initial gains do not stabilise the car"):
+        body_h2_design(HalfCar(), road=ROAD, dt=DT,
+                       initial=(-1e6 * np.eye(2), np.zeros((2, 2))))
+    assert math.isinf(design_cost(HalfCar(), (-1e6 * np.eye(2), np.zeros((2, 2))),
+                                  road=ROAD, dt=DT))
