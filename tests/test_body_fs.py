@@ -13,9 +13,17 @@ from suspensim.bodies import FullCar, HalfCar, load_vehicle, state_space
 from suspensim.bodyloop import body_closed_loop, stationary_rms
 from suspensim.controllers import make_controller
 from suspensim.controllers.body_fs import (
-    _Loop, body_finite_state, body_fslqr_design, body_h2_design, design_cost,
-    finite_state_law, missed_force_share, projected_gains, structure_rows,
-    velocity_estimator)
+    _Loop,
+    body_finite_state,
+    body_fslqr_design,
+    body_h2_design,
+    design_cost,
+    finite_state_law,
+    missed_force_share,
+    projected_gains,
+    structure_rows,
+    velocity_estimator,
+)
 from suspensim.controllers.body_lqr import body_lqr_design
 from suspensim.controllers.h2 import StaticOutputFeedback
 from suspensim.roads import RandomRoad
@@ -129,19 +137,22 @@ def test_the_h2_gradient_is_exact():
     load_vehicle("examples/vehicles/half.toml"), load_vehicle("examples/vehicles/full.toml"),
     OWN], ids=["half.toml", "full.toml", "own"])
 def test_h2_design_between_lqr_and_the_projected_lqr(car):
-    """(d) H2 <= the projected LQR (its start), >= full-state LQR on the same loop and
-    cost; the generalised FSLQR between LQR and passive; every design stable."""
-    h2 = body_h2_design(car, road=ROAD, dt=DT)
+    """(d) H2 <= the projected LQR (its start), >= the best full-state feedback on the
+    same loop and cost (which is within 10 % of LQR's); the generalised FSLQR better
+    than passive; every design stable."""
+    h2 = body_h2_design(car, road=ROAD, dt=DT, floor=True)
     lqr = body_lqr_design(car)
     Kd, Kv, _ = projected_gains(car, lqr.gain, ROAD)
     projected = design_cost(car, (Kd, Kv), road=ROAD, dt=DT)
     assert h2.lqr_cost == pytest.approx(design_cost(car, lqr.gain, road=ROAD, dt=DT))
     assert h2.cost == pytest.approx(design_cost(car, h2, road=ROAD, dt=DT), rel=1e-12)
-    assert h2.lqr_cost <= h2.cost <= projected
+    floor = h2.details["full_state_floor"]
+    assert floor <= min(h2.cost, h2.lqr_cost) and h2.cost <= projected
+    assert floor > 0.9 * h2.lqr_cost  # the continuous LQR gain is nearly the sampled optimum
     assert h2.cost < 1.2 * h2.lqr_cost and h2.spectral_radius < 1
     assert h2.details["converged"]
     fs = body_fslqr_design(car, road=ROAD, dt=DT, starts=2)
-    assert fs.lqr_cost <= fs.cost < fs.passive_cost and fs.spectral_radius < 1
+    assert floor <= fs.cost < fs.passive_cost and fs.spectral_radius < 1
     assert 0 <= fs.details["objective"] < 0.05
     # the law that runs is the design's state feedback, its noise-free cost the loop's
     y = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=h2.gain))

@@ -29,7 +29,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .._blas import one_blas_thread
-from .._checks import SuspensionError, check_int, check_time_step
+from .._checks import SuspensionError, check_int, check_positive, check_time_step
 from ..bodies import FullCar, HalfCar, state_space
 from ..bodyloop import body_closed_loop
 from ..closedloop import continuous_poles
@@ -40,23 +40,25 @@ from ..signals import BODY_MOTIONS, CORNERS, corner_signal, corner_signals
 from ._optimise import _bfgs, smallest_damping
 from .base import Controller
 from .body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
+from .fslqr import FSLQR
+from .h2 import H2FSLQR
 
 __all__ = [
     "DEFAULT_ACCELEROMETERS",
-    "DESIGN_ROAD",
-    "FREE_WEIGHTS",
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
+    "DESIGN_ROAD",
+    "FREE_WEIGHTS",
     "FiniteStateDesign",
-    "structure_rows",
-    "velocity_estimator",
-    "finite_state_law",
-    "projected_gains",
-    "missed_force_share",
-    "design_cost",
+    "body_finite_state",
     "body_fslqr_design",
     "body_h2_design",
-    "body_finite_state",
+    "design_cost",
+    "finite_state_law",
+    "missed_force_share",
+    "projected_gains",
+    "structure_rows",
+    "velocity_estimator",
 ]
 
 #: The body accelerometers of each model: three non-collinear corners fix the full car's
@@ -268,11 +270,12 @@ def finite_state_law(car: HalfCar | FullCar, design_or_gain, dt: float,
     return DiscreteLaw(Cc, Dc, Cc, Dc, "sensors", dt, reads=reads)
 
 
-def _state_covariance(car, gain, road: RandomRoad) -> np.ndarray:
+def _state_covariance(car, gain, road: RandomRoad) -> np.ndarray | None:
     """The state covariance of the continuous car under ``u = -gain x``, every wheel on
     its own road of eq. 24 (no wheelbase correlation: a metric of the states' sizes).
 
     ``q = [x, zr]``; the full car's ``l'x - l'E zr`` (the road warp, constant) is left out.
+    None if ``gain`` does not stabilise the car.
     """
     ss = state_space(car)
     nx, nc = ss.B.shape
@@ -288,8 +291,24 @@ def _state_covariance(car, gain, road: RandomRoad) -> np.ndarray:
         warp = fixed[:, 0]
         V = scipy.linalg.null_space(np.concatenate([warp, -ss.E.T @ warp])[None, :])
     Az, Gz = V.T @ A @ V, V.T @ G
+    if np.max(np.linalg.eigvals(Az).real) >= 0:
+        return None
     S = scipy.linalg.solve_continuous_lyapunov(Az, -Gz @ Gz.T)
     return (V @ S @ V.T)[:nx, :nx]
+
+
+def _excess(car, gain, road: RandomRoad, rms_limit: float) -> float:
+    """How far the SWSc and DTLc RMS of every corner under ``u = -gain x`` on ``road``
+    exceed ``rms_limit`` (sum of relative excesses; inf if the car is not stabilised)."""
+    Sx = _state_covariance(car, gain, road)
+    if Sx is None:
+        return math.inf
+    nc = len(car.corners)
+    var = np.diag(Sx)
+    swsc = np.sqrt(np.maximum(var[:nc], 0.0)) / np.array(car.z_max)
+    dtlc = np.array(car.kt) * np.sqrt(np.maximum(var[nc:2 * nc], 0.0)) / car.static_tyre_load
+    rms = np.concatenate([swsc, dtlc])
+    return float(np.sum(np.maximum(rms / rms_limit - 1.0, 0.0)))
 
 
 def projected_gains(car: HalfCar | FullCar, gain, road: RandomRoad = DESIGN_ROAD):
@@ -332,7 +351,7 @@ class _Loop:
     """
 
     def __init__(self, car, weights: Mapping[str, float], road, dt, tracks, basis, *,
-                 noise: SensorNoise, accelerometers):
+                 noise: SensorNoise | None, accelerometers, rows=None):
         self.car, self.road, self.dt, self.tracks = car, road, dt, tracks
         loop0 = body_closed_loop(car, road, dt=dt, tracks=tracks)
         self.rows = [loop0.output_index(k) for k in weights]
@@ -340,7 +359,7 @@ class _Loop:
         self.plant = loop0.states["plant"]
         self.GG = loop0.G[0] @ loop0.G[0].T
         self.F0, self.C0 = self._matrices(loop0)
-        Cy = structure_rows(car)
+        Cy = structure_rows(car) if rows is None else rows
         parts = [self._matrices(body_closed_loop(car, road, dt=dt, tracks=tracks,
                                                  gain=B @ Cy)) for B in basis]
         self.Fi = np.array([F - self.F0 for F, _ in parts]).reshape((-1,) + self.F0.shape)
@@ -358,6 +377,9 @@ class _Loop:
             Bu.append(-(F - self.F0) @ r / (r @ r))
             Du.append(-(C - self.C0) @ r / (r @ r))
         self.Bu, self.Du = np.array(Bu).T, np.array(Du).T
+        if noise is None:  # a law on the ideal signals ``rows``
+            self.Msigma = np.zeros((Cy.shape[0], 1))
+            return
         Ed, Ea, _ = velocity_estimator(car, accelerometers)
         ns = Ea.shape[1]
         M = np.block([[np.eye(nc), np.zeros((nc, ns))], [Ed, Ea]])
@@ -463,6 +485,27 @@ def _design(method, car, Kd, Kv, chosen, loop, w, lqr_gain, details):
         details)
 
 
+def _full_state_floor(car, w, road, dt, tracks, gain, max_iter) -> float:
+    """The least cost of any static feedback on the ideal state, ``u = -K x``, on the
+    design loop: the descent from ``gain`` over every entry of ``K`` (so below the cost
+    of ``gain`` itself, whatever the local optima)."""
+    nc, nx = gain.shape
+    scale = np.where(np.arange(nx) < 2 * nc, 1e4, 1e3)
+    basis = [np.outer(np.eye(nc)[i], np.eye(nx)[j] * scale[j])
+             for i in range(nc) for j in range(nx)]
+    loop = _Loop(car, w, road, dt, tracks, basis, noise=None, accelerometers=None,
+                 rows=np.eye(nx))
+    phi = (gain / scale).ravel()
+    value0 = loop.cost(phi, scale, gradient=False)[0]
+
+    def merit(p):
+        value, grad = loop.cost(p, scale)
+        return value / value0, (None if grad is None else grad / value0)
+
+    phi = _bfgs(merit, phi, max_iter=max_iter, tol=1e-10)[0]
+    return loop.cost(phi, scale, gradient=False)[0]
+
+
 def _log_box(lower, upper):
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
@@ -480,8 +523,8 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
                       road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3,
                       tracks="independent", noise: SensorNoise = DEFAULT_NOISE,
                       accelerometers=None, lower=DEFAULT_LOWER,
-                      upper=DEFAULT_UPPER, seed: int = 0, starts: int = 8,
-                      max_iter: int = 100) -> FiniteStateDesign:
+                      upper=DEFAULT_UPPER, rms_limit: float | None = None, seed: int = 0,
+                      starts: int = 8, max_iter: int = 100) -> FiniteStateDesign:
     """FSLQR's weight optimisation for the vehicle (eq. 15-18 generalised), then its law.
 
     Searches the weights of :data:`FREE_WEIGHTS` (SWSc, DTLc, the body's acceleration at
@@ -491,7 +534,10 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
     force's variance on ``road`` that ``u = -K_d d - K_v p`` cannot give (eq. 16's
     ``|K2| / min(|K1|, |K3|, |K4|)`` made a relative norm over every unmeasured
     direction; eq. 17, the relative-velocity form, is part of the structure). The law
-    is the projection of the best gain (:func:`projected_gains`). Seeded starts: the
+    is the projection of the best gain (:func:`projected_gains`). With ``rms_limit``,
+    only weights whose law keeps the SWSc and DTLc RMS of every corner on ``road``
+    below it count (the continuous car of the metric; ``details["within_limits"]`` says
+    whether any did). Seeded starts: the
     box's 16 corners and ``starts`` uniform points, then Nelder-Mead from the best
     two (``max_iter`` each): bounded and deterministic.
 
@@ -513,6 +559,8 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
     chosen = _sensor_corners(car, accelerometers)
     w, lqr_gain = _reference(car, weights)
     bl, bu = _log_box(lower, upper)
+    if rms_limit is not None:
+        rms_limit = check_positive("rms_limit", rms_limit)
 
     def gain_of(t):
         q = 10.0 ** np.clip(t, bl, bu)
@@ -522,10 +570,14 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
             return None
 
     def objective(t):
+        """log of the missed share where the law keeps within the limits, else above 0."""
         k = gain_of(t)
         if k is None:
             return 50.0
-        return math.log(max(missed_force_share(car, k, road), 1e-300))
+        Kd, Kv, missed = projected_gains(car, k, road)
+        excess = 0.0 if rms_limit is None else _excess(
+            car, np.hstack([Kd, Kv]) @ structure_rows(car), road, rms_limit)
+        return 1.0 + excess if excess > 0 else math.log(max(missed, 1e-300))
 
     rng = np.random.default_rng(seed)
     corners = np.array([[(bl, bu)[(i >> j) & 1][j] for j in range(4)] for i in range(16)])
@@ -549,7 +601,8 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
     Kd, Kv, missed = projected_gains(car, body_lqr_design(car, q).gain, road)
     loop = _Loop(car, w, road, dt, tracks, [], noise=noise, accelerometers=chosen)
     design = _design("fslqr", car, Kd, Kv, chosen, loop, w, lqr_gain,
-                     {"lqr_weights": q, "objective": missed, "starts": starts, "seed": seed})
+                     {"lqr_weights": q, "objective": missed, "within_limits": None if rms_limit is None else best[0] <= 0,
+                      "rms_limit": rms_limit, "starts": starts, "seed": seed})
     if not math.isfinite(design.cost):
         raise SuspensionError(f"the finite-state projection of the best weights' LQR gain "
                               f"({q}) does not stabilise the {car.model} car at dt = {dt:g}",
@@ -560,7 +613,7 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
 def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None = None, *,
                    road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3, tracks="independent",
                    noise: SensorNoise = DEFAULT_NOISE, accelerometers=None, initial=None,
-                   max_iter: int = 300
+                   max_iter: int = 300, floor: bool = False
                    ) -> FiniteStateDesign:
     """The H2-optimal finite-state law: static output feedback on ``[d, p]``.
 
@@ -573,6 +626,12 @@ def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None =
     line search refuses every step that destabilises the car. Starts from ``initial``
     (``(travel_gain, velocity_gain)`` or a design), else from the better of the
     projected full-state LQR gain (:func:`projected_gains`) and the passive car.
+
+    With ``floor``, ``details["full_state_floor"]`` is the least cost found for any
+    static feedback on the ideal state (every entry of ``K`` free, on the same loop,
+    noise-free), descending from the cheaper of this law's gain and LQR's: the
+    continuous-time LQR gain is not the optimum of the sampled loop (at 2 ms and a
+    force weight of 1e-8 the structured law can beat it), this floor is.
 
     Raises
     ------
@@ -625,8 +684,15 @@ def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None =
     theta = phi.reshape(nc, ny) * scale
     details = {"start": start, "iterations": int(iterations), "converged": bool(converged),
                "gradient_norm": float(np.linalg.norm(g))}
-    return _design("h2", car, theta[:, :nc], theta[:, nc:], chosen, loop, w, lqr_gain,
-                   details)
+    design = _design("h2", car, theta[:, :nc], theta[:, nc:], chosen, loop, w, lqr_gain,
+                     details)
+    if floor:
+        # from the cheaper noise-free of the two, so the floor is below both
+        ideal = {"h2": loop.cost_of(design.gain), "lqr": design.lqr_cost}
+        gain = design.gain if ideal["h2"] <= ideal["lqr"] else lqr_gain
+        details["full_state_floor"] = _full_state_floor(car, w, road, dt, tracks, gain,
+                                                        max_iter)
+    return design
 
 
 def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
@@ -647,9 +713,6 @@ def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
     SuspensionError
         Another controller (argument ``controller``).
     """
-    from .fslqr import FSLQR
-    from .h2 import H2FSLQR
-
     _check_car(car)
     dt = check_time_step(dt)
     if isinstance(controller, FSLQR):
