@@ -159,6 +159,21 @@ def test_h2_design_between_lqr_and_the_projected_lqr(car):
     assert y["acc"] < stationary_rms(body_closed_loop(car, ROAD, dt=DT))["acc"]
 
 
+@pytest.mark.slow
+def test_weight_search_within_rms_limits():
+    """With rms_limit the search keeps to laws whose SWSc and DTLc stay within it (the
+    continuous metric car; the sampled loop agrees within a few per cent)."""
+    car = HalfCar()
+    free = body_fslqr_design(car, road=ROAD, dt=DT, starts=0)
+    limited = body_fslqr_design(car, road=ROAD, dt=DT, starts=0, rms_limit=1 / 3)
+    assert free.details["within_limits"] is None and limited.details["within_limits"]
+    y = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=limited.gain))
+    assert max(y[k] for k in ("swsc_f", "swsc_r", "dtlc_f", "dtlc_r")) < 0.35
+    y_free = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=free.gain))
+    assert y_free["dtlc_f"] > 1.0  # the unlimited search's law lifts the wheel
+    assert limited.details["objective"] > free.details["objective"]
+
+
 def test_generalised_eq16_is_zero_for_a_finite_state_gain_and_not_for_lqr():
     car = HalfCar(mu=(36.0, 41.0))
     # a finite-state gain: a little more damping of the travel rates, some travel stiffness
@@ -255,6 +270,9 @@ def test_bad_input():
     with pytest.raises(SuspensionError, match="the force weight's bounds must be "
                                               "0 < lower <= upper; got 0, 1e-06"):
         body_fslqr_design(HalfCar(), lower=(1, 1, 1, 0.0), upper=(1e4, 1e4, 1e4, 1e-6))
+    with pytest.raises(SuspensionError, match="rms_limit must be > 0") as e:
+        body_fslqr_design(HalfCar(), rms_limit=-0.1)
+    assert e.value.argument == "rms_limit"
     with pytest.raises(SuspensionError, match="initial gains do not stabilise the car"):
         body_h2_design(HalfCar(), road=ROAD, dt=DT,
                        initial=(-1e6 * np.eye(2), np.zeros((2, 2))))
