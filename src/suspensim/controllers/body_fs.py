@@ -247,6 +247,19 @@ def finite_state_law(car: HalfCar | FullCar, design_or_gain, dt: float,
         The gains ``K_d`` (corners, corners) and ``K_v`` (corners, body motions).
     accelerometers : sequence of corner names, optional
         Default the design's, or :data:`DEFAULT_ACCELEROMETERS`.
+
+    Examples
+    --------
+    >>> car = FullCar()
+    >>> law = finite_state_law(car, (np.zeros((4, 4)), np.eye(4, 3)), 1e-3)
+    >>> law.reads[3:]
+    ('travel_measured_rr', 'acc_measured_fl', 'acc_measured_fr', 'acc_measured_rl')
+    >>> law.Dc.shape, law.n_states
+    ((4, 7), 4)
+    >>> finite_state_law(car, (np.zeros((4, 4)), np.eye(4, 3)), 1e-3, ["fl", "fr"])
+    Traceback (most recent call last):
+    ...
+    suspensim._checks.SuspensionError: accelerometers at ['fl', 'fr'] do not fix the body's heave, pitch, roll accelerations: a full car needs 3 at distinct corners not on one line, e.g. ['fl', 'fr', 'rl']
     """
     _check_car(car)
     dt = check_time_step(dt)
