@@ -78,6 +78,8 @@ def test_the_law_reads_the_sensors_and_gives_the_state_feedback(car, sensors):
     Phi, Gu, Gw = X[:nx, :nx], X[:nx, nx:nx + nc], X[:nx, nx + nc:]
     Kd, Kv = _gains(car, 3)
     law = finite_state_law(car, (Kd, Kv), 1e-3, sensors)
+    same = finite_state_law(car, np.hstack([Kd, Kv]) @ structure_rows(car), 1e-3, sensors)
+    np.testing.assert_allclose(same.Dc, law.Dc, rtol=1e-9, atol=1e-9 * np.abs(law.Dc).max())
     assert law.reads[:nc] == tuple(f"travel_measured_{c}" for c in car.corners)
     assert law.reads[nc:] == tuple(f"acc_measured_{c}" for c in chosen)
     Ed, Ea, Eu = velocity_estimator(car, sensors)
@@ -264,6 +266,9 @@ def test_bad_input():
     with pytest.raises(SuspensionError, match="Incompatible dimensions of the finite-state "
                                               r"gains; expected travel \(4, 4\)") as e:
         finite_state_law(full, (np.zeros((4, 3)), np.zeros((4, 3))), 1e-3)
+    assert e.value.argument == "gain"
+    with pytest.raises(SuspensionError, match="gain is not finite-state") as e:
+        finite_state_law(full, body_lqr_design(full).gain, 1e-3)
     assert e.value.argument == "gain"
     with pytest.raises(SuspensionError, match="vehicle must be a HalfCar or FullCar"):
         body_h2_design(QuarterCar())

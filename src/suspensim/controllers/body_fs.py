@@ -141,6 +141,23 @@ def _theta(car, travel_gain, velocity_gain):
     return Kd, Kv
 
 
+def _structured(car, gain):
+    """``(K_d, K_v)`` of a state feedback that has the finite-state structure."""
+    Cy = structure_rows(car)
+    nc = len(car.corners)
+    if gain.shape != (nc, Cy.shape[1]):
+        raise SuspensionError(f"Incompatible dimensions of gain; expected ({nc}, "
+                              f"{Cy.shape[1]}), found {gain.shape}", argument="gain")
+    theta = np.linalg.lstsq(Cy.T, gain.T, rcond=None)[0].T
+    outside = np.max(np.abs(gain - theta @ Cy))
+    if outside > 1e-9 * max(np.max(np.abs(gain)), 1e-300):
+        raise SuspensionError(f"gain is not finite-state: {outside:.3g} of it is on "
+                              "states the law does not know (tyre deflections, absolute "
+                              "velocities, the warp's travel rate); give "
+                              "projected_gains(car, gain)", argument="gain")
+    return theta[:, :nc], theta[:, nc:]
+
+
 @dataclass(frozen=True, eq=False)
 class FiniteStateDesign:
     """A finite-state law of a whole car, ``u = -K_d d - K_v p``, and what it costs.
@@ -243,8 +260,10 @@ def finite_state_law(car: HalfCar | FullCar, design_or_gain, dt: float,
 
     Parameters
     ----------
-    design_or_gain : FiniteStateDesign or (travel_gain, velocity_gain)
-        The gains ``K_d`` (corners, corners) and ``K_v`` (corners, body motions).
+    design_or_gain : FiniteStateDesign, (travel_gain, velocity_gain) or ndarray
+        The gains ``K_d`` (corners, corners) and ``K_v`` (corners, body motions), or a
+        state feedback ``K_fs`` (corners, states) of the finite-state structure (one
+        that is not is refused: :func:`projected_gains` gives its nearest).
     accelerometers : sequence of corner names, optional
         Default the design's, or :data:`DEFAULT_ACCELEROMETERS`.
 
@@ -267,12 +286,15 @@ def finite_state_law(car: HalfCar | FullCar, design_or_gain, dt: float,
         Kd, Kv = design_or_gain.travel_gain, design_or_gain.velocity_gain
         if accelerometers is None:
             accelerometers = design_or_gain.accelerometers
+    elif isinstance(design_or_gain, np.ndarray) and design_or_gain.ndim == 2:
+        Kd, Kv = _structured(car, design_or_gain)
     else:
         try:
             Kd, Kv = design_or_gain
         except (TypeError, ValueError):
-            raise SuspensionError("the finite-state law takes a FiniteStateDesign or "
-                                  "(travel_gain, velocity_gain)", argument="gain") from None
+            raise SuspensionError("the finite-state law takes a FiniteStateDesign, "
+                                  "(travel_gain, velocity_gain) or a finite-state gain "
+                                  "over the state", argument="gain") from None
         Kd, Kv = _theta(car, Kd, Kv)
     chosen = _sensor_corners(car, accelerometers)
     Ed, Ea, Eu = velocity_estimator(car, chosen)
