@@ -132,6 +132,12 @@ def test_the_h2_gradient_is_exact():
                   for e in [np.eye(len(phi))[i]] for h in (1e-4, 5e-5)]
             fd = (4 * fd[1] - fd[0]) / 3
             assert grad[i] == pytest.approx(fd, rel=1e-6, abs=1e-8 * np.max(np.abs(grad)))
+    # the cost solves the road block apart (Stein equations): the whole loop's Lyapunov
+    # equation agrees, on a coherent pair of tracks too (its road block is no shift)
+    coherent = _Loop(car, lqr.weights, ROAD, DT, "coherent", basis, noise=DEFAULT_NOISE,
+                     accelerometers=("fl", "fr", "rl"))
+    assert coherent.cost(phi, scale)[0] == pytest.approx(
+        design_cost(car, (Kd, Kv), road=ROAD, dt=DT, tracks="coherent"), rel=1e-9)
 
 
 @pytest.mark.slow

@@ -392,7 +392,9 @@ class _Loop:
         self.rows = [loop0.output_index(k) for k in weights]
         self.w = np.sqrt(np.array(list(weights.values())))
         self.plant = loop0.states["plant"]
-        self.GG = loop0.G[0] @ loop0.G[0].T
+        self.G = loop0.G[0]
+        self.GG = self.G @ self.G.T
+        self._road = None
         self.F0, self.C0 = self._matrices(loop0)
         Cy = structure_rows(car) if rows is None else rows
         parts = [self._matrices(body_closed_loop(car, road, dt=dt, tracks=tracks,
@@ -440,25 +442,80 @@ class _Loop:
         S = 0.5 * (S + S.T)
         return S, float(np.einsum("ij,jk,ik->", Cz, S, Cz) + np.sum(Jn * Jn)), Gn, Jn
 
+    def _road_block(self):
+        """What the gains never move: the road block ``R`` of ``F = [[A, B], [0, R]]``,
+        its stationary covariance, its Schur forms (for the Stein equations)."""
+        if self._road is None:
+            n = self.plant.stop
+            R = self.F0[n:, n:]
+            Gr = self.G[n:]
+            with one_blas_thread():
+                Srr = scipy.linalg.solve_discrete_lyapunov(R, Gr @ Gr.T, method="bilinear")
+                self._road = {"Rm": R, "Srr": 0.5 * (Srr + Srr.T), "RSrr": R @ Srr,
+                              "Qxr": self.G[:n] @ Gr.T,
+                              "R'": scipy.linalg.schur(R.T, output="complex"),
+                              "R": scipy.linalg.schur(R, output="complex")}
+        return self._road
+
+    @staticmethod
+    def _stein(A, schur_b, C):
+        """``X`` of ``X = A X B + C`` (A small, B the road block, its Schur form given):
+        Bartels and Stewart's recursion on the two triangular forms."""
+        Ta, Ua = scipy.linalg.schur(A, output="complex")
+        Tb, Ub = schur_b
+        D = Ua.conj().T @ C @ Ub
+        Y = np.zeros_like(D)
+        eye = np.eye(Tb.shape[0])
+        for i in range(A.shape[0] - 1, -1, -1):
+            rhs = D[i] + (Ta[i, i + 1:] @ Y[i + 1:]) @ Tb
+            Y[i] = scipy.linalg.solve_triangular(eye - Ta[i, i] * Tb, rhs, trans="T",
+                                                 check_finite=False)
+        return (Ua @ Y @ Ub.conj().T).real
+
     def cost(self, phi, scale, *, gradient: bool = True):
         """``E[z'z]`` and its exact gradient in ``phi`` (Levine and Athans' adjoint
         equation): with ``S = F S F' + G G'`` and ``P = F' P F + Cz' Cz``, ``dJ =
         2 tr(P dF S F') + 2 tr(P dG G') + 2 tr(dCz S Cz') + 2 tr(dJ J')``; inf where the
-        loop is not stable."""
-        F, Cz = self.at(phi)
-        if self.radius(F) >= 1.0 - 1e-12:
+        loop is not stable.
+
+        The road block ``R`` (shift states of the delay line, most of the loop) is below
+        the car and does not move with the gains: ``S_rr`` is solved once, ``S_xr`` and
+        ``P_xr`` are Stein equations with it, ``S_xx`` and ``P_xx`` small Lyapunov
+        equations, and ``P_rr`` is never needed (the gains move only the car's rows).
+        """
+        n = self.plant.stop
+        top = self.F0[:n] + np.tensordot(phi, self.Fi[:, :n], axes=1)
+        Cz = self.C0 + np.tensordot(phi, self.Ci, axes=1)
+        A, B = top[:, :n], top[:, n:]
+        if float(np.max(np.abs(np.linalg.eigvals(A)))) >= 1.0 - 1e-12:
             return math.inf, None
+        road = self._road_block()
+        Srr, RSrr = road["Srr"], road["RSrr"]
         theta = phi.reshape(self.Bu.shape[1], -1) * scale
+        Gn = -self.Bu[:n] @ theta @ self.Msigma
+        Jn = -self.Du @ theta @ self.Msigma
+        Cx, Cr = Cz[:, :n], Cz[:, n:]
         with one_blas_thread(), warnings.catch_warnings():
             warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
-            S, value, Gn, Jn = self._stationary(F, Cz, theta)
+            Sxr = self._stein(A, road["R'"], B @ RSrr.T + road["Qxr"])
+            BSrx = B @ Sxr.T
+            Qxx = A @ BSrx.T + BSrx @ A.T + B @ Srr @ B.T + self.G[:n] @ self.G[:n].T + Gn @ Gn.T
+            Sxx = scipy.linalg.solve_discrete_lyapunov(A, 0.5 * (Qxx + Qxx.T))
+            Sxx = 0.5 * (Sxx + Sxx.T)
+            CzS = np.hstack([Cx @ Sxx + Cr @ Sxr.T, Cx @ Sxr + Cr @ Srr])
+            value = float(np.sum(CzS * Cz) + np.sum(Jn * Jn))
             if not gradient:
                 return value, None
-            P = scipy.linalg.solve_discrete_lyapunov(F.T, Cz.T @ Cz, method="bilinear")
-            P = 0.5 * (P + P.T)
-            grad = 2.0 * (np.tensordot(self.Fi, P @ F @ S, axes=([1, 2], [0, 1]))
-                          + np.tensordot(self.Ci, Cz @ S, axes=([1, 2], [0, 1])))
-            noise = -(self.Bu.T @ P @ Gn + self.Du.T @ Jn) @ self.Msigma.T
+            Qz = Cz.T @ Cz
+            Pxx = scipy.linalg.solve_discrete_lyapunov(A.T, Qz[:n, :n])
+            Pxx = 0.5 * (Pxx + Pxx.T)
+            Pxr = self._stein(A.T, road["R"], A.T @ Pxx @ B + Qz[:n, n:])
+            # rows of P F S that the gains' dF (the car's rows only) meet
+            PFS = np.hstack([Pxx @ (A @ Sxx + BSrx) + Pxr @ road["Rm"] @ Sxr.T,
+                             Pxx @ (A @ Sxr + B @ Srr) + Pxr @ RSrr])
+            grad = 2.0 * (np.tensordot(self.Fi[:, :n], PFS, axes=([1, 2], [0, 1]))
+                          + np.tensordot(self.Ci, CzS, axes=([1, 2], [0, 1])))
+            noise = -(self.Bu[:n].T @ Pxx @ Gn + self.Du.T @ Jn) @ self.Msigma.T
             grad += 2.0 * (noise * scale).ravel()
         return value, grad
 
