@@ -26,7 +26,7 @@ from suspensim.controllers.body_fs import (
 )
 from suspensim.controllers.body_lqr import body_lqr_design
 from suspensim.controllers.h2 import StaticOutputFeedback
-from suspensim.roads import RandomRoad
+from suspensim.roads import Bump, RandomRoad
 from suspensim.sensors import DEFAULT_NOISE, NO_NOISE
 
 #: A car of our own: lighter, shorter, stiffer at the front, with anti-roll bars and
@@ -278,6 +278,13 @@ def test_bad_input():
     assert e.value.argument == "gain"
     with pytest.raises(SuspensionError, match="vehicle must be a HalfCar or FullCar"):
         body_h2_design(QuarterCar())
+    with pytest.raises(SuspensionError, match="the finite-state designs need a RandomRoad; "
+                                              "got Bump") as e:
+        body_fslqr_design(HalfCar(), road=Bump())
+    assert e.value.argument == "road"
+    with pytest.raises(SuspensionError, match="gain does not stabilise the car") as e:
+        projected_gains(HalfCar(), -1e6 * np.hstack([np.eye(2), np.zeros((2, 6))]))
+    assert e.value.argument == "gain"
     with pytest.raises(SuspensionError, match="the force weight's bounds must be "
                                               "0 < lower <= upper; got 0, 1e-06"):
         body_fslqr_design(HalfCar(), lower=(1, 1, 1, 0.0), upper=(1e4, 1e4, 1e4, 1e-6))

@@ -74,10 +74,13 @@ DEFAULT_LOWER = (1.0, 1.0, 1.0, 1e-8)
 DEFAULT_UPPER = (1e4, 1e4, 1e4, 1e-4)
 
 
-def _check_car(car):
+def _check_car(car, road=None):
     if not isinstance(car, (HalfCar, FullCar)):
         raise SuspensionError(f"vehicle must be a HalfCar or FullCar; got {car!r}",
                               argument="vehicle")
+    if road is not None and not isinstance(road, RandomRoad):
+        raise SuspensionError(f"the finite-state designs need a RandomRoad; got "
+                              f"{type(road).__name__}", argument="road")
 
 
 def _sensor_corners(car, accelerometers) -> tuple[str, ...]:
@@ -164,7 +167,7 @@ class FiniteStateDesign:
 
     Attributes
     ----------
-    method : {"fslqr", "h2", "given"}
+    method : {"fslqr", "h2"}
         How the gains were made.
     car : HalfCar or FullCar
         The nominal car the law's estimate uses.
@@ -357,9 +360,12 @@ def projected_gains(car: HalfCar | FullCar, gain, road: RandomRoad = DESIGN_ROAD
     -------
     (travel_gain, velocity_gain, missed)
     """
-    _check_car(car)
+    _check_car(car, road)
     Cy = structure_rows(car)
     Sx = _state_covariance(car, gain, road)
+    if Sx is None:
+        raise SuspensionError("gain does not stabilise the car: a projection needs the "
+                              "states' stationary covariance", argument="gain")
     Suy, Syy = gain @ Sx @ Cy.T, Cy @ Sx @ Cy.T
     theta = np.linalg.solve(Syy, Suy.T).T
     total = float(np.trace(gain @ Sx @ gain.T))
@@ -550,7 +556,7 @@ def design_cost(car: HalfCar | FullCar, law, *, weights=None, road: RandomRoad =
     ``W`` by output name as :func:`~suspensim.controllers.body_lqr.body_lqr_design`
     takes it. Infinite if the loop is unstable.
     """
-    _check_car(car)
+    _check_car(car, road)
     w, _ = _reference(car, weights)
     if isinstance(law, FiniteStateDesign):
         accelerometers = law.accelerometers if accelerometers is None else accelerometers
@@ -643,7 +649,7 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
         Bad bounds, an unknown weight, too few accelerometers; no weights in the box whose
         projected law stabilises the car.
     """
-    _check_car(car)
+    _check_car(car, road)
     dt = check_time_step(dt)
     seed = check_int("seed", seed)
     starts = check_int("starts", starts)
@@ -731,7 +737,7 @@ def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None =
         An unknown weight, too few accelerometers, an initial gain that does not
         stabilise the car.
     """
-    _check_car(car)
+    _check_car(car, road)
     dt = check_time_step(dt)
     max_iter = check_int("max_iter", max_iter, minimum=1)
     chosen = _sensor_corners(car, accelerometers)
