@@ -236,6 +236,7 @@ def test_decoupled_half_car_is_the_quarter_cars_finite_state_law():
                 float(want.rms[signal][0]), rel=1e-8), signal
 
 
+@pytest.mark.slow
 def test_body_finite_state_maps_the_quarter_cars_names():
     car = HalfCar()
     law = body_finite_state(make_controller("h2", QuarterCar()), car, DT)
