@@ -66,7 +66,7 @@ def _batch_means_bound(x: np.ndarray, batches: int = 50) -> tuple[float, float]:
 def test_exact_statistics_against_a_long_simulation(car, design):
     road = RandomRoad("C", 90.0)
     gain = None if design is None else body_lqr_design(car, design).gain
-    exact = stationary_rms(body_closed_loop(car, road, dt=2e-3, gain=gain))
+    exact = stationary_rms(body_closed_loop(car, road, dt=2e-3, gain=gain), "samples")
     y = simulate_samples(car, road, steps=200_000, seed=11, dt=2e-3, gain=gain, warmup=2000)
     checked = 0
     for name, rms in exact.items():
@@ -84,11 +84,15 @@ def test_identical_tracks_never_roll():
     road = RandomRoad("D", 70.0)
     gain = body_lqr_design(car, FULL_WEIGHTS).gain
     for g in (None, gain):
-        same = stationary_rms(body_closed_loop(car, road, gain=g, tracks="identical"))
+        loop = body_closed_loop(car, road, gain=g, tracks="identical")
         apart = stationary_rms(body_closed_loop(car, road, gain=g))
-        assert same["roll_acc"] <= 1e-9 * same["pitch_acc"]
-        assert same["swsc_fl"] == pytest.approx(same["swsc_fr"], rel=1e-9)
         assert apart["roll_acc"] > 0.1 * apart["pitch_acc"]
+        # the roll's variance is round-off (1e-11 of the pitch's: the products of the
+        # mirrored corners are summed in different orders), its RMS 1e-5 of the pitch's
+        for instant in ("continuous", "samples"):
+            same = stationary_rms(loop, instant)
+            assert same["roll_acc"] <= 1e-5 * same["pitch_acc"]
+            assert same["swsc_fl"] == pytest.approx(same["swsc_fr"], rel=1e-9)
     y = simulate_samples(car, road, steps=5000, seed=2, tracks="identical")
     assert np.max(np.abs(y["roll_acc"])) <= 1e-9 * np.max(np.abs(y["pitch_acc"]))
 
@@ -121,16 +125,19 @@ def test_decoupled_half_car_is_two_quarter_cars(name):
     gain = None
     if name == "lqr":
         gain = body_lqr_design(car, {"swsc": 2, "dtlc": 1, "acc_corners": 5, "force": 0}).gain
-    half = stationary_rms(body_closed_loop(car, road, gain=gain))
-    for i, (corner, share) in enumerate((("f", b / (a + b)), ("r", a / (a + b)))):
-        quarter = QuarterCar(ms=ms * share, mu=car.mu[i], ks=car.ks[i], cs=car.cs[i],
-                             kt=car.kt[i], ct=car.ct[i])
-        law = (make_controller("passive", quarter) if name == "passive"
-               else FullStateLQR.designed(quarter, weights=(2, 1, 5, 0)))
-        want = stationary_stats(law, road, car=quarter, noise=NO_NOISE, instant="samples")
-        for signal in ("swsc", "dtlc", "acc", "force"):
-            got = half[f"{signal}_{corner}"]
-            assert got == pytest.approx(float(want.rms[signal][0]), rel=1e-8, abs=1e-12), signal
+    loop = body_closed_loop(car, road, gain=gain)
+    for instant in ("continuous", "samples"):
+        half = stationary_rms(loop, instant)
+        for i, (corner, share) in enumerate((("f", b / (a + b)), ("r", a / (a + b)))):
+            quarter = QuarterCar(ms=ms * share, mu=car.mu[i], ks=car.ks[i], cs=car.cs[i],
+                                 kt=car.kt[i], ct=car.ct[i])
+            law = (make_controller("passive", quarter) if name == "passive"
+                   else FullStateLQR.designed(quarter, weights=(2, 1, 5, 0)))
+            want = stationary_stats(law, road, car=quarter, noise=NO_NOISE, instant=instant)
+            for signal in ("swsc", "dtlc", "acc", "force"):
+                got = half[f"{signal}_{corner}"]
+                assert got == pytest.approx(float(want.rms[signal][0]), rel=1e-8,
+                                            abs=1e-12), (instant, signal)
 
 
 def test_bad_lqr_weights_and_loops():

@@ -51,7 +51,7 @@ def test_exact_statistics_of_a_coherent_pair():
     road, car = RandomRoad("C", 80.0), FullCar()
     loop = body_closed_loop(car, road, dt=1e-3, tracks=CoherentTracks(0.2))
     assert loop.G.shape[2] == 6
-    rms = stationary_rms(loop)
+    rms = stationary_rms(loop, "samples")
     for corner in ("fl", "fr"):  # the rear's is interpolated half a step (its error)
         assert rms[f"road_height_{corner}"] == pytest.approx(road.height_std, rel=1e-9)
     n = np.linspace(0.0, 2000.0, 2_000_001)
@@ -63,7 +63,7 @@ def test_exact_statistics_of_a_coherent_pair():
     i, j = loop.outputs.index("road_height_fl"), loop.outputs.index("road_height_fr")
     assert H[i] @ S @ H[j] == pytest.approx(common, rel=2e-3)
     # a car on coherent tracks rolls less than on independent ones
-    independent = stationary_rms(body_closed_loop(car, road, dt=1e-3))
+    independent = stationary_rms(body_closed_loop(car, road, dt=1e-3), "samples")
     assert rms["roll_acc"] < independent["roll_acc"]
     assert rms["acc"] == pytest.approx(independent["acc"], rel=0.3)
 

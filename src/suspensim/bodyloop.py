@@ -1,11 +1,13 @@
-"""The whole car's closed loop on its wheels' roads: wheelbase delay, tracks, F, G, H, J.
+"""The whole car's closed loop on its wheels' roads: wheelbase delay, tracks, law, sensors, Hold.
 
 The half and the full car in :class:`~suspensim.closedloop.ClosedLoop`'s form, for a
-random road (the ISO 8608 filter of eq. 24 on each track) and a state-feedback law
-``u = -K x`` (none: passive). The rear wheel meets the front wheel's road ``(a + b) / V``
-later: a delay line of the front road's past samples, exact for a whole number of steps
-and linearly interpolated between two samples otherwise (docs/vehicle.md states its
-error). The statistics and the simulation here are at the samples.
+random road (the ISO 8608 filter of eq. 24 on each track) and a law that reads the state
+or the car's sensors (travel at every corner, body accelerometers), with sensor noise, an
+actuator lag and the ISO 2631-1 filter. The rear wheel meets the front wheel's road
+``(a + b) / V`` later: a delay line of the front road's past samples, exact for a whole
+number of steps and linearly interpolated between two samples otherwise (docs/vehicle.md
+states its error). The loop's :class:`~suspensim.closedloop.Hold` gives the RMS over all
+time (the default), the samples on request.
 """
 
 from __future__ import annotations
@@ -19,19 +21,26 @@ import scipy.signal
 
 from ._blas import one_blas_thread
 from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
+from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import FullCar, HalfCar, state_space
-from .closedloop import ClosedLoop, require_stable
+from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
+from .law import DiscreteLaw
 from .roads import WHITE_NOISE_INTENSITY, RandomRoad
-from .signals import corner_signals
+from .sensors import NO_NOISE, SensorNoise
+from .signals import INSTANTS, Instant, corner_signals
 
 __all__ = [
+    "ACCELEROMETERS",
     "TRACKS",
     "CoherentTracks",
     "check_tracks",
     "track_coherence",
     "WheelbaseDelay",
     "body_closed_loop",
+    "state_law",
+    "sensor_signals",
     "stationary_rms",
+    "output_covariances",
     "simulate_samples",
     "continuous_response",
 ]
@@ -40,6 +49,11 @@ __all__ = [
 #: of the same road class, one road under both sides, or a coherent pair
 #: (:class:`CoherentTracks` with its default wavenumber).
 TRACKS = ("independent", "identical", "coherent")
+
+#: The body accelerometers a whole car carries by default, by corner: three on the full
+#: car (three points of the body fix its heave, pitch and roll), one per axle on the half
+#: car. Every corner has a suspension-travel sensor.
+ACCELEROMETERS = {"half": ("f", "r"), "full": ("fl", "fr", "rl")}
 
 
 @dataclass(frozen=True)
@@ -154,14 +168,27 @@ def _gain(car, gain, nx, nc) -> np.ndarray:
     return np.zeros((nc, nx)) if gain is None else check_shape("gain", gain, (nc, nx))
 
 
-def _discretise(ss, dt: float):
-    """Phi, Gamma_u, Gamma_w of the plant's exact zero-order-hold discretisation."""
+def _discretise(ss, dt: float, bandwidth_hz: float | None = None):
+    """Phi, Gamma_u, Gamma_w of the plant's exact zero-order-hold discretisation.
+
+    With an actuator lag of ``bandwidth_hz`` at every corner the discretised state is
+    ``[x; Fa]``, ``Fa' = 2 pi bandwidth_hz (u - Fa)`` the force that acts: it moves within
+    a step, so plant and lag are discretised together (as the quarter car's).
+    """
     nx, nc = ss.B.shape
-    M = np.zeros((nx + 2 * nc, nx + 2 * nc))
-    M[:nx, :nx], M[:nx, nx:nx + nc], M[:nx, nx + nc:] = ss.A, ss.B, ss.E
+    n = nx + (0 if bandwidth_hz is None else nc)
+    M = np.zeros((n + 2 * nc, n + 2 * nc))
+    M[:nx, :nx], M[:nx, n + nc:] = ss.A, ss.E
+    if bandwidth_hz is None:
+        M[:nx, n:n + nc] = ss.B
+    else:
+        omega = 2.0 * math.pi * bandwidth_hz
+        M[:nx, nx:n] = ss.B
+        M[nx:n, nx:n] = -omega * np.eye(nc)
+        M[nx:n, n:n + nc] = omega * np.eye(nc)
     with one_blas_thread():
         X = scipy.linalg.expm(M * dt)
-    return X[:nx, :nx], X[:nx, nx:nx + nc], X[:nx, nx + nc:]
+    return X[:n, :n], X[:n, n:n + nc], X[:n, n + nc:]
 
 
 def _warp(ss) -> np.ndarray | None:
@@ -235,27 +262,137 @@ def _road_system(car, road: RandomRoad, dt: float, tracks):
     return Fr, Gr, Rw, delay, ns
 
 
-def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e-3,
-                     gain=None, tracks="independent") -> ClosedLoop:
-    """The discrete closed loop of ``car`` on ``road`` under ``u[k] = -gain x[k]``.
+def state_law(car: HalfCar | FullCar, gain, dt: float) -> DiscreteLaw:
+    """``u[k] = -gain x[k]``: a whole car's state feedback as a law that reads its state.
 
-    ``xi = [x (the plant's :func:`~suspensim.bodies.state_space` states), r (the road of
-    each track and the delay line of its past samples)]``, blocks ``"plant"``, ``"road"``
-    (and ``"delay"`` within it); for the full car the plant block holds the 14
-    directions of ``x`` other than the road warp (which the road's state gives exactly),
-    so that the loop has no pole at 1; ``d`` one unit normal per track; outputs the plant's
-    :func:`~suspensim.signals.model_outputs` and the road height under every wheel
-    (``road_height_fl``, ...). The plant is discretised exactly (zero-order hold of the
-    force and of each wheel's road velocity over the step, ``w = (zr[k+1] - zr[k]) / dt``,
-    as the quarter car's loop).
+    ``gain`` is (corners, states) over :func:`~suspensim.signals.model_states`; the law
+    reads all of them, in order, and has no state of its own.
+    """
+    _check_car(car)
+    ss = state_space(car)
+    nx, nc = ss.A.shape[0], ss.B.shape[1]
+    K = check_shape("gain", gain, (nc, nx))
+    return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, nx)), np.zeros((nc, 0)), -K, "state",
+                       dt, reads=ss.states)
+
+
+def sensor_signals(car: HalfCar | FullCar, law: DiscreteLaw | None = None
+                   ) -> tuple[str, ...]:
+    """The measured signals of ``car``'s loop: the suspension travel at every corner
+    (``travel_measured_<c>``), then the body accelerometers (``acc_measured_<c>``) at
+    the corners of :data:`ACCELEROMETERS` and at any other corner ``law`` reads, in
+    corner order.
+
+    >>> sensor_signals(FullCar())[4:]
+    ('acc_measured_fl', 'acc_measured_fr', 'acc_measured_rl')
+    """
+    model = car.model
+    reads = set(law.reads) if law is not None and law.measures == "sensors" else set()
+    acc = tuple(name for c, name in zip(car.corners, corner_signals("acc_measured", model))
+                if c in ACCELEROMETERS[model] or name in reads)
+    return corner_signals("travel_measured", model) + acc
+
+
+def _check_law(car, law, dt: float, ss) -> None:
+    """Refuse a law that does not run on ``car`` at ``dt`` (argument ``law``, ``reads``,
+    ``dt``)."""
+    if not isinstance(law, DiscreteLaw):
+        raise SuspensionError(f"law must be a DiscreteLaw; got {law!r}", argument="law")
+    model = car.model
+    if law.reads is None:
+        raise SuspensionError(f"law is a quarter car's (it names no signals it reads); a "
+                              f"{model} car's law names them (reads=)", argument="law")
+    if law.n_forces != len(car.corners):
+        raise SuspensionError(f"law commands {law.n_forces} forces; the {model} car has "
+                              f"{len(car.corners)} corners ({', '.join(ss.inputs)})",
+                              argument="law")
+    if abs(law.dt - dt) > 1e-15 * dt:
+        raise SuspensionError(f"the law runs at dt = {law.dt!r}, the loop at {dt!r}",
+                              argument="dt")
+    if law.measures == "state":
+        if law.reads != ss.states:
+            raise SuspensionError(f"a state law on the {model} car reads its states "
+                                  f"{', '.join(ss.states)} in order; got "
+                                  f"{', '.join(law.reads)}", argument="reads")
+        return
+    carried = corner_signals("travel_measured", model) + corner_signals("acc_measured", model)
+    for name in law.reads:
+        if name not in carried:
+            raise SuspensionError(f"{name!r} is no sensor of the {model} car; a law reads "
+                                  f"{', '.join(carried)}", argument="reads")
+
+
+def _check_options(noise, actuator, comfort, model: str) -> SensorNoise:
+    noise = NO_NOISE if noise is None else noise
+    if not isinstance(noise, SensorNoise):
+        raise SuspensionError(f"noise must be a SensorNoise or None; got {noise!r}",
+                              argument="noise")
+    if not isinstance(actuator, Actuator):
+        raise SuspensionError(f"actuator must be an Actuator; got {actuator!r}",
+                              argument="actuator")
+    for name in ("force_limit", "rate_limit"):
+        if getattr(actuator, name) is not None:
+            raise SuspensionError(f"a {model} car's actuator takes a bandwidth only so far, "
+                                  f"no {name.replace('_', ' ')}", argument=name)
+    if not isinstance(comfort, bool):
+        raise SuspensionError(f"comfort must be True or False; got {comfort!r}",
+                              argument="comfort")
+    return noise
+
+
+def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e-3,
+                     law: DiscreteLaw | None = None, gain=None,
+                     noise: SensorNoise | None = None, actuator: Actuator = IDEAL_ACTUATOR,
+                     comfort: bool = False, tracks="independent") -> ClosedLoop:
+    """The discrete closed loop of ``car`` on ``road`` under ``law``, with its Hold.
+
+    ``xi = [z (the plant), r (the road of each track and the delay line of its past
+    samples), c (the law's states), F (the force acting when the sensors are read, per
+    corner: a lag's state, or for the ideal actuator the force of the step before), n
+    (each sensor's noise, when there is any), q (the Wk filter, with comfort)]``, blocks
+    ``"plant"``, ``"road"`` (``"delay"`` within it), ``"controller"``, ``"actuator"``,
+    ``"noise"``, ``"filters"``. ``z`` is the plant's state ``x``
+    (:func:`~suspensim.bodies.state_space`), but for the full car the 14 directions of
+    ``x`` other than the road warp, which the road's state gives exactly (``x = V z +
+    l l'E zr_wheels``), so that the loop has no pole at 1. ``d`` = [one unit normal per
+    track (two per road of a coherent pair), one per sensor for its noise].
+
+    The plant is discretised exactly (zero-order hold of the force and of each wheel's
+    road velocity over the step, ``w = (zr[k+1] - zr[k]) / dt``, as the quarter car's
+    loop), with the lag ``F' = 2 pi f_b (u - F)`` at every corner when ``actuator`` has a
+    bandwidth. The sensors (:func:`sensor_signals`) are read just before the force steps,
+    as the quarter car's (docs/conventions.md): ``travel_measured_<c> = d_c(kT) + n``,
+    ``acc_measured_<c>`` the body's vertical acceleration at the corner under the force
+    acting then, ``+ n``; each sensor's noise is the quarter car's model of that sensor
+    (:class:`~suspensim.sensors.SensorNoise`: the travel density on every travel sensor,
+    the accelerometer's on every accelerometer), independent of the others'. The law
+    computes ``u[k]`` from them (or from ``x[k]``), so its feed-through makes no
+    algebraic loop.
+
+    Outputs: the plant's :func:`~suspensim.signals.model_outputs` but its ideal sensors,
+    at the samples just after the force steps; the measured signals (what the law read,
+    noise included); the road height under every wheel (``road_height_fl``, ...); with
+    ``comfort`` the ISO 2631-1 Wk-weighted heave acceleration at the CG,
+    ``acc_weighted`` (the digital filter of :func:`~suspensim.comfort.wk_state_space`
+    on the samples of ``acc``). ``loop.hold`` describes the plant between the samples
+    (:class:`~suspensim.closedloop.Hold`), for the continuous-time RMS.
 
     Parameters
     ----------
+    law : DiscreteLaw, optional
+        A whole car's law (``reads`` names what it reads: every state, or measured
+        signals); None with no ``gain`` is passive.
     gain : array (corners, states), optional
-        State feedback (the force at each corner, N, per state); None is passive.
+        State feedback ``u = -gain x`` (:func:`state_law`), instead of ``law``.
+    noise : SensorNoise, optional
+        Of every sensor; None is none.
+    actuator : Actuator
+        Ideal, or a first-order lag (``bandwidth_hz``) at every corner; a force or rate
+        limit is refused (nonlinear: not on the whole car yet).
+    comfort : bool
+        Append the Wk filter on ``acc``; needs dt <= 2.5 ms.
     tracks : {"independent", "identical", "coherent"} or CoherentTracks
-        The full car's left and right tracks (:data:`TRACKS`); ``d`` has two normals per
-        road of a coherent pair (six).
+        The full car's left and right tracks (:data:`TRACKS`).
     """
     _check_car(car)
     if not isinstance(road, RandomRoad):
@@ -263,17 +400,20 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e
                               argument="road")
     _tracks(tracks)
     dt = check_positive("dt", dt)
+    noise = _check_options(noise, actuator, comfort, car.model)
     ss = state_space(car)
-    nx, nc = ss.A.shape[0], ss.B.shape[1]
-    K = _gain(car, gain, nx, nc)
+    if gain is not None:
+        if law is not None:
+            raise SuspensionError("give a law or a gain, not both", argument="gain")
+        law = state_law(car, gain, dt)
+    if law is not None:
+        _check_law(car, law, dt, ss)
+    nx, nw = ss.B.shape
+    sensors = sensor_signals(car, law)
     Fr, Gr, Rw, _, sources = _road_system(car, road, dt, tracks)
     nr, nt = Gr.shape
-    Phi, Gu, Gw = _discretise(ss, dt)
-    # each wheel's road velocity over step k, from the road's state and inputs
-    Wr = (Rw @ Fr - Rw) / dt
-    Wd = Rw @ Gr / dt
-    Fx, Fxr, Gx = Phi - Gu @ K, Gw @ Wr, Gw @ Wd
-    Hx = ss.C - ss.D @ K
+    lag = actuator.bandwidth_hz is not None
+    Phi, Gu, Gw = _discretise(ss, dt, actuator.bandwidth_hz)
     # the full car's road warp: l'x - l'E zr_wheels is constant (l A = 0, l B = 0, so
     # l'x[k+1] - l'x[k] = dt l'E w[k] exactly) and 0 in the stationary state; the loop
     # keeps the plant's other 14 directions z = V'x, with x = V z + l l'E Rw r
@@ -282,54 +422,154 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e
     if warp is not None:
         V = scipy.linalg.null_space(warp[None, :])
         back = np.outer(warp, warp @ ss.E @ Rw)
-    nz = V.shape[1]
-    n = nz + nr
-    F = np.zeros((n, n))
-    G = np.zeros((n, nt))
-    F[:nz, :nz] = V.T @ Fx @ V
-    F[:nz, nz:] = V.T @ (Fx @ back + Fxr)
-    G[:nz] = V.T @ Gx
-    F[nz:, nz:] = Fr
-    G[nz:] = Gr
-    H = np.zeros((len(ss.outputs) + nc, n))
-    H[:len(ss.outputs), :nz] = Hx @ V
-    H[:len(ss.outputs), nz:] = Hx @ back
-    H[len(ss.outputs):, nz:] = Rw
-    J = np.zeros((H.shape[0], nt))
-    model = car.model
-    states = {"plant": slice(0, nz), "road": slice(nz, n), "delay": slice(nz + sources, n),
-              "controller": slice(n, n), "actuator": slice(n, n), "noise": slice(n, n),
-              "filters": slice(n, n)}
-    return ClosedLoop(F[None], G[None], H[None], J[None], dt, True,
-                      outputs=ss.outputs + corner_signals("road_height", model),
-                      states=states)
+    nc = 0 if law is None else law.n_states
+    nm = len(sensors)
+    nn = nm if noise.active else 0
+    sizes = {"plant": V.shape[1], "road": nr, "controller": nc, "actuator": nw, "noise": nn}
+    states, start = {}, 0
+    for name, size in sizes.items():
+        states[name] = slice(start, start + size)
+        start += size
+    states["delay"] = slice(states["road"].start + sources, states["road"].stop)
+    ns, nd = start, nt + nn
+    sp, sr, sc, sa, sn = (states[k] for k in ("plant", "road", "controller", "actuator",
+                                               "noise"))
+    # every row below is a function of [xi; d]
+    X = np.zeros((nx, ns + nd))
+    X[:, sp], X[:, sr] = V, back
+    Sa = np.zeros((nw, ns + nd))
+    Sa[:, sa] = np.eye(nw)
+    Zr = np.zeros((nw, ns + nd))
+    Zr[:, sr] = Rw
+    # each wheel's road velocity over step k, from the road's state and inputs
+    W = np.zeros((nw, ns + nd))
+    W[:, sr] = (Rw @ Fr - Rw) / dt
+    W[:, ns:ns + nt] = Rw @ Gr / dt
+    # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
+    Cm = np.array([ss.output(name)[0] for name in sensors])
+    Dm = np.array([ss.output(name)[1] for name in sensors])
+    Ys = Cm @ X + Dm @ Sa
+    if nn:
+        Ys[:, sn] += np.eye(nn)
+    Ku = np.zeros((nw, ns + nd))
+    if law is not None:
+        Mm = X if law.measures == "state" else Ys[[sensors.index(r) for r in law.reads]]
+        Ku = law.Dc @ Mm
+        Ku[:, sc] += law.Cc
+    # the force on the car at the sample: the lag's state, or the command itself
+    Fu = Sa if lag else Ku
+    Pp = np.vstack([X, Sa]) if lag else X
+    moved = Phi @ Pp + Gu @ Ku + Gw @ W
+    T = np.zeros((ns, ns + nd))
+    T[sp] = V.T @ moved[:nx]
+    T[sa] = moved[nx:] if lag else Ku
+    T[sr, sr] = Fr
+    T[sr, ns:ns + nt] = Gr
+    if nn:
+        # each sensor's low-pass, sampled exactly: n[k+1] = a n[k] + b e[k]
+        a, b = noise.sampled(dt)
+        T[sn, sn] = a * np.eye(nn)
+        T[sn, ns + nt:] = np.diag([b[0] if s.startswith("travel") else b[1] for s in sensors])
+    if nc:
+        T[sc, sc] += law.Ac
+        T[sc] += law.Bc @ Mm
+    measured = ("travel_measured", "acc_measured")
+    shown = [k for k in ss.outputs if not k.startswith(measured)]
+    Co = np.array([ss.output(k)[0] for k in shown])
+    Do = np.array([ss.output(k)[1] for k in shown])
+    HJ = np.vstack([Co @ X + Do @ Fu, Ys, Zr])
+    outputs = tuple(shown) + sensors + corner_signals("road_height", car.model)
+    hold = _body_hold(ss, actuator, dt, Pp, Sa, Zr, Ku, W, states, ns, Co, Do, Cm, Dm)
+    F, G, H, J = (m[None] for m in (T[:, :ns], T[:, ns:], HJ[:, :ns], HJ[:, ns:]))
+    K = Ku[None]
+    if comfort:
+        Bo, Dclip = np.zeros((1, ns, 1)), np.zeros((1, len(outputs), 1))
+        F, G, H, J, K, _, Dclip = append_wk(F, G, H, J, K, Bo, Dclip, dt,
+                                            outputs.index("acc"))
+        hold = hold_wk(hold, H, J, Dclip)
+        outputs += ("acc_weighted",)
+    states["filters"] = slice(ns, F.shape[1])
+    return ClosedLoop(F, G, H, J, dt, True, command=K, outputs=outputs, states=states,
+                      hold=hold)
 
 
-def stationary_rms(loop: ClosedLoop) -> dict[str, float]:
-    """Each output's stationary RMS at the samples, ``H S H' + J J'`` with
-    ``S = F S F' + G G'``.
+def _body_hold(ss, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,
+               Co, Do, Cm, Dm) -> Hold:
+    """The whole car between two samples (:class:`~suspensim.closedloop.Hold`).
+
+    ``s = [x (and the lag's force per corner); zr, u, w per corner; each sensor's
+    noise]``: eq. 2 under the held command and road velocities (the road height moving
+    linearly), the noise held; rows over ``[xi; d]`` as in :func:`body_closed_loop`.
+    The outputs are the loop's in its order; the measured ones are the sensors' signals
+    (their samples are the signals at the end of the step before).
+    """
+    nx, nw = ss.B.shape
+    lag = actuator.bandwidth_hz is not None
+    npl = Pp.shape[0]
+    zr, cmd, vel = (slice(npl + i * nw, npl + (i + 1) * nw) for i in range(3))
+    sn = np.arange(ns)[states["noise"]]
+    size = npl + 3 * nw + sn.size
+    M = np.zeros((size, size))
+    M[:nx, :nx] = ss.A
+    M[:nx, vel] = ss.E
+    M[zr, vel] = np.eye(nw)
+    if lag:
+        omega = 2.0 * np.pi * actuator.bandwidth_hz
+        M[:nx, nx:npl] = ss.B
+        M[nx:npl, nx:npl] = -omega * np.eye(nw)
+        M[nx:npl, cmd] = omega * np.eye(nw)
+        force = slice(nx, npl)
+    else:
+        M[:nx, cmd] = ss.B
+        force = cmd
+    P = np.vstack([Pp, Zr, Ku, W, np.eye(Pp.shape[1])[sn]])
+    held_noise = np.eye(size)[npl + 3 * nw:]
+    rows = [np.hstack([Co, np.zeros((len(Co), size - nx))]),
+            np.hstack([Cm, np.zeros((len(Cm), size - nx))])]
+    rows[0][:, force] += Do
+    rows[1][:, force] += Dm
+    if sn.size:
+        rows[1] += held_noise
+    rows.append(np.eye(size)[zr])
+    C = np.vstack(rows)
+    return Hold(M[None], P[None], C[None], np.zeros((1, size, 1)), dt, size, ())
+
+
+def stationary_rms(loop: ClosedLoop, instant: Instant = "continuous") -> dict[str, float]:
+    """Each output's exact stationary RMS: over all time (``instant="continuous"``, the
+    mean over each step of the continuous signal, :meth:`ClosedLoop.output_covariance`)
+    or at the samples (``"samples"``, ``H S H' + J J'``), with ``S = F S F' + G G'``.
 
     Solved by Bartels and Stewart's method (:func:`scipy.linalg.solve_discrete_lyapunov`),
     not the quarter car's doubling: a symmetric car on identical tracks has states of
     zero variance (its roll), where the doubling's relative stopping rule never holds.
     """
+    check_choice("instant", instant, INSTANTS)
     require_stable(loop, "the law")
-    F, G = loop.F[0], loop.G[0]
-    with one_blas_thread():
-        S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-    H, J = loop.H[0], loop.J[0]
-    var = np.einsum("ij,jk,ik->i", H, S, H) + np.einsum("ij,ij->i", J, J)
+    var = np.diagonal(output_covariances(loop)[INSTANTS.index(instant)][0]).copy()
     return dict(zip(loop.outputs, np.sqrt(np.maximum(var, 0.0)).tolist()))
+
+
+def output_covariances(loop: ClosedLoop, S: np.ndarray | None = None):
+    """``(continuous, samples)`` output covariances of a whole car's ``loop`` (one car),
+    each (1, ny, ny), from its stationary covariance ``S`` (Bartels-Stewart when None)."""
+    if S is None:
+        F, G = loop.F[0], loop.G[0]
+        with one_blas_thread():
+            S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    return loop.output_covariance(np.asarray(S).reshape((1,) + loop.F.shape[1:]))
 
 
 def simulate_samples(car: HalfCar | FullCar, road: RandomRoad, *, steps: int, seed: int,
                      dt: float = 1e-3, gain=None, tracks: str = "independent",
                      warmup: int = 0) -> dict[str, np.ndarray]:
-    """A simulation of :func:`body_closed_loop`'s system, road first, then the car.
+    """A simulation of :func:`body_closed_loop`'s system (noise-free, ideal actuator,
+    ``u = -gain x``), road first, then the car.
 
     Each track's road is the filter of eq. 24 run over one normal sequence (from the
     stationary state); the rear wheels' is the front's through the delay line; the car
-    steps its exact discretisation under each wheel's road velocity. Returns every output
+    steps its exact discretisation under each wheel's road velocity, the sensors read
+    before the force steps (under the force of the step before). Returns every output
     at the ``steps`` samples after ``warmup``, keyed by name. Normals from
     ``numpy.random.default_rng(seed)``.
     """
@@ -366,20 +606,26 @@ def simulate_samples(car: HalfCar | FullCar, road: RandomRoad, *, steps: int, se
     nx, nc = ss.B.shape
     Phi, Gu, Gw = _discretise(ss, dt)
     K = _gain(car, gain, nx, nc)
-    Fx, Hx = Phi - Gu @ K, ss.C - ss.D @ K
+    sensors = set(sensor_signals(car))
+    plant = [k for k in loop.outputs if k in ss.outputs]
+    rows = [ss.outputs.index(k) for k in plant]
+    late = np.array([k in sensors for k in plant])
+    Cy, Dy = ss.C[rows], ss.D[rows]
     drive = w @ Gw.T
     x = np.zeros(nx)
     warp = _warp(ss)
     if warp is not None:
         # start with the road's warp in the tyres (the stationary state's, see body_closed_loop)
         x = warp * (warp @ ss.E @ wheels[0])
-    nout = len(ss.outputs)
     out = np.empty((steps, len(loop.outputs)))
+    before = np.zeros(nc)
     for k in range(total - 1):
+        u = -K @ x
         if k >= warmup:
-            out[k - warmup, :nout] = Hx @ x
-        x = Fx @ x + drive[k]
-    out[:, nout:] = wheels[warmup:warmup + steps]
+            out[k - warmup, :len(plant)] = Cy @ x + np.where(late, Dy @ before, Dy @ u)
+        x = Phi @ x + Gu @ u + drive[k]
+        before = u
+    out[:, len(plant):] = wheels[warmup:warmup + steps]
     return dict(zip(loop.outputs, out.T))
 
 

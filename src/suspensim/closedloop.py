@@ -27,6 +27,9 @@ __all__ = [
     "require_stable",
     "vehicle_spectral_radius",
     "continuous_poles",
+    "inter_sample_mean_square",
+    "append_wk",
+    "hold_wk",
     "STATE_BLOCKS",
 ]
 
@@ -131,6 +134,23 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
         W[pick] = Wj
     W = W / dt
     return 0.5 * (W + np.swapaxes(W, 1, 2))
+
+
+def inter_sample_mean_square(hold: Hold, outer: np.ndarray) -> np.ndarray:
+    """Each output's sum over the steps of its mean square within the step, (n, ny).
+
+    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
+    column by column. The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
+    over the steps is the step mean of the summed matrix,
+    ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
+    (:meth:`Hold.mean_covariance`), whatever the duration.
+    """
+    n, m = outer.shape[0], hold.size
+    col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
+    S = np.zeros((n, m, m))
+    S[:, col, row] = outer
+    S[:, row, col] = outer
+    return np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2).copy()
 
 
 def continuous_poles(z, dt: float) -> np.ndarray:
@@ -470,9 +490,9 @@ def closed_loop(
     K = np.concatenate([Ku, Kd], axis=2)
     hold = _hold(batch, actuator, dt, states, K, np.concatenate([W, Wd], axis=2))
     if comfort:
-        F, G, H, J, K, Bo, Do = _append_wk(F, G, H, J, K, Bo, Do, dt)
+        F, G, H, J, K, Bo, Do = append_wk(F, G, H, J, K, Bo, Do, dt, OUTPUTS.index("acc"))
         states = _blocks(4, nc, 1, nn, F.shape[1] - ns)
-        hold = _hold_wk(hold, H, J, Do)
+        hold = hold_wk(hold, H, J, Do)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                       command_input=Bo, command_output=Do,
                       force_output=-1 if lag else OUTPUTS.index("force"),
@@ -539,18 +559,20 @@ def _hold(batch: VehicleBatch, actuator: Actuator, dt: float, states, K, W) -> H
     return Hold(M, P, C, clip, dt, size, tuple(int(i) for i in plant))
 
 
-def _hold_wk(hold: Hold, H, J, Do) -> Hold:
+def hold_wk(hold: Hold, H, J, Do) -> Hold:
     """``hold`` with the digital Wk filter's output appended as a held quantity.
 
-    The filter runs on the samples, so its output is what it is at the sample and stays
-    there for the step (the ISO weighting of the sampled acceleration).
+    ``H``, ``J``, ``Do`` are the loop's with the filter appended (:func:`append_wk`): its
+    output "acc_weighted" is their last row, after the rows of ``hold.C``. The filter runs
+    on the samples, so its output is what it is at the sample and stays there for the
+    step (the ISO weighting of the sampled acceleration).
     """
     n, m, _ = hold.M.shape
     ny = hold.C.shape[1]
-    w = ny  # the row of "acc_weighted" in COMFORT_OUTPUTS
+    w = ny  # the row of "acc_weighted", after the loop's other outputs
     M = np.zeros((n, m + 1, m + 1))
     M[:, :m, :m] = hold.M
-    ns = hold.P.shape[2] - N_INPUTS
+    ns = hold.P.shape[2] - J.shape[2]
     # the Wk filter's states come after the loop's own, before the inputs
     P = np.zeros((n, m + 1, H.shape[2] + J.shape[2]))
     P[:, :m, :ns] = hold.P[:, :, :ns]
@@ -575,8 +597,9 @@ def _blocks(plant: int, controller: int, actuator: int, noise: int,
     return out
 
 
-def _append_wk(F, G, H, J, K, Bo, Do, dt):
-    """The loop with the Wk filter's states and output appended, driven by "acc".
+def append_wk(F, G, H, J, K, Bo, Do, dt, acc: int):
+    """The loop with the Wk filter's states and output appended, driven by output ``acc``
+    (the row of the body's vertical acceleration, "acc").
 
     ``q[k+1] = Aw q + Bw acc[k]`` and ``a_w = Cw q + Dw acc[k]`` with ``acc = H_a xi + J_a d``:
     the filter is linear, so comfort is one more block of the same linear system and the
@@ -586,7 +609,7 @@ def _append_wk(F, G, H, J, K, Bo, Do, dt):
     n, ns, _ = F.shape
     ny = H.shape[1]
     nq = Aw.shape[0]
-    a = OUTPUTS.index("acc")
+    a = acc
     Ha, Ja, Da = H[:, a:a + 1, :], J[:, a:a + 1, :], Do[:, a:a + 1, :]
     F2 = np.zeros((n, ns + nq, ns + nq))
     F2[:, :ns, :ns] = F
@@ -598,7 +621,7 @@ def _append_wk(F, G, H, J, K, Bo, Do, dt):
     H2[:, ny:, :ns] = Dw * Ha
     H2[:, ny, ns:] = Cw
     J2 = np.concatenate([J, Dw * Ja], axis=1)
-    K2 = np.concatenate([K[:, :, :ns], np.zeros((n, 1, nq)), K[:, :, ns:]], axis=2)
+    K2 = np.concatenate([K[:, :, :ns], np.zeros((n, K.shape[1], nq)), K[:, :, ns:]], axis=2)
     # a clipped command moves the acceleration, and so the filter, by the same amount
     Bo2 = np.concatenate([Bo, Bw[None, :, None] * Da], axis=1)
     Do2 = np.concatenate([Do, Dw * Da], axis=1)

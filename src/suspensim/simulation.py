@@ -28,6 +28,7 @@ from .bodysim import body_gain, body_ranges, run_body
 from .closedloop import (
     closed_loop,
     discretise_plant,
+    inter_sample_mean_square,
     require_stable,
     vehicle_spectral_radius,
 )
@@ -521,7 +522,7 @@ def simulate(
                    *limit, fourth, hold.P, hold.clip_input, out, sq, peak[lo:hi],
                    sum4[lo:hi], outer, finite[lo:hi])
             if continuous:
-                mean_square[lo:hi] = _inter_sample_mean_square(hold, outer) / steps
+                mean_square[lo:hi] = inter_sample_mean_square(hold, outer) / steps
             nonlinear = _touches_limits(peak[lo:hi], outputs, car, bump_stops, lift_off,
                                         warm) if limited else ~nonlinear
         if nonlinear.any():
@@ -689,7 +690,7 @@ def _run_nonlinear(which, loop, batch, law, law_of, damper, rule, bump_stops, li
             sum4[a:b] = part_sum4
         if continuous:
             sub = _slice_hold(hold, a, b)
-            mean_square[a:b, :n_loop] = _inter_sample_mean_square(sub, outer) / steps
+            mean_square[a:b, :n_loop] = inter_sample_mean_square(sub, outer) / steps
             # the damper's outputs are taken at the samples, and so is DTLc in flight
             mean_square[a:b, n_loop:] = part_sq[:, n_loop:] / steps
             flew = part_events[:, 2] > 0
@@ -739,23 +740,6 @@ def _simulate_body(controller, road, car, *, duration, dt, steps, warm, samples,
                   "tracks": tracks, "actuator": actuator, "comfort": False,
                   "start": "stationary" if stationary else "rest", "instant": "samples"},
         instant="samples", rms_samples=rms)
-
-
-def _inter_sample_mean_square(hold, outer: np.ndarray) -> np.ndarray:
-    """Each output's sum over the steps of its mean square within the step, (n, ny).
-
-    ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
-    column by column. The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
-    over the steps is the step mean of the summed matrix,
-    ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
-    (:meth:`~suspensim.closedloop.Hold.mean_covariance`), whatever the duration.
-    """
-    n, m = outer.shape[0], hold.size
-    col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
-    S = np.zeros((n, m, m))
-    S[:, col, row] = outer
-    S[:, row, col] = outer
-    return np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2).copy()
 
 
 def compare(
