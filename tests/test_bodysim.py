@@ -26,7 +26,8 @@ def _ratio_within_sampling_error(result, road, tracks="independent", names=None)
     for name in names:
         ratios = []
         for i, car in enumerate(s["cars"]):
-            exact = exact_body_rms([car], s["gain"], road, dt=s["dt"], tracks=tracks)[name]
+            exact = exact_body_rms([car], s["law"], road, dt=s["dt"], tracks=tracks,
+                                   noise=s["noise"], instant=result.instant)[name]
             if exact == 0.0:  # the passive car's forces
                 assert result.rms[name][i] == 0.0
                 continue
@@ -44,7 +45,7 @@ def test_whole_car_monte_carlo_agrees_with_the_exact_rms(car, name):
     road = RandomRoad("C", 90.0)
     r = simulate(make_controller(name, PAPER_VEHICLE), road, car=car, duration=12.0,
                  samples=10, seed=4, record="stats")
-    assert r.instant == "samples" and (r.status == "ok").all()
+    assert r.instant == "continuous" and (r.status == "ok").all()
     assert "pitch_acc" in r.rms and f"swsc_{car.corners[0]}" in r.rms
     _ratio_within_sampling_error(r, road, names=["acc", "pitch_acc",
                                                  f"swsc_{car.corners[0]}",
@@ -109,7 +110,7 @@ def test_other_controllers_are_refused_naming_what_works(name):
 
 def test_whole_car_refusals_name_their_argument():
     p = make_controller("passive", PAPER_VEHICLE)
-    cases = [(dict(road=Bump()), "road"), (dict(comfort=True), "comfort"),
+    cases = [(dict(road=Bump()), "road"), (dict(comfort=1), "comfort"),
              (dict(tracks="coherent-ish"), "tracks")]
     for change, argument in cases:
         kwargs = dict(road=RandomRoad("C", 60.0), car=FullCar(), duration=0.1) | change

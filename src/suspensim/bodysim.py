@@ -1,4 +1,4 @@
-"""The half and the full car in the compiled simulator: sampled cars, one road normal per track."""
+"""The half and the full car in the compiled simulator: the law of a controller, sampled cars, the streams."""
 
 from __future__ import annotations
 
@@ -11,19 +11,23 @@ import scipy.linalg
 from ._blas import one_blas_thread
 from ._checks import SuspensionError
 from ._kernel import run_lanes, run_narrow, seed_words, uniforms
+from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import body_closed_loop, stationary_rms
-from .closedloop import require_stable
+from .bodyloop import body_closed_loop, output_covariances, state_law, stationary_rms
+from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
 from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
+from .law import DiscreteLaw
 from .roads import RandomRoad
-from .sampling import MASS_STREAM, ROAD_STREAM, stationary_draws
+from .sampling import MASS_STREAM, NOISE_STREAM, ROAD_STREAM, stationary_draws
+from .sensors import NO_NOISE, SensorNoise
+from .signals import Instant
 from .vehicle import ParameterRanges, RelativeRanges
 
-__all__ = ["BODY_CONTROLLERS", "BodyRun", "body_gain", "body_lqr_weights", "body_ranges",
-           "body_cars", "run_body", "exact_body_rms"]
+__all__ = ["BODY_CONTROLLERS", "BodyRun", "body_law", "body_gain", "body_lqr_weights",
+           "body_ranges", "body_cars", "run_body", "exact_body_rms"]
 
 #: The controllers that run on a half or a full car so far.
 BODY_CONTROLLERS = ("passive", "lqr")
@@ -62,6 +66,22 @@ def body_gain(controller: Controller, car: HalfCar | FullCar) -> np.ndarray | No
                           f"give one of {', '.join(BODY_CONTROLLERS)}", argument="controller")
 
 
+def body_law(controller: Controller, car: HalfCar | FullCar, dt: float) -> DiscreteLaw | None:
+    """The law ``controller`` runs on the whole car ``car`` every ``dt`` s: the one
+    dispatch from a controller to the whole car's law.
+
+    Passive: None. Full-state LQR: the state law ``u = -K x`` of :func:`body_gain`
+    (:func:`~suspensim.bodyloop.state_law`).
+
+    Raises
+    ------
+    SuspensionError
+        Any other controller (argument ``controller``): it does not run on a whole car yet.
+    """
+    gain = body_gain(controller, car)
+    return None if gain is None else state_law(car, gain, dt)
+
+
 def body_ranges(ranges) -> BodyMassRanges | None:
     """The whole car's mass uncertainty from the ranges a simulation takes.
 
@@ -95,53 +115,85 @@ def body_cars(car: HalfCar | FullCar, ranges: BodyMassRanges | None, seed: int,
 class BodyRun:
     """What the compiled kernel did to a batch of whole cars.
 
-    ``outputs`` names the columns of ``rms`` and ``peak`` (n, ny) and the rows of
-    ``signals`` (n, ny, T), at the samples; ``finite`` and ``spectral_radius`` per car.
+    ``outputs`` names the columns of ``rms``, ``rms_samples`` and ``peak`` (n, ny) and
+    the rows of ``signals`` (n, ny, T), the series and the peaks at the samples, ``rms``
+    over all time (continuous) or at the samples as the run was asked; ``exact_rms`` (n,
+    ny) each car's exact stationary RMS at the same instant, from the covariance its
+    stationary start was drawn from (None for a start at rest); ``sum4`` (n,) the sum of
+    the fourth powers of ``acc_weighted`` (for the vibration dose value; None without
+    comfort); ``finite`` and ``spectral_radius`` per car.
     """
 
     outputs: tuple[str, ...]
     cars: list
     rms: np.ndarray
+    rms_samples: np.ndarray
     peak: np.ndarray
     signals: np.ndarray | None
     finite: np.ndarray
     spectral_radius: np.ndarray
+    exact_rms: np.ndarray | None = None
+    sum4: np.ndarray | None = None
 
 
-def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt: float,
-             steps: int, warm: int, samples: int, seed: int, ranges, series: bool,
-             stationary: bool, allow_unstable: bool, chunk_size: int, first_vehicle: int,
-             name: str, progress: Callable[[int], None] | None = None) -> BodyRun:
-    """Simulate ``samples`` cars about ``car`` under ``u = -gain x`` on ``road``.
+def _stack_holds(holds: list[Hold]) -> Hold:
+    """One :class:`~suspensim.closedloop.Hold` of a chunk from each car's (batch axis)."""
+    first = holds[0]
+    return Hold(*(np.concatenate([getattr(h, m) for h in holds])
+                  for m in ("M", "P", "C", "clip_input")), first.dt, first.moving, first.plant)
+
+
+def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, *,
+             tracks: str, dt: float, steps: int, warm: int, samples: int, seed: int, ranges,
+             series: bool, stationary: bool, allow_unstable: bool, chunk_size: int,
+             first_vehicle: int, name: str, progress: Callable[[int], None] | None = None,
+             noise: SensorNoise = NO_NOISE, actuator: Actuator = IDEAL_ACTUATOR,
+             comfort: bool = False, instant: Instant = "continuous") -> BodyRun:
+    """Simulate ``samples`` cars about ``car`` under ``law`` (None: passive) on ``road``.
 
     Each car's loop is :func:`~suspensim.bodyloop.body_closed_loop` of its sampled
-    masses (:func:`body_cars`); its inputs, one unit normal per track, come from its road
-    stream, track by track within a step; a stationary start draws every state of the
-    loop from its exact covariance with the car's start stream
-    (:func:`~suspensim.sampling.stationary_draws`). The numbers depend on (seed, index)
-    only: not on the chunk or the batch.
+    masses (:func:`body_cars`) with the law designed on ``car``, the sensors' ``noise``,
+    the ``actuator`` and, with ``comfort``, the Wk filter; its inputs come from its own
+    streams: one unit normal per track from its road stream, track by track within a
+    step, one per sensor from its noise stream (as the quarter car's two). A stationary
+    start draws every state of the loop from its exact covariance with the car's start
+    stream (:func:`~suspensim.sampling.stationary_draws`). ``instant="continuous"`` sums
+    ``s_k s_k'`` of the loop's Hold in the kernel, so that ``rms`` is the exact mean of
+    ``y(t)^2`` over the run (as the quarter car's, :func:`~suspensim.simulation.simulate`).
+    The numbers depend on (seed, index) only: not on the chunk or the batch.
     """
     if not isinstance(road, RandomRoad):
         raise SuspensionError(f"a {car.model} car runs on a random road only so far; got "
                               f"{type(road).__name__}", argument="road")
+    continuous = instant == "continuous"
     ranges = body_ranges(ranges)
     words = seed_words(seed)
-    rms = peak = signals = None
+    rms = rms_samples = peak = signals = exact = None
+    sum4 = np.zeros(samples if comfort else 0)
     finite = np.ones(samples, dtype=bool)
     rho = np.empty(samples)
     cars = []
+    streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
     for lo in range(0, samples, chunk_size):
         hi = min(lo + chunk_size, samples)
         indices = range(first_vehicle + lo, first_vehicle + hi)
         chunk = body_cars(car, ranges, seed, indices)
         cars += chunk
-        loops = [body_closed_loop(c, road, dt=dt, gain=gain, tracks=tracks) for c in chunk]
+        loops = [body_closed_loop(c, road, dt=dt, law=law, noise=noise, actuator=actuator,
+                                  comfort=comfort, tracks=tracks) for c in chunk]
         F, G, H, J = (np.concatenate([getattr(lp, m) for lp in loops])
                       for m in ("F", "G", "H", "J"))
+        hold = _stack_holds([lp.hold for lp in loops])
         outputs, n_out = loops[0].outputs, H.shape[1]
+        noisy = loops[0].states["noise"]
+        nd = G.shape[2]
+        # the road's normals from slot 0, the sensors' from slot 1 (the noise stream)
+        sources = np.zeros(nd, dtype=np.int64)
+        sources[nd - (noisy.stop - noisy.start):] = 1
         if rms is None:
-            rms, peak = np.empty((samples, n_out)), np.empty((samples, n_out))
+            rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
             signals = np.empty((samples, n_out, steps)) if series else None
+            exact = np.full((samples, n_out), np.nan) if stationary else None
         with one_blas_thread():
             # the road block is triangular below the car (its poles phi and 0): the car's
             rho[lo:hi] = [lp.spectral_radius()[0] for lp in loops]
@@ -152,28 +204,45 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
         if stationary:
             S = np.full(F.shape, np.nan)
             with one_blas_thread():
-                for b, r in enumerate(rho[lo:hi]):
+                for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
                     if r < 1.0:
                         S[b] = scipy.linalg.solve_discrete_lyapunov(F[b], G[b] @ G[b].T)
+                        cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
+                        exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
             x0 = stationary_draws(S, seed, indices)
-        nd = G.shape[2]
         out = signals[lo:hi] if series else np.empty((0, 0, 0))
         sq = np.empty((hi - lo, n_out))
+        m = hold.size
+        outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
+        fourth = outputs.index("acc_weighted") if comfort else -1
         kernel = run_narrow if hi - lo <= _NARROW else run_lanes
-        kernel(F, G, H, J, words, first_vehicle + lo, np.array([ROAD_STREAM], dtype=np.uint64),
-               np.zeros(nd, dtype=np.int64), True, -1, 0.0, 0.0, x0, np.zeros(0), warm,
-               steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
-               -1, -1, np.zeros((hi - lo, 0, F.shape[1] + nd)), np.zeros((hi - lo, 0, 1)),
-               out, sq, peak[lo:hi], np.zeros(0), np.empty((hi - lo, 0)), finite[lo:hi])
-        rms[lo:hi] = np.sqrt(sq / steps)
+        kernel(F, G, H, J, words, first_vehicle + lo, streams, sources, True, -1, 0.0, 0.0,
+               x0, np.zeros(0), warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
+               np.zeros((0, 1, 1)), -1, fourth, hold.P, hold.clip_input, out, sq,
+               peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi])
+        rms_samples[lo:hi] = np.sqrt(sq / steps)
+        if continuous:
+            with np.errstate(invalid="ignore"):
+                mean_square = inter_sample_mean_square(hold, outer) / steps
+            # a diverged car's sums are not numbers either way
+            rms[lo:hi] = np.where(finite[lo:hi, None],
+                                  np.sqrt(np.clip(mean_square, 0.0, None)), rms_samples[lo:hi])
+        else:
+            rms[lo:hi] = rms_samples[lo:hi]
         if progress is not None:
             progress(hi - lo)
-    return BodyRun(outputs, cars, rms, peak, signals, finite, rho)
+    return BodyRun(outputs, cars, rms, rms_samples, peak, signals, finite, rho, exact,
+                   sum4 if comfort else None)
 
 
-def exact_body_rms(cars, gain, road: RandomRoad, *, dt: float, tracks: str
-                   ) -> dict[str, float]:
-    """Mean over ``cars`` of each output's exact stationary RMS at the samples."""
-    each = [stationary_rms(body_closed_loop(c, road, dt=dt, gain=gain, tracks=tracks))
+def exact_body_rms(cars, law: DiscreteLaw | None, road: RandomRoad, *, dt: float,
+                   tracks: str, noise: SensorNoise = NO_NOISE,
+                   actuator: Actuator = IDEAL_ACTUATOR, comfort: bool = False,
+                   instant: Instant = "continuous") -> dict[str, float]:
+    """Mean over ``cars`` of each output's exact stationary RMS at ``instant``
+    (:func:`~suspensim.bodyloop.stationary_rms`), ``law`` (None: passive) on each."""
+    each = [stationary_rms(body_closed_loop(c, road, dt=dt, law=law, noise=noise,
+                                            actuator=actuator, comfort=comfort,
+                                            tracks=tracks), instant)
             for c in cars]
     return {k: float(np.mean([e[k] for e in each])) for k in each[0]}

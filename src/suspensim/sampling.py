@@ -128,7 +128,11 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int]) 
     The whole car's start (:mod:`~suspensim.bodysim`), whose road states are many (a
     track each and the wheelbase delay line): drawn together, as
     :func:`stationary_states` draws the states given the road. A car whose covariance
-    is not finite starts at rest.
+    is not finite starts at rest. Some states of a whole car's loop are exact functions
+    of the others (under a state law, the force held from the step before is one of the
+    car's state and the road's last samples), so the correlations are regularised by
+    1e-9, above the solver's round-off (1e-12 of the correlations): a change of 1e-9 of
+    each variance.
     """
     S = np.asarray(covariance, dtype=float)
     n, ns, _ = S.shape
@@ -136,18 +140,20 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int]) 
     out = np.zeros((n, ns))
     ok = np.all(np.isfinite(S.reshape(n, -1)), axis=1)
     if ok.any():
-        out[ok] = _correlated(S[ok], normals(seed_words(seed), idx[ok], START_STREAM, ns))
+        out[ok] = _correlated(S[ok], normals(seed_words(seed), idx[ok], START_STREAM, ns),
+                              jitter=1e-9)
     return out
 
 
-def _correlated(C, e):
-    """``L e`` per car with ``L L' = C`` (see :func:`_conditional`)."""
+def _correlated(C, e, jitter: float = 1e-12):
+    """``L e`` per car with ``L L' = C`` (see :func:`_conditional`), the correlations
+    regularised by ``jitter``."""
     var = np.clip(np.diagonal(C, axis1=1, axis2=2), 0.0, None)
     moves = var > 0.0
     scale = np.where(moves, np.sqrt(var), 0.0)
     inv = np.where(moves, 1.0 / np.where(moves, scale, 1.0), 0.0)
     R = C * inv[:, :, None] * inv[:, None, :]
     eye = np.eye(C.shape[1])
-    R = np.where(moves[:, :, None] & moves[:, None, :], R, eye) + 1e-12 * eye
+    R = np.where(moves[:, :, None] & moves[:, None, :], R, eye) + jitter * eye
     L = scale[:, :, None] * np.linalg.cholesky(R)
     return (L @ e[:, :, None])[:, :, 0]

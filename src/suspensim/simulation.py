@@ -24,7 +24,7 @@ from ._nonlinear import N_EVENTS, run_nonlinear
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import FullCar, HalfCar
 from .bodyloop import check_tracks
-from .bodysim import body_gain, body_ranges, run_body
+from .bodysim import body_law, body_ranges, run_body
 from .closedloop import (
     closed_loop,
     discretise_plant,
@@ -314,9 +314,11 @@ def simulate(
     road : Bump, RandomRoad or Profile
     car : QuarterCar, HalfCar or FullCar
         The nominal car (design model, and the fixed parameters of every car). A half or
-        full car runs :func:`~suspensim.bodysim.run_body`: passive or full-state LQR (its
-        weights at every corner), on a random road, with an ideal actuator and no comfort
-        filter; its ``rms`` are at the samples (``instant="samples"``), keyed by the
+        full car runs :func:`~suspensim.bodysim.run_body`: the law of
+        :func:`~suspensim.bodysim.body_law` (passive, full-state LQR with its weights at
+        every corner), on a random road, with noise on every sensor, an ideal or lagged
+        actuator (no force or rate limit) and, with ``comfort``, the Wk filter on the
+        heave acceleration; its ``rms`` at ``instant`` as the quarter car's, keyed by the
         whole car's signal names, ``ms`` the sprung and ``mu`` the first corner's
         unsprung mass of each car (every corner's scales with it, ``BodyMassRanges``).
     duration, dt, warmup : float
@@ -422,8 +424,9 @@ def simulate(
                               warm=warm, samples=samples, seed=seed, ranges=ranges,
                               record=record, allow_unstable=allow_unstable,
                               chunk_size=chunk_size, first_vehicle=first_vehicle,
-                              progress=progress, actuator=actuator, comfort=comfort,
-                              start=start, tracks=tracks, warmup=warmup,
+                              progress=progress, noise=noise, actuator=actuator,
+                              comfort=comfort, start=start, instant=instant, tracks=tracks,
+                              warmup=warmup,
                               nonlinear=(damper, bump_stops))
     ranges = resolve_ranges(ranges, car)
     rule = _check_nonlinear(controller, damper, bump_stops, lift_off, actuator)
@@ -706,40 +709,47 @@ def _slice_hold(hold, a: int, b: int):
 
 def _simulate_body(controller, road, car, *, duration, dt, steps, warm, samples, seed,
                    ranges, record, allow_unstable, chunk_size, first_vehicle, progress,
-                   actuator, comfort, start, tracks, warmup, nonlinear) -> SimulationResult:
+                   noise, actuator, comfort, start, instant, tracks, warmup,
+                   nonlinear) -> SimulationResult:
     """:func:`simulate` of a half or a full car (:func:`~suspensim.bodysim.run_body`)."""
     check_tracks(tracks)
     if any(part is not None for part in nonlinear):
         raise SuspensionError(f"a {car.model} car has no semi-active damper or bump stops "
                               "yet (its tyre is linear)", argument="damper")
-    if not actuator.ideal:
-        raise SuspensionError(f"a {car.model} car runs with the ideal actuator only so far; "
-                              f"got {actuator!r}", argument="actuator")
-    if comfort:
-        raise SuspensionError(f"the ISO 2631-1 filter is not on the {car.model} car yet; "
-                              "simulate with comfort=False", argument="comfort")
-    gain = body_gain(controller, car)
+    if not isinstance(noise, SensorNoise):
+        raise SuspensionError(f"noise must be a SensorNoise; got {noise!r}", argument="noise")
+    for name in ("force_limit", "rate_limit"):
+        if getattr(actuator, name) is not None:
+            raise SuspensionError(f"a {car.model} car's actuator takes a bandwidth only so "
+                                  f"far, no {name.replace('_', ' ')}", argument=name)
+    law = body_law(controller, car, dt)
     ranges = body_ranges(ranges)
     stationary = isinstance(road, RandomRoad) and start == "stationary"
-    run = run_body(car, gain, road, tracks=tracks, dt=dt, steps=steps, warm=warm,
+    run = run_body(car, law, road, tracks=tracks, dt=dt, steps=steps, warm=warm,
                    samples=samples, seed=seed, ranges=ranges, series=record == "series",
                    stationary=stationary, allow_unstable=allow_unstable,
                    chunk_size=chunk_size, first_vehicle=first_vehicle, name=controller.name,
-                   progress=progress)
-    rms = {k: run.rms[:, i] for i, k in enumerate(run.outputs)}
+                   progress=progress, noise=noise, actuator=actuator, comfort=comfort,
+                   instant=instant)
+
+    def named(a):
+        return {k: a[:, i] for i, k in enumerate(run.outputs)}
+
     return SimulationResult(
         controller=controller.name, time=dt * np.arange(steps),
         ms=np.array([c.ms for c in run.cars]), mu=np.array([c.mu[0] for c in run.cars]),
-        rms=rms, peak={k: run.peak[:, i] for i, k in enumerate(run.outputs)},
+        rms=named(run.rms), peak=named(run.peak),
         signals=None if run.signals is None else {
             k: run.signals[:, i] for i, k in enumerate(run.outputs)},
         status=np.where(run.finite, Status.OK, Status.DIVERGED),
         spectral_radius=run.spectral_radius, seed=seed, first_vehicle=first_vehicle,
         settings={"duration": duration, "dt": dt, "warmup": warmup, "road": road,
-                  "ranges": ranges, "car": car, "cars": run.cars, "gain": gain,
-                  "tracks": tracks, "actuator": actuator, "comfort": False,
-                  "start": "stationary" if stationary else "rest", "instant": "samples"},
-        instant="samples", rms_samples=rms)
+                  "noise": noise, "ranges": ranges, "car": car, "cars": run.cars,
+                  "law": law, "tracks": tracks, "actuator": actuator, "comfort": comfort,
+                  "start": "stationary" if stationary else "rest", "instant": instant},
+        vdv=(run.sum4 * dt) ** 0.25 if comfort else None,
+        instant=instant, rms_samples=named(run.rms_samples),
+        exact_rms=None if run.exact_rms is None else named(run.exact_rms))
 
 
 def compare(
