@@ -22,7 +22,7 @@ def test_analyze_full_car_keys_rms_by_signal_name(capsys):
     car = load_vehicle(FULL)
     gain = body_lqr_design(car, body_lqr_weights((2.0, 1.0, 5.0, 0.0))).gain
     exact = stationary_rms(body_closed_loop(car, RandomRoad("C", 100.0), gain=gain))
-    assert p["model"] == "full" and p["rms_instant"] == "samples"
+    assert p["model"] == "full" and p["rms_instant"] == "continuous"
     for k in ("swsc_fl", "dtlc_rr", "acc", "pitch_acc", "roll_acc", "acc_fl", "force_fl"):
         assert p["rms"][k] == pytest.approx(exact[k], rel=1e-12)
     assert "road_height_fl" not in p["rms"] and "force_fl" not in p["improvement_over_passive"]
@@ -57,7 +57,9 @@ def test_simulate_full_car_lqr_identical_tracks_does_not_roll(capsys):
     p = cli_json(["simulate", "--controller", "lqr", "--vehicle", FULL, "--tracks",
                   "identical", "--duration", "2", "--samples", "2", "--start", "rest"], capsys)
     assert p["tracks"] == "identical"
-    assert p["rms"]["roll_acc"] < 1e-9 * p["rms"]["acc"]
+    assert p["rms_at_samples"]["roll_acc"] < 1e-9 * p["rms_at_samples"]["acc"]
+    # over all time, the round-off of the step integral of the summed s s'
+    assert p["rms"]["roll_acc"] < 1e-5 * p["rms"]["acc"]
     assert np.isclose(p["rms"]["swsc_fl"], p["rms"]["swsc_fr"], rtol=1e-9)
 
 

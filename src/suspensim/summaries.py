@@ -19,7 +19,7 @@ from .analysis import closed_loop_poles, discrete_poles, stationary_stats
 from .bodies import FullCar, HalfCar, model_of
 from .bodyloop import (WheelbaseDelay, body_closed_loop, check_tracks, continuous_response,
                        stationary_rms)
-from .bodysim import body_gain, exact_body_rms
+from .bodysim import body_gain, body_law, exact_body_rms
 from .controllers import CONTROLLER_NAMES, FSLQR, make_controller
 from .controllers.base import Controller
 from .controllers.h2 import H2Design, H2FSLQR, StaticOutputFeedback
@@ -28,7 +28,7 @@ from .frequency import FrequencyResponse, frequency_response, invariant_frequenc
 from .metrics import improvement, within_limits
 from .modes import modes
 from .roads import RandomRoad
-from .sensors import SensorNoise
+from .sensors import NO_NOISE, SensorNoise
 from .signals import DAMPER_OUTPUTS, LIMIT_EVENTS, METRICS, PERFORMANCE
 from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, VehicleBatch, resolve_ranges
 
@@ -471,33 +471,47 @@ def _body_outputs(names) -> list[str]:
 
 
 def body_analysis_summary(name: str, controller: Controller, road: RandomRoad, *,
-                          car: HalfCar | FullCar, dt: float, tracks: str = "independent"
+                          car: HalfCar | FullCar, dt: float, tracks: str = "independent",
+                          noise: SensorNoise = NO_NOISE, actuator: Actuator = _IDEAL
                           ) -> dict:
-    """``analyze`` of a half or a full car: exact stationary RMS at the samples, keyed by
-    signal name, and the improvement over passive on the same road.
+    """``analyze`` of a half or a full car: exact stationary RMS over all time and at the
+    samples, keyed by signal name, and the improvement over passive on the same road.
+
+    The law is :func:`~suspensim.bodysim.body_law`'s, on the loop of
+    :func:`~suspensim.bodyloop.body_closed_loop` with ``noise`` on every sensor and
+    ``actuator``; the passive baseline runs on the same car, road and noise with an ideal
+    actuator.
 
     Returns
     -------
     dict
         ``controller``, ``model``, ``road_class``, ``speed_kmh``, ``tracks``, ``dt``,
-        ``rms`` (every output of the car: ``swsc_fl``, ..., ``acc``, ``pitch_acc``, ...),
-        ``rms_instant`` ("samples"), ``improvement_over_passive`` (%, every output but
-        the forces and the sensors' copies), ``wheelbase_delay`` (``steps`` of dt and the
-        interpolated ``fraction``), and the controller's description.
+        ``noise``, ``rms`` (every output of the car: ``swsc_fl``, ..., ``acc``,
+        ``pitch_acc``, ..., the measured signals; over all time), ``rms_instant``
+        ("continuous"), ``rms_at_samples`` (the same at the samples),
+        ``improvement_over_passive`` (%, every output but the forces and the sensors'
+        copies), ``wheelbase_delay`` (``steps`` of dt and the interpolated
+        ``fraction``), ``actuator`` when it is not ideal, and the controller's description.
     """
-    gain = body_gain(controller, car)
-    exact = stationary_rms(body_closed_loop(car, road, dt=dt, gain=gain, tracks=tracks))
-    passive = stationary_rms(body_closed_loop(car, road, dt=dt, tracks=tracks))
+    law = body_law(controller, car, dt)
+    loop = body_closed_loop(car, road, dt=dt, law=law, noise=noise, actuator=actuator,
+                            tracks=tracks)
+    exact, at_samples = stationary_rms(loop), stationary_rms(loop, "samples")
+    passive = stationary_rms(body_closed_loop(car, road, dt=dt, noise=noise, tracks=tracks))
     delay = WheelbaseDelay.of(car.wheelbase, road.speed, dt)
     payload = {
         "controller": name, "model": car.model, "road_class": road.road_class,
         "speed_kmh": road.speed_kmh, "tracks": check_tracks(tracks), "dt": dt,
-        "rms": {k: exact[k] for k in _body_outputs(exact)}, "rms_instant": "samples",
+        "noise": noise.enabled, "rms": {k: exact[k] for k in _body_outputs(exact)},
+        "rms_instant": "continuous",
+        "rms_at_samples": {k: at_samples[k] for k in _body_outputs(exact)},
         "improvement_over_passive": {k: improvement(exact[k], passive[k])
                                      for k in _body_performance(exact)},
         "wheelbase_delay": {"steps": delay.steps, "fraction": delay.fraction},
     }
     _describe_into(payload, controller)
+    if not actuator.ideal:
+        payload["actuator"] = actuator.describe()
     return payload
 
 
@@ -510,12 +524,14 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
     -------
     dict
         ``controller``, ``model``, ``road``, ``road_class``, ``speed_kmh``, ``tracks``,
-        ``samples``, ``seed``, ``duration``, ``dt``, ``start``, ``rms`` and ``peak`` (means
-        over the cars that did not diverge, at the samples), ``rms_instant``,
-        ``exact_rms`` (mean over the same cars of their exact RMS) and ``relative_error``
-        when every car is stable, ``within_limits`` (no car diverged, and every corner's
-        SWSc and DTLc peak below 1 on every car), ``diverged``, ``unstable``,
-        ``cars_in_mean``, the controller's description.
+        ``samples``, ``seed``, ``duration``, ``dt``, ``start``, ``noise``, ``rms`` (means
+        over the cars that did not diverge, at ``rms_instant``: over all time by
+        default), ``rms_at_samples``, ``peak`` (at the samples), ``exact_rms`` (mean over
+        the same cars of their exact RMS at the same instant) and ``relative_error`` when
+        every car is stable, ``within_limits`` (no car diverged, and every corner's SWSc
+        and DTLc peak below 1 on every car), ``diverged``, ``unstable``, ``cars_in_mean``,
+        ``actuator`` when not ideal, ``comfort`` (ISO 2631-1 of ``acc_weighted``, the
+        heave at the CG) when computed, the controller's description.
     """
     s = result.settings
     names = _body_outputs(result.rms)
@@ -524,23 +540,38 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
     corners = s["car"].corners
     limits = all(within_limits(result.peak[f"swsc_{c}"], result.peak[f"dtlc_{c}"])
                  for c in corners)
+    ok = result.ok
     payload = {
         "controller": name, "model": s["car"].model, "road": road.kind,
         "road_class": road.road_class, "speed_kmh": road.speed_kmh,
         "tracks": check_tracks(s["tracks"]),
         "samples": samples, "seed": seed, "duration": duration, "dt": dt,
-        "start": s["start"], "rms": {k: rms[k] for k in names},
-        "peak": {k: peak[k] for k in names}, "rms_instant": result.instant,
+        "start": s["start"], "noise": s["noise"].enabled, "rms": {k: rms[k] for k in names},
+        "rms_instant": result.instant,
+        "rms_at_samples": {k: float(np.mean(result.rms_samples[k][ok])) if ok.any()
+                           else math.nan for k in names},
+        "peak": {k: peak[k] for k in names},
         "within_limits": diverged == 0 and limits, "diverged": diverged,
         "unstable": int(np.sum(~(result.spectral_radius < 1.0))),
         "cars_in_mean": len(result.ok) - diverged,
     }
     if np.all(result.spectral_radius < 1.0):
-        exact = exact_body_rms([c for c, ok in zip(s["cars"], result.ok) if ok] or s["cars"],
-                               s["gain"], road, dt=dt, tracks=s["tracks"])
+        if result.exact_rms is not None:
+            # what the stationary start drew from: no second Lyapunov solve
+            pick = ok if ok.any() else slice(None)
+            exact = {k: float(np.mean(v[pick])) for k, v in result.exact_rms.items()}
+        else:
+            exact = exact_body_rms([c for c, good in zip(s["cars"], ok) if good]
+                                   or s["cars"], s["law"], road, dt=dt, tracks=s["tracks"],
+                                   noise=s["noise"], actuator=s["actuator"],
+                                   comfort=s["comfort"], instant=result.instant)
         payload["exact_rms"] = {k: exact[k] for k in names}
         payload["relative_error"] = {k: rms[k] / exact[k] - 1.0 if exact[k] > 0 else 0.0
                                      for k in names}
+    if not s["actuator"].ideal:
+        payload["actuator"] = s["actuator"].describe()
+    if s["comfort"]:
+        payload["comfort"] = result.comfort().summary(ok)
     _describe_into(payload, controller)
     return payload
 
