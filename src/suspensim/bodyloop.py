@@ -40,6 +40,7 @@ __all__ = [
     "state_law",
     "sensor_signals",
     "stationary_rms",
+    "stationary_covariance",
     "output_covariances",
     "simulate_samples",
     "continuous_response",
@@ -540,9 +541,9 @@ def stationary_rms(loop: ClosedLoop, instant: Instant = "continuous") -> dict[st
     mean over each step of the continuous signal, :meth:`ClosedLoop.output_covariance`)
     or at the samples (``"samples"``, ``H S H' + J J'``), with ``S = F S F' + G G'``.
 
-    Solved by Bartels and Stewart's method (:func:`scipy.linalg.solve_discrete_lyapunov`),
-    not the quarter car's doubling: a symmetric car on identical tracks has states of
-    zero variance (its roll), where the doubling's relative stopping rule never holds.
+    Solved by Bartels and Stewart's method (:func:`stationary_covariance`), not the
+    quarter car's doubling: a symmetric car on identical tracks has states of zero
+    variance (its roll), where the doubling's relative stopping rule never holds.
     """
     check_choice("instant", instant, INSTANTS)
     require_stable(loop, "the law")
@@ -550,13 +551,27 @@ def stationary_rms(loop: ClosedLoop, instant: Instant = "continuous") -> dict[st
     return dict(zip(loop.outputs, np.sqrt(np.maximum(var, 0.0)).tolist()))
 
 
+def stationary_covariance(loop: ClosedLoop) -> np.ndarray:
+    """The stationary covariance of a whole car's ``loop`` (one car), ``S = F S F' + G G'``.
+
+    Bartels and Stewart's method (:func:`scipy.linalg.solve_discrete_lyapunov`) and one
+    step of iterative refinement (the same solve on the residual): the delay line's shift
+    chain makes the solve ill-conditioned (to 1e-8 of an RMS alone; 1e-10 refined, as a
+    decoupled half car against two quarter cars shows).
+    """
+    F, G = loop.F[0], loop.G[0]
+    with one_blas_thread():
+        S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+        S = S + scipy.linalg.solve_discrete_lyapunov(F, F @ S @ F.T + G @ G.T - S)
+    return 0.5 * (S + S.T)
+
+
 def output_covariances(loop: ClosedLoop, S: np.ndarray | None = None):
     """``(continuous, samples)`` output covariances of a whole car's ``loop`` (one car),
-    each (1, ny, ny), from its stationary covariance ``S`` (Bartels-Stewart when None)."""
+    each (1, ny, ny), from its stationary covariance ``S`` (:func:`stationary_covariance`
+    when None)."""
     if S is None:
-        F, G = loop.F[0], loop.G[0]
-        with one_blas_thread():
-            S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+        S = stationary_covariance(loop)
     return loop.output_covariance(np.asarray(S).reshape((1,) + loop.F.shape[1:]))
 
 

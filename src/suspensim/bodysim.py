@@ -6,14 +6,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ._blas import one_blas_thread
 from ._checks import SuspensionError
 from ._kernel import run_lanes, run_narrow, seed_words, uniforms
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import body_closed_loop, output_covariances, state_law, stationary_rms
+from .bodyloop import (body_closed_loop, output_covariances, state_law, stationary_covariance,
+                       stationary_rms)
 from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
@@ -206,7 +206,7 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             with one_blas_thread():
                 for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
                     if r < 1.0:
-                        S[b] = scipy.linalg.solve_discrete_lyapunov(F[b], G[b] @ G[b].T)
+                        S[b] = stationary_covariance(lp)
                         cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
                         exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
             x0 = stationary_draws(S, seed, indices)
