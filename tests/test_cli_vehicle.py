@@ -113,3 +113,23 @@ def test_frequency_refusals(capsys):
                         "--road-input")]:
         code, _, err = run_cli(argv, capsys)
         assert code == 2 and flag in err, err
+
+
+def test_whole_car_commands_take_noise_lag_and_comfort(capsys):
+    """analyze and simulate of a whole car: RMS over all time beside the samples, noise on
+    every sensor (the measured signals' RMS grows by the noise's own), a lag, ISO 2631."""
+    base = ["--controller", "lqr", "--vehicle", HALF, "--speed-kmh", "80"]
+    quiet = cli_json(["analyze", *base, "--no-noise"], capsys)
+    noisy = cli_json(["analyze", *base, "--acc-noise", "0.05"], capsys)
+    assert quiet["rms_instant"] == "continuous" and quiet["noise"] is False
+    assert noisy["rms"]["acc_measured_f"] ** 2 == pytest.approx(
+        quiet["rms"]["acc_measured_f"] ** 2 + 0.05**2, rel=1e-9)
+    assert noisy["rms"]["acc"] == pytest.approx(quiet["rms"]["acc"], rel=1e-12)
+    assert quiet["rms"]["acc"] != quiet["rms_at_samples"]["acc"]
+    lagged = cli_json(["analyze", *base, "--actuator-bandwidth", "8"], capsys)
+    assert lagged["actuator"]["bandwidth_hz"] == 8.0 and lagged["rms"] != quiet["rms"]
+    p = cli_json(["simulate", *base, "--samples", "2", "--duration", "2", "--seed", "1",
+                  "--actuator-bandwidth", "30"], capsys)
+    assert p["rms_instant"] == "continuous" and "acc_weighted" in p["rms"]
+    assert p["comfort"]["aw"] > 0 and p["actuator"]["bandwidth_hz"] == 30.0
+    assert set(p["exact_rms"]) == set(p["rms"])

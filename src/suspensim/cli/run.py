@@ -216,11 +216,14 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
         if damper != "passive":
             raise click.BadParameter(f"not on a {body.model} car yet", param_hint="--damper")
         road = RandomRoad(road_class, speed_kmh)
+        noise = _noise(opts)
         payload = body_analysis_summary(controller, _body_controller(controller, weights, gains),
-                                        road, car=body, dt=dt, tracks=tracks)
+                                        road, car=body, dt=dt, tracks=tracks, noise=noise,
+                                        actuator=_actuator(bandwidth=actuator_bandwidth))
         better = payload["improvement_over_passive"]
         lines = [f"{controller} on the {body.model} car, class {road_class} at "
-                 f"{speed_kmh:g} km/h ({tracks} tracks): stationary RMS at the samples"]
+                 f"{speed_kmh:g} km/h ({tracks} tracks, sensor noise "
+                 f"{'on' if noise.enabled else 'off'}): stationary RMS over all time"]
         lines += _body_lines(payload, payload["rms"], lambda k: f"   ({better[k]:+.2f} % vs "
                              "passive)" if k in better and controller != "passive" else "")
         emit(payload, as_json, "\n".join(lines))
@@ -326,14 +329,15 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
         for given, flag in not_yet:
             if given:
                 raise click.BadParameter(f"not on a {body.model} car yet (passive and LQR, "
-                                         "the ideal actuator, the linear tyre)",
+                                         "no force or rate limit, the linear tyre)",
                                          param_hint=flag)
         _simulate_body(controller, _body_controller(controller, weights, gains), body,
                        road=road, road_class=road_class, speed_kmh=speed_kmh,
                        duration=duration, warmup=warmup, start=start, dt=dt, samples=samples,
                        seed=seed, no_uncertainty=no_uncertainty, allow_unstable=allow_unstable,
                        force_limit=force_limit, actuator_bandwidth=actuator_bandwidth,
-                       csv_path=csv_path, plot_path=plot_path, tracks=tracks, as_json=as_json)
+                       csv_path=csv_path, plot_path=plot_path, tracks=tracks, as_json=as_json,
+                       noise=_noise(opts), comfort=comfort)
         return
     car = vehicle_from_options(opts, ranges=True)
     ranges = None if no_uncertainty else ranges_from_options(opts, car)
@@ -430,14 +434,14 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
 
 def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, duration, warmup, start,
                    dt, samples, seed, no_uncertainty, allow_unstable, force_limit,
-                   actuator_bandwidth, csv_path, plot_path, tracks, as_json):
-    """``simulate`` of a half or full car: statistics only, the ideal actuator, no comfort."""
-    refused = [(force_limit, "--force-limit"), (actuator_bandwidth, "--actuator-bandwidth"),
-               (csv_path, "--csv"), (plot_path, "--plot")]
+                   actuator_bandwidth, csv_path, plot_path, tracks, as_json, noise, comfort):
+    """``simulate`` of a half or full car: statistics only, no force limit."""
+    refused = [(force_limit, "--force-limit"), (csv_path, "--csv"), (plot_path, "--plot")]
     for value, flag in refused:
         if value is not None:
             raise click.BadParameter(f"not on a {car.model} car yet (passive and LQR "
-                                     "statistics, the ideal actuator)", param_hint=flag)
+                                     "statistics, an actuator without a force limit)",
+                                     param_hint=flag)
     if road != "random":
         raise click.BadParameter(f"a {car.model} car runs on a random road only so far",
                                  param_hint="--road")
@@ -446,12 +450,13 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, duration, wa
     result = simulate(ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples,
                       seed=seed, ranges=None if no_uncertainty else BodyMassRanges(),
                       warmup=warmup, record="stats", allow_unstable=allow_unstable,
-                      start=start, tracks=tracks)
+                      start=start, tracks=tracks, noise=noise, comfort=comfort,
+                      actuator=_actuator(bandwidth=actuator_bandwidth))
     payload = body_simulation_summary(name, ctrl, result, road=road_obj, samples=samples,
                                       seed=seed, duration=duration, dt=dt)
     exact = payload.get("exact_rms")
     lines = [f"{name} on the {car.model} car, class {road_class} at {speed_kmh:g} km/h "
-             f"({tracks} tracks), {samples} car(s), {duration:g} s: RMS at the samples"]
+             f"({tracks} tracks), {samples} car(s), {duration:g} s: RMS over all time"]
     width = max(len(k) for k in payload["rms"])
     for k in payload["rms"]:
         line = f"  {k:{width}s} RMS {payload['rms'][k]:.6g}   peak {payload['peak'][k]:.6g}"
