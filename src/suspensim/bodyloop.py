@@ -324,6 +324,7 @@ def _check_law(car, law, dt: float, ss) -> None:
 
 
 def _check_options(noise, actuator, comfort, model: str) -> SensorNoise:
+    """The sensors' noise (None: none), after refusing what the whole car does not take."""
     noise = NO_NOISE if noise is None else noise
     if not isinstance(noise, SensorNoise):
         raise SuspensionError(f"noise must be a SensorNoise or None; got {noise!r}",
