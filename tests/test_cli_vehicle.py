@@ -22,7 +22,7 @@ def test_analyze_full_car_keys_rms_by_signal_name(capsys):
     car = load_vehicle(FULL)
     gain = body_lqr_design(car, body_lqr_weights((2.0, 1.0, 5.0, 0.0))).gain
     exact = stationary_rms(body_closed_loop(car, RandomRoad("C", 100.0), gain=gain))
-    assert p["model"] == "full" and p["rms_instant"] == "samples"
+    assert p["model"] == "full" and p["rms_instant"] == "continuous"
     for k in ("swsc_fl", "dtlc_rr", "acc", "pitch_acc", "roll_acc", "acc_fl", "force_fl"):
         assert p["rms"][k] == pytest.approx(exact[k], rel=1e-12)
     assert "road_height_fl" not in p["rms"] and "force_fl" not in p["improvement_over_passive"]
@@ -57,7 +57,9 @@ def test_simulate_full_car_lqr_identical_tracks_does_not_roll(capsys):
     p = cli_json(["simulate", "--controller", "lqr", "--vehicle", FULL, "--tracks",
                   "identical", "--duration", "2", "--samples", "2", "--start", "rest"], capsys)
     assert p["tracks"] == "identical"
-    assert p["rms"]["roll_acc"] < 1e-9 * p["rms"]["acc"]
+    assert p["rms_at_samples"]["roll_acc"] < 1e-9 * p["rms_at_samples"]["acc"]
+    # over all time, the round-off of the step integral of the summed s s'
+    assert p["rms"]["roll_acc"] < 1e-5 * p["rms"]["acc"]
     assert np.isclose(p["rms"]["swsc_fl"], p["rms"]["swsc_fr"], rtol=1e-9)
 
 
@@ -132,3 +134,23 @@ def test_design_lqr_of_a_whole_car_refuses_the_quarter_car_options(capsys):
     code, _, err = run_cli(["design", "lqr", "--vehicle", str(VEHICLES / "full.toml"),
                             "--ms", "300"], capsys)
     assert code == 2 and "--ms" in err and "Traceback" not in err
+
+
+def test_whole_car_commands_take_noise_lag_and_comfort(capsys):
+    """analyze and simulate of a whole car: RMS over all time beside the samples, noise on
+    every sensor (the measured signals' RMS grows by the noise's own), a lag, ISO 2631."""
+    base = ["--controller", "lqr", "--vehicle", HALF, "--speed-kmh", "80"]
+    quiet = cli_json(["analyze", *base, "--no-noise"], capsys)
+    noisy = cli_json(["analyze", *base, "--acc-noise", "0.05"], capsys)
+    assert quiet["rms_instant"] == "continuous" and quiet["noise"] is False
+    assert noisy["rms"]["acc_measured_f"] ** 2 == pytest.approx(
+        quiet["rms"]["acc_measured_f"] ** 2 + 0.05**2, rel=1e-9)
+    assert noisy["rms"]["acc"] == pytest.approx(quiet["rms"]["acc"], rel=1e-12)
+    assert quiet["rms"]["acc"] != quiet["rms_at_samples"]["acc"]
+    lagged = cli_json(["analyze", *base, "--actuator-bandwidth", "8"], capsys)
+    assert lagged["actuator"]["bandwidth_hz"] == 8.0 and lagged["rms"] != quiet["rms"]
+    p = cli_json(["simulate", *base, "--samples", "2", "--duration", "2", "--seed", "1",
+                  "--actuator-bandwidth", "30"], capsys)
+    assert p["rms_instant"] == "continuous" and "acc_weighted" in p["rms"]
+    assert p["comfort"]["aw"] > 0 and p["actuator"]["bandwidth_hz"] == 30.0
+    assert set(p["exact_rms"]) == set(p["rms"])
