@@ -224,7 +224,7 @@ def test_decoupled_half_car_is_the_quarter_cars_finite_state_law():
         np.testing.assert_allclose(gain[i, [0, 1, 2, 3, 6, 7]], row[[0, 1, 2, 3, 6, 7]],
                                    atol=1e-9)
     road = RandomRoad("C", 60.0)
-    half = stationary_rms(body_closed_loop(car, road, dt=DT, gain=gain))
+    half = stationary_rms(body_closed_loop(car, road, dt=DT, gain=gain), instant="samples")
     for i, corner in enumerate(("f", "r")):
         quarter = QuarterCar(ms=ms * shares[i], mu=car.mu[i], ks=car.ks[i], cs=car.cs[i],
                              kt=car.kt[i], ct=car.ct[i])

@@ -99,7 +99,7 @@ def test_lqr_weights_map_every_corner():
                                                       "acc_corners": 5.0, "force": 1e-8}
 
 
-@pytest.mark.parametrize("name", ["fslqr", "pid", "skyhook"])
+@pytest.mark.parametrize("name", ["pid", "lqg"])
 def test_other_controllers_are_refused_naming_what_works(name):
     car = QuarterCar(ms=300, mu=60, cs=1000, ks=16000, kt=190000, ct=0)
     with pytest.raises(SuspensionError, match="passive, lqr") as info:

@@ -64,7 +64,7 @@ def test_simulate_full_car_lqr_identical_tracks_does_not_roll(capsys):
 
 
 @pytest.mark.parametrize("argv,flag", [
-    (["analyze", "--controller", "fslqr", "--vehicle", FULL], "--controller"),
+    (["analyze", "--controller", "lqg", "--vehicle", FULL], "--controller"),
     (["simulate", "--controller", "pid", "--vehicle", HALF], "--controller"),
     (["analyze", "--controller", "lqr", "--vehicle", HALF, "--ms", "300"], "--ms"),
     (["simulate", "--controller", "lqr", "--vehicle", HALF, "--ms-range", "900,950"],
@@ -107,7 +107,7 @@ def test_frequency_half_car_has_the_wheelbase_filter_nulls(tmp_path, capsys):
 
 def test_frequency_refusals(capsys):
     for argv, flag in [(["frequency", "--speed-kmh", "80"], "--speed-kmh"),
-                       (["frequency", "--controller", "fslqr", "--vehicle", FULL],
+                       (["frequency", "--controller", "pid", "--vehicle", FULL],
                         "--controller"),
                        (["frequency", "--vehicle", FULL, "--road-input", "velocity"],
                         "--road-input")]:

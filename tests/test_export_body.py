@@ -238,8 +238,8 @@ def test_whole_car_lqr_names_the_states_and_needs_state_laws_accepted():
 
 
 def test_whole_car_laws_that_do_not_fit_are_refused():
-    with pytest.raises(SuspensionError, match="controller 'pid' is not exported for a half car "
-                       "yet; give one of passive, lqr, skyhook") as e:
+    with pytest.raises(SuspensionError, match="controller 'pid' does not run on a half car "
+                       "yet; give one of passive, lqr, fslqr, h2, skyhook") as e:
         c_sources(__import__("suspensim").PID(), car=HALF)
     assert e.value.argument == "controller"
     with pytest.raises(SuspensionError, match="a full car's law reads named signals and "
@@ -313,8 +313,8 @@ def test_cli_export_c_of_a_whole_car_lqr_and_passive(tmp_path, capsys):
 @pytest.mark.parametrize("argv, match", [
     (["--controller", "lqr"], (r"'lqr' cannot be exported as the half car's step\(sensors\).*"
      r"\(--full-state\)$")),
-    (["--controller", "fslqr"], ("Invalid value for --controller: 'fslqr' is not exported for "
-     "a half car yet; give one of passive, lqr, skyhook")),
+    (["--controller", "pid"], ("Invalid value for --controller: 'pid' is not exported for "
+     "a half car yet; give one of passive, lqr, fslqr, h2, skyhook")),
     (["--controller", "skyhook", "--ms", "900"], ("--ms: a half car takes its parameters from "
      "its vehicle file only")),
     (["--controller", "lqr", "--full-state", "--optimise"], ("--optimise: applies to fslqr on a "

@@ -15,6 +15,7 @@ from suspensim.controllers import CONTROLLER_NAMES, make_controller
 from suspensim.frequency import frequency_grid
 from suspensim.roads import RandomRoad
 from suspensim.summaries import body_analysis_summary, body_frequency_summary
+from suspensim.sensors import DEFAULT_NOISE
 from suspensim.vehicle import PAPER_VEHICLE
 from suspensim._checks import to_jsonable
 
@@ -64,7 +65,7 @@ def test_analyze_is_the_cli_and_the_summary(client, capsys, tmp_path, vehicle, c
     car = load_vehicle(_toml(tmp_path / "car.toml", vehicle))
     ref = to_jsonable(body_analysis_summary(
         controller, make_controller(controller, PAPER_VEHICLE), RandomRoad("D", 90.0),
-        car=car, dt=2e-3, tracks=body["tracks"]))
+        car=car, dt=2e-3, tracks=body["tracks"], noise=DEFAULT_NOISE))
     _close(web, ref)
     cli = cli_json_of(capsys, ["analyze", "--controller", controller, "--vehicle",
                                str(tmp_path / "car.toml"), "--speed-kmh", "90",
@@ -85,7 +86,7 @@ def test_analyze_lqr_weights_reach_the_whole_car(client):
                                               "speed_kmh": 80.0}).json()
     ref = to_jsonable(body_analysis_summary(
         "lqr", make_controller("lqr", PAPER_VEHICLE, weights=[2, 1, 50, 1e-6]),
-        RandomRoad("C", 80.0), car=HalfCar(**_car_args(HALF)), dt=1e-3))
+        RandomRoad("C", 80.0), car=HalfCar(**_car_args(HALF)), dt=1e-3, noise=DEFAULT_NOISE))
     web = client.post("/api/analyze", json={"controller": "lqr", "vehicle": HALF,
                                              "speed_kmh": 80.0,
                                              "weights": [2, 1, 50, 1e-6]}).json()
@@ -158,7 +159,7 @@ def test_compare_runs_every_controller_on_the_same_whole_cars(client, capsys, tm
     table = out["improvement_over_passive"]["lqr"]
     rms, base = out["results"]["lqr"]["rms"], out["results"]["passive"]["rms"]
     assert set(table) == {"swsc_f", "swsc_r", "dtlc_f", "dtlc_r", "acc", "pitch_acc",
-                          "acc_f", "acc_r"}
+                          "acc_f", "acc_r", "acc_weighted"}
     for k, v in table.items():
         assert v == pytest.approx(100.0 * (1.0 - rms[k] / base[k]), rel=1e-12)
 
@@ -229,7 +230,7 @@ def test_a_controller_not_on_a_whole_car_is_refused_naming_the_ones_that_are(cli
     ({"mu_range": [100.0, 120.0]}, ("mu_range",)),
     ({"force_limit": 3000.0}, ("force_limit",)),
     ({"road": "bump"}, ("road",)),
-    ({"comfort": True}, ("comfort",)),
+    ({"rate_limit": 1e5}, ("rate_limit",)),
     ({"series": True}, ("series",)),
     ({"damper": {"kind": "semi-active"}}, ("damper", "kind")),
     ({"speed_kmh": 5.0}, ("speed_kmh",)),
@@ -310,9 +311,17 @@ def test_the_loop_size_estimate_bounds_the_loop_the_core_builds(car, speed_kmh, 
     from suspensim.web.models import SimulateRequest
     from suspensim.web.wholecar import loop_states
 
-    req = SimulateRequest(controller="passive", vehicle={"model": car.model},
+    from suspensim.bodysim import body_law
+    from suspensim.controllers import make_controller
+    from suspensim.sensors import DEFAULT_NOISE
+
+    # the largest loop a request makes: noise on every sensor, the Wk filter, and a law
+    # with a memory per corner (sky-hook's integrators)
+    req = SimulateRequest(controller="skyhook", vehicle={"model": car.model},
                           speed_kmh=speed_kmh, dt=dt, tracks=tracks)
-    n = body_closed_loop(car, RandomRoad("C", speed_kmh), dt=dt, tracks=tracks).F.shape[-1]
+    law = body_law(make_controller("skyhook", PAPER_VEHICLE), car, dt)
+    n = body_closed_loop(car, RandomRoad("C", speed_kmh), dt=dt, tracks=tracks, law=law,
+                         noise=DEFAULT_NOISE, comfort=True).F.shape[-1]
     assert n <= loop_states(req, car) <= n + 8
 
 

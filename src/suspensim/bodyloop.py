@@ -27,7 +27,7 @@ from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
 from .law import DiscreteLaw
 from .roads import WHITE_NOISE_INTENSITY, RandomRoad
 from .sensors import NO_NOISE, SensorNoise
-from .signals import INSTANTS, Instant, corner_signals
+from .signals import ACCELEROMETERS, INSTANTS, Instant, corner_signals
 
 __all__ = [
     "ACCELEROMETERS",
@@ -51,10 +51,6 @@ __all__ = [
 #: (:class:`CoherentTracks` with its default wavenumber).
 TRACKS = ("independent", "identical", "coherent")
 
-#: The body accelerometers a whole car carries by default, by corner: three on the full
-#: car (three points of the body fix its heave, pitch and roll), one per axle on the half
-#: car. Every corner has a suspension-travel sensor.
-ACCELEROMETERS = {"half": ("f", "r"), "full": ("fl", "fr", "rl")}
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,14 @@ from .bodyloop import (body_closed_loop, output_covariances, state_law, stationa
                        stationary_rms)
 from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
+from .controllers.body_fs import body_finite_state
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
+from .controllers.body_skyhook import body_skyhook_law, corner_skyhook_c_sky
+from .controllers.fslqr import FSLQR
+from .controllers.h2 import H2FSLQR
 from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
+from .controllers.skyhook import Skyhook
 from .law import DiscreteLaw
 from .roads import RandomRoad
 from .sampling import MASS_STREAM, NOISE_STREAM, ROAD_STREAM, stationary_draws
@@ -29,8 +34,10 @@ from .vehicle import ParameterRanges, RelativeRanges
 __all__ = ["BODY_CONTROLLERS", "BodyRun", "body_law", "body_gain", "body_lqr_weights",
            "body_ranges", "body_cars", "run_body", "exact_body_rms"]
 
-#: The controllers that run on a half or a full car so far.
-BODY_CONTROLLERS = ("passive", "lqr")
+#: The controllers that run on a half or a full car: ``fslqr`` and ``h2`` are the
+#: vehicle's finite-state law (:mod:`~suspensim.controllers.body_fs`), ``skyhook`` the
+#: sky-hook at every corner (:mod:`~suspensim.controllers.body_skyhook`).
+BODY_CONTROLLERS = ("passive", "lqr", "fslqr", "h2", "skyhook")
 
 #: Chunks of up to this many cars run one car at a time (as ``simulation.NARROW``).
 _NARROW = 4
@@ -70,16 +77,38 @@ def body_law(controller: Controller, car: HalfCar | FullCar, dt: float) -> Discr
     """The law ``controller`` runs on the whole car ``car`` every ``dt`` s: the one
     dispatch from a controller to the whole car's law.
 
-    Passive: None. Full-state LQR: the state law ``u = -K x`` of :func:`body_gain`
-    (:func:`~suspensim.bodyloop.state_law`).
+    - Passive: None.
+    - Full-state LQR: the state law ``u = -K x`` of :func:`body_gain`
+      (:func:`~suspensim.bodyloop.state_law`).
+    - FSLQR and H2 (the names ``fslqr`` and ``h2``): the vehicle's finite-state law,
+      designed on ``car`` (:func:`~suspensim.controllers.body_fs.body_finite_state`).
+    - Sky-hook: at every corner (:func:`~suspensim.controllers.body_skyhook.body_skyhook_law`);
+      a sky-hook designed for a quarter car (``Skyhook.designed``, what the name
+      ``skyhook`` makes) is designed again for each corner of ``car`` with its weights
+      (:func:`~suspensim.controllers.body_skyhook.corner_skyhook_c_sky`), a given
+      ``c_sky`` is used at every corner as it is.
 
     Raises
     ------
     SuspensionError
-        Any other controller (argument ``controller``): it does not run on a whole car yet.
+        Any other controller (argument ``controller``): it does not run on a whole car.
     """
-    gain = body_gain(controller, car)
-    return None if gain is None else state_law(car, gain, dt)
+    if isinstance(controller, (Passive, FullStateLQR)):
+        gain = body_gain(controller, car)
+        return None if gain is None else state_law(car, gain, dt)
+    if isinstance(controller, Skyhook):
+        c_sky = controller.c_sky
+        if controller.design is not None:
+            c_sky = corner_skyhook_c_sky(car, weights=controller.design.weights,
+                                         leak_hz=controller.leak_hz,
+                                         measures=controller.measures)
+        return body_skyhook_law(car, c_sky, dt, leak_hz=controller.leak_hz,
+                                measures=controller.measures)
+    if isinstance(controller, FSLQR) and type(controller) in (FSLQR, H2FSLQR):
+        return body_finite_state(controller, car, dt)
+    name = getattr(controller, "name", type(controller).__name__)
+    raise SuspensionError(f"controller {name!r} does not run on a {car.model} car yet; "
+                          f"give one of {', '.join(BODY_CONTROLLERS)}", argument="controller")
 
 
 def body_ranges(ranges) -> BodyMassRanges | None:

@@ -15,10 +15,10 @@ from ._blas import one_blas_thread
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_time_step
 from ._version import __version__
 from .bodies import FullCar, HalfCar, state_space
-from .bodysim import body_gain, body_lqr_weights
+from .bodysim import BODY_CONTROLLERS, body_law, body_lqr_weights
 from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
-from .controllers.body_skyhook import DEFAULT_ACCELEROMETERS, body_skyhook_law
+from .controllers.body_skyhook import DEFAULT_ACCELEROMETERS
 from .controllers.fslqr import FSLQR, FSLQRDesign
 from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
@@ -103,8 +103,9 @@ def _require_stable(law: DiscreteLaw, name: str, car: QuarterCar, dt: float,
     return rho
 
 
-#: The controllers whose law :func:`whole_car_law` builds for a half or a full car.
-BODY_EXPORT_CONTROLLERS = ("passive", "lqr", "skyhook")
+#: The controllers whose law :func:`whole_car_law` builds for a half or a full car: those
+#: that run on one (:data:`~suspensim.bodysim.BODY_CONTROLLERS`).
+BODY_EXPORT_CONTROLLERS = BODY_CONTROLLERS
 
 
 def _is_body(car) -> bool:
@@ -118,9 +119,8 @@ def whole_car_law(controller: Controller | DiscreteLaw, car: HalfCar | FullCar,
     A :class:`DiscreteLaw` with ``reads`` is taken as it is. Passive: no force, reading
     the car's sensors (travel at every corner, the default accelerometers). Full-state
     LQR: ``u = -K x`` on every state, designed on ``car`` with the controller's weights
-    at every corner (:func:`~suspensim.bodysim.body_gain`). Sky-hook: its ``c_sky``,
-    ``leak_hz`` and ``measures`` at every corner
-    (:func:`~suspensim.controllers.body_skyhook.body_skyhook_law`).
+    at every corner; sky-hook at every corner; the finite-state law (fslqr, h2): the
+    simulator's own dispatch, :func:`~suspensim.bodysim.body_law`.
 
     Raises
     ------
@@ -143,18 +143,7 @@ def whole_car_law(controller: Controller | DiscreteLaw, car: HalfCar | FullCar,
         n = len(car.corners)
         return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, len(reads))), np.zeros((n, 0)),
                            np.zeros((n, len(reads))), "sensors", dt, reads=reads)
-    if isinstance(controller, Skyhook):
-        return body_skyhook_law(car, controller.c_sky, dt, leak_hz=controller.leak_hz,
-                                measures=controller.measures)
-    if isinstance(controller, FullStateLQR):
-        gain = body_gain(controller, car)
-        reads = state_space(car).states
-        return DiscreteLaw(np.zeros((0, 0)), np.zeros((0, len(reads))),
-                           np.zeros((len(car.corners), 0)), -gain, "state", dt, reads=reads)
-    name = getattr(controller, "name", type(controller).__name__)
-    raise SuspensionError(f"controller {name!r} is not exported for a {car.model} car yet; "
-                          f"give one of {', '.join(BODY_EXPORT_CONTROLLERS)}",
-                          argument="controller")
+    return body_law(controller, car, dt)
 
 
 def _body_description(controller, car: HalfCar | FullCar, law: DiscreteLaw,
@@ -167,8 +156,10 @@ def _body_description(controller, car: HalfCar | FullCar, law: DiscreteLaw,
     if isinstance(controller, FullStateLQR):
         out["weights"] = body_lqr_weights(controller.design.weights)
     elif isinstance(controller, Skyhook):
-        out.update(c_sky=[-float(law.Cc[i, i]) if law.measures == "sensors"
-                          else float(controller.c_sky) for i in range(law.n_forces)],
+        # u_i = -c_i v_i: the integrator's output gain, or the state law's gain on heave rate
+        heave = law.reads.index("sprung_velocity") if law.measures == "state" else None
+        out.update(c_sky=[-float(law.Cc[i, i]) if heave is None else -float(law.Dc[i, heave])
+                          for i in range(law.n_forces)],
                    leak_hz=controller.leak_hz, measures=controller.measures)
     return out
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 __all__ = [
+    "ACCELEROMETERS",
     "Signal",
     "SIGNALS",
     "signal",
@@ -98,6 +99,12 @@ CORNERS: dict[str, tuple[str, ...]] = {
     "half": ("f", "r"),
     "full": ("fl", "fr", "rl", "rr"),
 }
+
+#: The body accelerometers a whole car carries by default, by corner (the one sensor set of
+#: docs/vehicle.md): three on the full car (FL, FR, RL: three points not on one line fix
+#: heave, pitch and roll), one per axle on the half car (heave and pitch). Every corner
+#: also has a suspension-travel sensor.
+ACCELEROMETERS: dict[str, tuple[str, ...]] = {"half": ("f", "r"), "full": ("fl", "fr", "rl")}
 
 #: The models, by the name a vehicle file gives them (``model = "full"``).
 MODELS = tuple(CORNERS)

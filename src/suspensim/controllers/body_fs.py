@@ -36,7 +36,7 @@ from ..closedloop import continuous_poles
 from ..law import DiscreteLaw
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
-from ..signals import BODY_MOTIONS, CORNERS, corner_signal, corner_signals
+from ..signals import ACCELEROMETERS, BODY_MOTIONS, CORNERS, corner_signal, corner_signals
 from ._optimise import _bfgs, smallest_damping
 from .base import Controller
 from .body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
@@ -61,9 +61,9 @@ __all__ = [
     "velocity_estimator",
 ]
 
-#: The body accelerometers of each model: three non-collinear corners fix the full car's
-#: heave, pitch and roll accelerations; the half car's two axles its heave and pitch.
-DEFAULT_ACCELEROMETERS = {"half": ("f", "r"), "full": ("fl", "fr", "rl")}
+#: The corners that carry a body accelerometer by default (:data:`~suspensim.signals.ACCELEROMETERS`).
+DEFAULT_ACCELEROMETERS = ACCELEROMETERS
+
 #: The road the designs are made for: class C at 100 km/h (the middle of the full car's
 #: study, 50-130 km/h; the wheelbase delay line is 97 steps per track at 1 ms).
 DESIGN_ROAD = RandomRoad("C", 100.0)

@@ -10,7 +10,7 @@ import numpy as np
 from .._checks import SuspensionError, check_choice, check_finite, check_positive
 from ..bodies import FullCar, HalfCar
 from ..law import DiscreteLaw
-from ..signals import BODY_MOTIONS, BODY_VELOCITY, corner_signal, model_states
+from ..signals import ACCELEROMETERS, BODY_MOTIONS, BODY_VELOCITY, corner_signal, model_states
 from ..vehicle import QuarterCar
 from .lqr import PAPER_LQR_WEIGHTS
 from .skyhook import skyhook_design
@@ -24,11 +24,8 @@ __all__ = [
     "rigid_body_interpolation",
 ]
 
-#: The corners that carry a body accelerometer by default: three on the full car (FL, FR,
-#: RL: three points that are not on one line fix heave, pitch and roll), both on the half
-#: car (F, R: heave and pitch).
-DEFAULT_ACCELEROMETERS: dict[str, tuple[str, ...]] = {"half": ("f", "r"),
-                                                     "full": ("fl", "fr", "rl")}
+#: The corners that carry a body accelerometer by default (:data:`~suspensim.signals.ACCELEROMETERS`).
+DEFAULT_ACCELEROMETERS = ACCELEROMETERS
 
 
 def _check_car(car) -> None:

@@ -8,13 +8,11 @@ from collections.abc import Callable
 import numpy as np
 
 from .._checks import SuspensionError, to_jsonable
-from ..actuator import Actuator
 from ..comfort import WK_MAX_DT
 from ..controllers import SEMI_ACTIVE_NAMES, fslqr_design, lqr_design, make_controller
 from ..dampers import BumpStops, SemiActiveDamper
 from ..metrics import improvement
 from ..roads import Bump, RandomRoad
-from ..sensors import SensorNoise
 from ..signals import COMFORT_OUTPUTS, DAMPER_OUTPUTS, OUTPUTS, PERFORMANCE
 from ..simulation import result_bytes, simulate
 from ..summaries import (
@@ -27,6 +25,7 @@ from ..summaries import (
 )
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges, mass_ranges
 from . import wholecar
+from .settings import actuator_of, noise_of
 from .errors import FIELD_OF, RequestError, field_of, fields_of, refusal
 from .models import (
     AnalyzeRequest,
@@ -36,7 +35,6 @@ from .models import (
     FrequencyRequest,
     FSLQRDesignRequest,
     LQRDesignRequest,
-    NoiseFields,
     Scenario,
     SimulateRequest,
     VehicleFields,
@@ -92,26 +90,6 @@ def ranges_of(req: VehicleFields) -> ParameterRanges | RelativeRanges | None:
         return None
     with fields_of(type(req)):
         return mass_ranges(vehicle_of(req), ms=req.ms_range, mu=req.mu_range)
-
-
-def noise_of(req: NoiseFields) -> SensorNoise:
-    """The request's noise; an RMS counts as given only when the request gives it."""
-    given = req.model_fields_set
-    with fields_of(NoiseFields):
-        return SensorNoise.of(
-            travel_noise=req.travel_noise if "travel_noise" in given else None,
-            acc_noise=req.acc_noise if "acc_noise" in given else None,
-            travel_density=req.travel_noise_density, acc_density=req.acc_noise_density,
-            bandwidth_hz=req.sensor_bandwidth_hz, enabled=not req.no_noise)
-
-
-def actuator_of(req: Scenario | AnalyzeRequest) -> Actuator:
-    """As ``--force-limit`` and ``--actuator-bandwidth`` (analyze has no force limit: the
-    exact statistics are of a linear loop)."""
-    with fields_of(type(req)):
-        return Actuator(force_limit=getattr(req, "force_limit", None),
-                        bandwidth_hz=req.actuator_bandwidth,
-                        rate_limit=getattr(req, "rate_limit", None))
 
 
 def damper_of(req: Scenario) -> SemiActiveDamper | None:

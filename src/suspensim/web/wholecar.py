@@ -12,13 +12,14 @@ from ..controllers import make_controller
 from ..frequency import frequency_grid
 from ..metrics import improvement
 from ..roads import RandomRoad
-from ..signals import CORNERS, model_outputs, model_states
+from ..signals import ACCELEROMETERS, CORNERS, model_outputs, model_states
 from ..simulation import simulate
 # the outputs that a whole car's analyze reports the improvement of, for compare's table
 from ..summaries import _body_performance
 from ..summaries import body_analysis_summary, body_frequency_summary, body_simulation_summary
 from ..vehicle import PAPER_VEHICLE
 from .errors import RequestError, fields_of
+from .settings import actuator_of, noise_of
 from .models import (
     AnalyzeRequest,
     BodyFields,
@@ -52,8 +53,8 @@ DEFAULT_FREQUENCY_SPEED_KMH = 100.0
 _QUARTER_FIELDS = tuple(VehicleFields.model_fields)
 #: A whole car's loop runs without these so far: each is refused when a request gives it
 #: other than this value (a value left at its default is the quarter car's, not asked for).
-_NOT_YET = {"force_limit": None, "actuator_bandwidth": None, "rate_limit": None,
-            "bump_stops": False, "comfort": False, "series": False, "lift_off": False,
+_NOT_YET = {"force_limit": None, "rate_limit": None,
+            "bump_stops": False, "series": False, "lift_off": False,
             "profile": None, "track": None, "offset": None, "repeat": False}
 #: The body's fields of the page and their units (those of the vehicle file, docs/vehicle.md).
 _UNITS = {"ms": "kg", "iy": "kg m^2", "ix": "kg m^2", "a": "m", "b": "m", "track": "m",
@@ -144,8 +145,8 @@ def refuse_not_yet(req: Scenario, car) -> None:
     given = req.model_fields_set
     for name, off in _NOT_YET.items():
         if name in given and getattr(req, name) != off:
-            raise RequestError(f"{name}: not on a {car.model} car yet (a random road, the "
-                               "ideal actuator, statistics only)", (name,))
+            raise RequestError(f"{name}: not on a {car.model} car yet (a random road, an "
+                               "actuator without limits, statistics only)", (name,))
     if req.road != "random":
         raise RequestError(f"road: a {car.model} car runs on a random road only so far; got "
                            f"{req.road!r}", ("road",))
@@ -168,12 +169,19 @@ def _controller(spec: ControllerSpec, car, where: tuple = ()):
 
 def loop_states(req, car: HalfCar | FullCar) -> int:
     """About the number of states of the request's whole-car loop, an upper bound to a
-    few: the car's, and per track its road and the wheelbase delay line (a state per
-    step of dt, two more for the interpolation and the road)."""
+    few: the car's; per track its road and the wheelbase delay line (a state per step of
+    dt, two more for the interpolation and the road; a coherent pair's six road states);
+    per corner the held force or the lag's and a law's memory; a noise state per sensor
+    (travel at every corner, the accelerometers) and the Wk filter's eight."""
     with fields_of(type(req)):
         steps = WheelbaseDelay.of(car.wheelbase, req.speed_kmh / 3.6, req.dt).steps
     tracks = 2 if car.model == "full" else 1
-    return len(model_states(car.model)) + tracks * (steps + 2) + 4
+    corners = len(CORNERS[car.model])
+    sources = 6 if getattr(req, "tracks", None) == "coherent" and tracks == 2 else tracks
+    noise = 0 if getattr(req, "no_noise", False) else corners + len(ACCELEROMETERS[car.model])
+    comfort = 8 if getattr(req, "comfort", False) else 0
+    return (len(model_states(car.model)) + sources + tracks * (steps + 1) + 2 * corners
+            + noise + comfort)
 
 
 # What one whole car costs in the simulator, in the work cap's unit (a quarter car's time
@@ -211,14 +219,12 @@ def bytes_of(req, car: HalfCar | FullCar, runs: int, small: int) -> int:
 
 def analyze(req: AnalyzeRequest, car: HalfCar | FullCar) -> dict:
     """``suspensim analyze --vehicle FILE --json``."""
-    if req.actuator_bandwidth is not None:
-        raise RequestError(f"actuator_bandwidth: not on a {car.model} car yet (the ideal "
-                           "actuator)", ("actuator_bandwidth",))
     ctrl = _controller(req, car)
+    noise, actuator = noise_of(req), actuator_of(req)
     with fields_of(AnalyzeRequest):
         return to_jsonable(body_analysis_summary(
             req.controller, ctrl, RandomRoad(req.road_class, req.speed_kmh), car=car,
-            dt=req.dt, tracks=req.tracks))
+            dt=req.dt, tracks=req.tracks, noise=noise, actuator=actuator))
 
 
 def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
@@ -246,8 +252,10 @@ def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
 def _run(name: str, ctrl, req: Scenario, car, progress) -> dict:
     road = RandomRoad(req.road_class, req.speed_kmh)
     duration = 10.0 if req.duration is None else req.duration
+    noise, actuator = noise_of(req), actuator_of(req)
     with fields_of(type(req)):
         result = simulate(ctrl, road, car=car, duration=duration, dt=req.dt,
+                          noise=noise, actuator=actuator, comfort=req.comfort,
                           samples=req.samples, seed=req.seed,
                           ranges=None if req.no_uncertainty else BodyMassRanges(),
                           warmup=req.warmup, record="stats", allow_unstable=req.allow_unstable,
