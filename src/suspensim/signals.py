@@ -28,6 +28,7 @@ __all__ = [
     "model_outputs",
     "model_forces",
     "model_road_inputs",
+    "metric_signals",
     "STATES",
     "SENSORS",
     "MEASUREMENTS",
@@ -227,6 +228,31 @@ def model_forces(model: str) -> tuple[str, ...]:
 def model_road_inputs(model: str) -> tuple[str, ...]:
     """The disturbance inputs of ``model``: the road velocity under every wheel."""
     return corner_signals("road_velocity", model)
+
+
+def metric_signals(metrics, model: str) -> tuple[str, ...]:
+    """The signals that report each of ``metrics`` (:data:`METRICS`) on ``model``, in order.
+
+    The quarter car's are the metrics themselves. On a half or full car SWSc, DTLc and the
+    force are reported at every corner; ``acc`` by the body's accelerations
+    (:data:`BODY_ACCELERATION`: heave at the CG, pitch, roll) and the body's vertical
+    acceleration at every corner, where the passengers sit.
+
+    >>> metric_signals(("swsc", "acc"), "half")
+    ('swsc_f', 'swsc_r', 'acc', 'pitch_acc', 'acc_f', 'acc_r')
+    >>> metric_signals(METRICS, "quarter") == METRICS
+    True
+    """
+    out = []
+    for m in metrics:
+        if model == "quarter":
+            out.append(m)
+        elif m == "acc":
+            out += [BODY_ACCELERATION[b] for b in BODY_MOTIONS[model]]
+            out += corner_signals("acc", model)
+        else:
+            out += corner_signals(m, model)
+    return tuple(out)
 
 
 class Status(enum.StrEnum):

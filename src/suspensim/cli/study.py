@@ -122,7 +122,7 @@ def study_show(run_dir, as_json):
         payload["summary"] = json.loads(summary.to_json(orient="records"))
         click.echo(json.dumps(to_jsonable(payload), indent=2))
         return
-    header, rows = overview(summary, status["study"].spec.outputs.metrics)
+    header, rows = overview(summary, status["study"].spec.signals)
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
     lines = [head, "  ".join(h.ljust(w) for h, w in zip(header, widths))]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]

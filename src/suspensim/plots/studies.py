@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..signals import Status
+from ..signals import BODY_ACCELERATION, CORNERS, Status, signal
 
 __all__ = ["plot_vs_speed", "plot_boxes", "speed_figure", "boxplot_figure",
-           "plot_survival", "survival_figure", "write_study_figures"]
+           "plot_survival", "survival_figure", "worst_corner", "whole_car_figure",
+           "write_study_figures"]
 
 #: What may vary between the lines of one road's panel, in the order they are named.
 _LEVELS = ("controller", "damper", "sensors", "uncertainty")
@@ -164,19 +165,79 @@ def survival_figure(summary, quantities: Sequence[str] = ("rms_acc", "rms_dtlc")
     return fig
 
 
+def _corner_of(name: str) -> str:
+    """The corner suffix of a signal name (``"fl"`` of ``swsc_fl``), ``""`` if it has none."""
+    base, _, corner = name.rpartition("_")
+    whole = {c for model in ("half", "full") for c in CORNERS[model]}
+    return corner if base and corner in whole else ""
+
+
+def worst_corner(summary, metric: str):
+    """The rows of a whole car's summary for the worst corner of ``metric`` (``"swsc"``,
+    ``"dtlc"``): per scenario the largest over the corners of the mean RMS, as rows of
+    quantity ``rms_<metric>_worst`` (the other columns those of the worst corner's row)."""
+    prefix = f"rms_{metric}_"
+    rows = summary[summary["quantity"].str.startswith(prefix)
+                   & summary["quantity"].map(lambda q: bool(_corner_of(q)))]
+    worst = rows.loc[rows.groupby("scenario", sort=True)["mean"].idxmax().dropna()].copy()
+    worst["quantity"] = f"rms_{metric}_worst"
+    return worst
+
+
+def whole_car_figure(summary):
+    """A half or full car's study against speed: the mean RMS of the body's accelerations
+    (``acc``, ``pitch_acc``, ``roll_acc``) and of the worst corner's SWSc and DTLc
+    (:func:`worst_corner`), one line per controller, one row of panels per road (and
+    class)."""
+    from matplotlib.figure import Figure
+
+    present = set(summary["quantity"])
+    body = [f"rms_{a}" for a in BODY_ACCELERATION.values() if f"rms_{a}" in present]
+    derived = [worst_corner(summary, m) for m in ("swsc", "dtlc")]
+    frame = _concat(summary, derived)
+    panels = body + [d["quantity"].iloc[0] for d in derived if len(d)]
+    groups = list(summary[["road", "road_class"]].drop_duplicates().itertuples(index=False))
+    fig = Figure(figsize=(3.6 * len(panels), 3.4 * len(groups)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(groups), len(panels), squeeze=False))
+    for row, (road, road_class) in zip(axes, groups):
+        for ax, q in zip(row, panels):
+            plot_vs_speed(frame, q, road=road, road_class=road_class, ax=ax)
+            name = q.removeprefix("rms_")
+            worst = name.endswith("_worst")
+            base = name.removesuffix("_worst")
+            unit = signal(base).unit
+            ax.set_ylabel(f"RMS {base}{' (worst corner)' if worst else ''}, {unit}")
+    return fig
+
+
+def _concat(summary, parts):
+    import pandas as pd  # the summary is a DataFrame already
+
+    return pd.concat([summary, *parts], ignore_index=True)
+
+
 def write_study_figures(out: Path, table, summary, metrics: Sequence[str]) -> list[Path]:
     """Metric-vs-speed and boxplot PNGs in ``out/figures`` for every RMS metric of a study.
 
+    ``metrics`` are the study's signals (``StudySpec.signals``). On a half or full car the
+    signals at the corners are drawn together, in ``whole_car_vs_speed.png``
+    (:func:`whole_car_figure`), and each body acceleration gets its own figures.
     Fits :data:`suspensim.studies.FigureWriter`: pass it to ``run_study(figures=...)``.
     """
     figdir = Path(out) / "figures"
     figdir.mkdir(exist_ok=True)
     written = []
     for m in metrics:
+        if _corner_of(m):
+            continue
         q = f"rms_{m}"
         for fig, kind in ((speed_figure(summary, q), "vs_speed"),
                           (boxplot_figure(table, q), "boxplot")):
             path = figdir / f"{q}_{kind}.png"
             fig.savefig(path, dpi=110)
             written.append(path)
+    if any(_corner_of(m) for m in metrics):
+        path = figdir / "whole_car_vs_speed.png"
+        whole_car_figure(summary).savefig(path, dpi=110)
+        written.append(path)
     return written

@@ -14,9 +14,12 @@ import numpy as np
 
 from .._blas import one_blas_thread
 from .._checks import SuspensionError, check_int, optional_import
-from ..signals import LIMIT_EVENTS, Status
+from ..bodies import FullCar, HalfCar
+from ..bodysim import exact_body_rms
+from ..roads import RandomRoad
+from ..signals import LIMIT_EVENTS, Status, corner_signals
 from ..simulation import simulate
-from ..vehicle import QuarterCar
+from ..vehicle import PAPER_VEHICLE, QuarterCar
 from .scenarios import Chunk, Study
 from .schema import ControllerSpec
 from .store import (
@@ -37,9 +40,44 @@ FigureWriter = Callable[[Path, object, object, Sequence[str]], list[Path]]
 
 
 @functools.lru_cache(maxsize=64)
-def _design(controller: ControllerSpec, car: QuarterCar):
-    """Designs are cached per process: every chunk of a scenario reuses one."""
-    return controller.make(car)
+def _design(controller: ControllerSpec, car: QuarterCar | HalfCar | FullCar):
+    """Designs are cached per process: every chunk of a scenario reuses one.
+
+    A whole car's law is designed by :func:`~suspensim.simulate` on the whole car from the
+    controller's settings; the controller object carries them (made on the paper's
+    quarter car, as ``suspensim simulate --vehicle`` does).
+    """
+    return controller.make(PAPER_VEHICLE if isinstance(car, (HalfCar, FullCar)) else car)
+
+
+def _within_limits(peak: dict, car) -> np.ndarray:
+    """Travel inside z_max and the tyre on the road at every corner, over the whole record."""
+    model = getattr(car, "model", "quarter")
+    ok = np.ones(len(next(iter(peak.values()))), dtype=bool)
+    for swsc, dtlc in zip(corner_signals("swsc", model), corner_signals("dtlc", model)):
+        ok &= (peak[swsc] < 1.0) & (peak[dtlc] < 1.0)
+    return ok
+
+
+def _exact_rms(result, chunk: Chunk) -> dict[str, np.ndarray] | None:
+    """Each car's exact stationary RMS at the result's instant, None where there is none.
+
+    The simulator gives it when it knows it (the covariance each car's stationary start
+    drew from); a whole car's run at the samples gives none, so it is the Lyapunov
+    solution of each sampled car's loop (:func:`~suspensim.bodysim.exact_body_rms`), the
+    same statistics ``suspensim simulate --vehicle`` reports.
+    """
+    if result.exact_rms is not None:
+        return result.exact_rms
+    road, s = chunk.scenario.road, result.settings
+    if (not isinstance(chunk.car, (HalfCar, FullCar)) or not isinstance(road, RandomRoad)
+            or result.instant != "samples"):
+        return None
+    each = []
+    for car, rho in zip(s["cars"], result.spectral_radius):
+        each.append(exact_body_rms([car], s["gain"], road, dt=chunk.dt, tracks=s["tracks"])
+                    if rho < 1.0 else None)
+    return {m: np.array([np.nan if e is None else e[m] for e in each]) for m in chunk.metrics}
 
 
 def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
@@ -50,6 +88,8 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     A car whose closed loop is unstable is kept, with status ``Status.UNSTABLE``.
     """
     sc = chunk.scenario
+    # a full car's tracks; the other models take simulate's default
+    tracks = {} if sc.tracks is None else {"tracks": sc.tracks}
     with one_blas_thread():
         result = simulate(
             _design(sc.controller, chunk.car), sc.road, car=chunk.car, duration=sc.duration,
@@ -58,7 +98,9 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
             allow_unstable=True, first_vehicle=chunk.first_vehicle,
             chunk_size=chunk.vehicles, comfort=chunk.comfort, start=sc.start,
             damper=sc.damper.damper, bump_stops=sc.bump_stops, lift_off=sc.lift_off,
+            **tracks,
         )
+        exact = _exact_rms(result, chunk)
     status = np.where(result.spectral_radius >= 1.0, Status.UNSTABLE.value, result.status)
     n = chunk.vehicles
     cols = {
@@ -68,8 +110,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         "mu": result.mu,
         "status": status.astype(str),
         "spectral_radius": result.spectral_radius,
-        # travel inside z_max and the tyre on the road, over the whole record
-        "within_limits": (result.peak["swsc"] < 1.0) & (result.peak["dtlc"] < 1.0),
+        "within_limits": _within_limits(result.peak, chunk.car),
     }
     for m in chunk.metrics:
         cols[f"rms_{m}"] = result.rms[m]
@@ -78,8 +119,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     for m in chunk.metrics:
         # each car's exact stationary RMS (the covariance its start drew from), NaN where
         # there is none: a deterministic road
-        cols[f"exact_rms_{m}"] = (np.full(n, np.nan) if result.exact_rms is None
-                                  else result.exact_rms[m])
+        cols[f"exact_rms_{m}"] = np.full(n, np.nan) if exact is None else exact[m]
     for event in LIMIT_EVENTS:
         # bump_stop_hits, peak_stop_force, lift_off_fraction, longest_flight: zero where
         # the car has neither stops nor a tyre that can lift (the linear tyre)
@@ -232,7 +272,7 @@ def _run_locked(study: Study, out: Path, resume: bool, client, progress, figures
     atomic_write(summary_path, lambda tmp: summary.to_csv(tmp, index=False))
     drawn = []
     if figures is not None and study.spec.outputs.figures:
-        drawn = list(figures(out, table, summary, study.spec.outputs.metrics))
+        drawn = list(figures(out, table, summary, study.spec.signals))
     run = StudyRun(out=out, chunks=len(chunks), skipped=len(chunks) - len(todo),
                    computed=len(todo), vehicles=len(table),
                    computed_vehicles=sum(c.vehicles for c in todo), seconds=seconds,

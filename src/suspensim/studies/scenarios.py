@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import SuspensionError
+from ..bodies import FullCar, HalfCar, load_vehicle
+from ..bodysim import BODY_CONTROLLERS
 from ..controllers.registry import SEMI_ACTIVE_NAMES
 from ..dampers import BumpStops
 from ..roads import Bump, RandomRoad
@@ -33,7 +35,7 @@ __all__ = ["SCENARIO_COLUMNS", "Scenario", "Chunk", "Study", "load_study", "road
 #: Columns that describe a scenario in the results table (one value per scenario).
 SCENARIO_COLUMNS = ("scenario", "controller", "controller_name", "damper", "road", "road_kind",
                     "road_class", "speed_kmh", "sensors", "travel_std", "acc_std",
-                    "noise", "uncertainty", "seed")
+                    "noise", "uncertainty", "seed", "tracks")
 
 
 def road_seed(study_seed: int, road: RandomRoad | Bump) -> int:
@@ -80,6 +82,9 @@ class Scenario:
     bump_stops : BumpStops or None
     lift_off : bool
         The hard limits (:func:`~suspensim.simulate`).
+    tracks : str or None
+        A full car's left and right tracks (:data:`~suspensim.bodyloop.TRACKS`); None on
+        a quarter or half car.
     """
 
     index: int
@@ -95,6 +100,7 @@ class Scenario:
     damper: DamperSpec = PASSIVE_DAMPER
     bump_stops: BumpStops | None = None
     lift_off: bool = True
+    tracks: str | None = None
 
     def columns(self) -> dict:
         """This scenario's values of :data:`SCENARIO_COLUMNS`."""
@@ -107,7 +113,7 @@ class Scenario:
             "speed_kmh": self.road.speed_kmh, "sensors": self.sensors.label,
             "travel_std": noise.rms[0], "acc_std": noise.rms[1],
             "noise": noise.enabled, "uncertainty": self.uncertainty.label,
-            "seed": self.seed,
+            "seed": self.seed, "tracks": self.tracks or "",
         }
 
 
@@ -121,8 +127,10 @@ class Chunk:
     scenario: Scenario
     first_vehicle: int
     vehicles: int
-    car: QuarterCar
+    car: QuarterCar | HalfCar | FullCar
     dt: float
+    #: The signals whose RMS and peak are columns (``StudySpec.signals``: the metrics on a
+    #: quarter car, ``swsc_fl``, ..., ``acc``, ``pitch_acc``, ... on a whole car).
     metrics: tuple[str, ...]
     comfort: bool = False
 
@@ -147,7 +155,7 @@ def _expand(spec: StudySpec) -> list[Scenario]:
                             else road_spec.duration,
                             warmup=sim.warmup if road_spec.warmup is None else road_spec.warmup,
                             start=sim.start, damper=damper, bump_stops=spec.bump_stops,
-                            lift_off=sim.lift_off,
+                            lift_off=sim.lift_off, tracks=road_spec.tracks,
                         ))
     return out
 
@@ -190,6 +198,7 @@ class Study:
             raise SuspensionError("Study needs a normalised study (a StudySpec); build it with "
                                   "load_study or Study.from_dict")
         object.__setattr__(self, "_scenarios", tuple(_expand(self.spec)))
+        _check_whole_car(self.spec, self._scenarios)
         _check_work(self.spec.simulation, len(self._scenarios))
 
     @classmethod
@@ -211,7 +220,7 @@ class Study:
         return self.spec.name
 
     @property
-    def car(self) -> QuarterCar:
+    def car(self) -> QuarterCar | HalfCar | FullCar:
         return self.spec.vehicle
 
     @property
@@ -231,8 +240,26 @@ class Study:
         """The work, scenario by scenario, in blocks of ``simulation.chunk_size`` cars."""
         sim, outputs = self.spec.simulation, self.spec.outputs
         return [Chunk(sc, lo, min(sim.chunk_size, sim.samples - lo), self.car, sim.dt,
-                      outputs.metrics, outputs.comfort)
+                      self.spec.signals, outputs.comfort)
                 for sc in self._scenarios for lo in range(0, sim.samples, sim.chunk_size)]
+
+
+def _check_whole_car(spec: StudySpec, scenarios) -> None:
+    """Refuse, when the study is read, a controller that does not run on its half or full
+    car (:data:`~suspensim.bodysim.BODY_CONTROLLERS`), naming its first scenario."""
+    if spec.model == "quarter":
+        return
+    for i, controller in enumerate(spec.controllers):
+        if controller.name in BODY_CONTROLLERS:
+            continue
+        first = next(sc for sc in scenarios if sc.controller is controller)
+        road = first.road
+        where = getattr(road, "road_class", "")
+        raise SuspensionError(
+            f"controllers[{i}].name: {controller.name} does not run on a {spec.model} car "
+            f"yet (scenario {first.index}: {controller.label} on {road.kind} "
+            f"{where + ' ' if where else ''}at {road.speed_kmh:g} km/h); the controllers "
+            f"that do: {', '.join(BODY_CONTROLLERS)}", argument=f"controllers[{i}].name")
 
 
 #: The most chunks of one study: each is a task and a file of the run directory.
@@ -257,12 +284,26 @@ def _check_work(sim, scenarios: int) -> None:
             "of work): fewer samples or a shorter duration", argument="samples")
 
 
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path, *, vehicle=None) -> Study:
     """Read and check a study file (TOML).
+
+    Parameters
+    ----------
+    path : path
+        The study file.
+    vehicle : path, QuarterCar, HalfCar or FullCar, optional
+        A car, or a vehicle file of any model (:func:`~suspensim.bodies.load_vehicle`), in
+        place of the study's ``vehicle`` (``suspensim study run --vehicle FILE``).
 
     Raises
     ------
     SuspensionError
         ``FILE: key.path: the core's message`` for the first problem found.
     """
-    return Study(read_study_file(path))
+    if isinstance(vehicle, (str, Path)):
+        vehicle = load_vehicle(vehicle)
+    spec = read_study_file(path, vehicle=vehicle)
+    try:
+        return Study(spec)
+    except SuspensionError as exc:
+        raise SuspensionError(f"{Path(path).name}: {exc}", argument=exc.argument) from None

@@ -22,13 +22,15 @@ from .._checks import (
     check_time_step,
     warn_renamed,
 )
+from ..bodies import BodyMassRanges, FullCar, HalfCar, load_vehicle
+from ..bodyloop import check_tracks
 from ..comfort import wk_sections
 from ..controllers.registry import SEMI_ACTIVE_NAMES, check_settings, make_controller
 from ..dampers import BumpStops, SemiActiveDamper
 from ..profiles import read_profile
 from ..roads import Bump, Profile, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
-from ..signals import METRICS
+from ..signals import METRICS, MODELS, metric_signals
 from ..simulation import STARTS
 from ..vehicle import DEFAULT_RANGES, PAPER_VEHICLE, ParameterRanges, QuarterCar
 
@@ -78,10 +80,10 @@ _KEY_OF_ARGUMENT.update({"travel_density": "travel_noise_density",
 
 _TOP = {"schema_version", "name", "description", "vehicle", "uncertainty", "controllers",
         "roads", "sensors", "simulation", "outputs", "dampers", "bump_stops"}
-_UNCERTAINTY = {"label", "ms", "mu", "ms_percent", "mu_percent"}
+_UNCERTAINTY = {"label", "ms", "mu", "ms_percent", "mu_percent", "ms_spread", "mu_spread"}
 _CONTROLLER = {"name", "label", "weights", "gains"}
 _ROAD = {"kind", "label", "speed_kmh", "duration", "warmup"}
-_RANDOM = _ROAD | {"road_class", "f0", "n0"}
+_RANDOM = _ROAD | {"road_class", "f0", "n0", "tracks"}
 _BUMP = _ROAD | {"height", "length", "start"}
 _PROFILE = _ROAD | {"profile", "track", "offset", "repeat", "profile_sha256"}
 _KINDS = {"random": _RANDOM, "bump": _BUMP, "profile": _PROFILE}
@@ -207,10 +209,25 @@ PASSIVE_DAMPER = DamperSpec("passive")
 
 @dataclass(frozen=True)
 class UncertaintyLevel:
-    """A level of mass uncertainty: ``ranges`` None keeps every car at the nominal masses."""
+    """A level of mass uncertainty: ``ranges`` None keeps every car at the nominal masses.
+
+    A quarter car's ranges are in kg (:class:`~suspensim.vehicle.ParameterRanges`); a half
+    or full car's relative (:class:`~suspensim.bodies.BodyMassRanges`: the sprung mass with
+    the inertias, every unsprung mass together).
+    """
 
     label: str
-    ranges: ParameterRanges | None
+    ranges: ParameterRanges | BodyMassRanges | None
+
+    def normalised(self) -> dict:
+        # a whole car's spreads as fractions, the object's own floats: read back, they
+        # give the same cars and the same hash
+        if isinstance(self.ranges, BodyMassRanges):
+            return {"label": self.label, "ms_spread": self.ranges.ms_spread,
+                    "mu_spread": self.ranges.mu_spread}
+        return {"label": self.label} | {
+            m: None if self.ranges is None or getattr(self.ranges, m) is None
+            else list(getattr(self.ranges, m)) for m in ("ms", "mu")}
 
 
 @dataclass(frozen=True)
@@ -238,6 +255,9 @@ class RoadSpec:
         This road's recorded and warm-up time, s (None: the simulation's).
     source : dict, optional
         A profile road's file (the resolved path), track and offset, as the study gave them.
+    tracks : str or None
+        A full car's left and right tracks on a random road
+        (:data:`~suspensim.bodyloop.TRACKS`); None for a quarter or half car (one track).
     """
 
     label: str
@@ -247,6 +267,7 @@ class RoadSpec:
     duration: float | None = None
     warmup: float | None = None
     source: dict | None = None
+    tracks: str | None = None
 
     def roads(self) -> list[RandomRoad | Bump]:
         """Every class x speed of this road, classes slowest."""
@@ -261,7 +282,8 @@ class RoadSpec:
             entry["road_class"] = list(self.road_classes)
         timing = {k: v for k, v in (("duration", self.duration), ("warmup", self.warmup))
                   if v is not None}
-        return entry | (self.source or {}) | _canonical("roads", timing)
+        tracks = {} if self.tracks is None else {"tracks": self.tracks}
+        return entry | (self.source or {}) | tracks | _canonical("roads", timing)
 
 
 def road_content(road: RandomRoad | Bump) -> dict:
@@ -362,7 +384,7 @@ class StudySpec:
 
     name: str
     description: str
-    vehicle: QuarterCar
+    vehicle: QuarterCar | HalfCar | FullCar
     uncertainty: tuple[UncertaintyLevel, ...]
     controllers: tuple[ControllerSpec, ...]
     roads: tuple[RoadSpec, ...]
@@ -382,12 +404,8 @@ class StudySpec:
             "schema_version": SCHEMA_VERSION,
             "name": self.name,
             "description": self.description,
-            "vehicle": self.vehicle.to_dict(),
-            "uncertainty": [
-                {"label": u.label} | {
-                    m: None if u.ranges is None or getattr(u.ranges, m) is None
-                    else list(getattr(u.ranges, m)) for m in ("ms", "mu")}
-                for u in self.uncertainty],
+            "vehicle": _vehicle_normalised(self.vehicle),
+            "uncertainty": [u.normalised() for u in self.uncertainty],
             "controllers": [{"label": c.label, "name": c.name,
                              "settings": {k: list(v) for k, v in c.settings.items()}}
                             for c in self.controllers],
@@ -409,6 +427,19 @@ class StudySpec:
     @property
     def hash(self) -> str:
         return study_hash(self.normalised)
+
+    @property
+    def model(self) -> str:
+        """The vehicle's model: ``"quarter"``, ``"half"`` or ``"full"``."""
+        return getattr(self.vehicle, "model", "quarter")
+
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The signals that report the outputs' metrics on this study's car, in order:
+        the metrics themselves on a quarter car, per corner and per body motion on a half
+        or full car (:func:`~suspensim.signals.metric_signals`): the ``rms_<signal>``,
+        ``peak_<signal>`` and ``exact_rms_<signal>`` columns of the results."""
+        return metric_signals(self.outputs.metrics, self.model)
 
     @classmethod
     def from_normalised(cls, normalised: dict) -> StudySpec:
@@ -454,6 +485,8 @@ class _Reader:
     warn: bool = True
     #: The folder a relative profile file is in (the study file's), None: the working one.
     base: Path | None = None
+    #: A car that takes the place of the file's ``vehicle`` (``study run --vehicle``).
+    car: QuarterCar | HalfCar | FullCar | None = None
 
     def table(self, path: str, raw, allowed: set[str], renamed: dict | None = None) -> _Table:
         if not isinstance(raw, dict):
@@ -496,11 +529,18 @@ class _Reader:
         description = top.values.get("description", "")
         if not isinstance(description, str):
             raise _fail("description", f"must be a string; got {description!r}")
-        vehicle = self.vehicle(top.values.get("vehicle", {}))
+        vehicle = (self.car if self.car is not None
+                   else self.vehicle(top.values.get("vehicle", {})))
+        model = getattr(vehicle, "model", "quarter")
         simulation = self.simulation(top.values.get("simulation"))
-        outputs = self.outputs(top.values.get("outputs", {}), simulation.dt)
+        outputs = self.outputs(top.values.get("outputs", {}), simulation.dt, model)
         controllers = self.controllers(top.values.get("controllers"))
         dampers = self.dampers(top.values.get("dampers"))
+        if model != "quarter":
+            for key in ("dampers", "bump_stops"):
+                if top.values.get(key) is not None:
+                    raise _fail(key, f"a {model} car has no semi-active damper or bump stops "
+                                "in a study yet (its suspension is linear); leave it out")
         if not any(d.damper is not None for d in dampers):
             for i, c in enumerate(controllers):
                 if c.name in SEMI_ACTIVE_NAMES:
@@ -513,7 +553,8 @@ class _Reader:
             vehicle=vehicle,
             uncertainty=self.uncertainty(top.values.get("uncertainty"), vehicle),
             controllers=controllers,
-            roads=self.roads(top.values.get("roads"), simulation.dt, simulation.duration),
+            roads=self.roads(top.values.get("roads"), simulation.dt, simulation.duration,
+                             model),
             sensors=self.sensors(top.values.get("sensors")),
             simulation=simulation,
             outputs=outputs,
@@ -521,19 +562,50 @@ class _Reader:
             bump_stops=self.bump_stops(top.values.get("bump_stops")),
         )
 
-    def vehicle(self, raw) -> QuarterCar:
-        fields = set(QuarterCar.__dataclass_fields__)
-        table = self.table("vehicle", raw, fields)
+    def vehicle(self, raw) -> QuarterCar | HalfCar | FullCar:
+        if isinstance(raw, str):
+            return self.vehicle_file(raw)
+        if not isinstance(raw, dict):
+            raise _fail("vehicle", "must be a table ([vehicle]) or a vehicle file's name; "
+                        f"got {raw!r}")
+        model = raw.get("model", "quarter")
+        if model not in MODELS:
+            raise _fail("vehicle.model", f"must be one of {', '.join(MODELS)}; got {model!r}")
+        cls = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}[model]
+        fields = set(cls.__dataclass_fields__)
+        table = self.table("vehicle", raw, fields | {"model"})
+        values = {k: tuple(v) if isinstance(v, list) else v
+                  for k, v in table.values.items() if k != "model"}
         with _at("vehicle", fields):
-            return PAPER_VEHICLE.replace(**table.values)
+            if model == "quarter":
+                return PAPER_VEHICLE.replace(**values)
+            return cls(**values)
 
-    def uncertainty(self, raw, car: QuarterCar) -> tuple[UncertaintyLevel, ...]:
+    def vehicle_file(self, name: str) -> QuarterCar | HalfCar | FullCar:
+        """The car of ``vehicle = "FILE"``, relative to the study file. The normalised
+        study holds the car's values, not the file's name: a moved file is the same car."""
+        if not name.strip():
+            raise _fail("vehicle", f"must be a vehicle file's name; got {name!r}")
+        where = Path(name)
+        if not where.is_absolute() and self.base is not None:
+            where = self.base / where
+        with _at("vehicle"):
+            return load_vehicle(where)
+
+    def uncertainty(self, raw, car) -> tuple[UncertaintyLevel, ...]:
+        if getattr(car, "model", "quarter") != "quarter":
+            return self.body_uncertainty(raw, car.model)
         if raw is None:
             # Table 1's relative spread about the study's car (Table 1 itself for the paper's)
             return (UncertaintyLevel("table1", DEFAULT_RANGES.about(car)),)
         levels = []
         for i, entry in enumerate(self.tables("uncertainty", raw, required=False)):
             table = self.table(f"uncertainty[{i}]", entry, _UNCERTAINTY)
+            for key in ("ms_spread", "mu_spread"):
+                if key in table.values:
+                    raise _fail(table.key(key), "is a half or full car's relative spread; "
+                                f"a quarter car takes {key[:2]} = [low, high] (kg) or "
+                                f"{key[:2]}_percent")
             ranges = {}
             for mass in ("ms", "mu"):
                 pct = f"{mass}_percent"
@@ -550,6 +622,45 @@ class _Reader:
                     table.label(f"u{i}"),
                     None if ranges["ms"] is None and ranges["mu"] is None
                     else ParameterRanges(**ranges).require_nominal(car)))
+        return _unique("uncertainty", levels)
+
+    def body_uncertainty(self, raw, model: str) -> tuple[UncertaintyLevel, ...]:
+        """A half or full car's levels: relative spreads (``ms_percent`` or ``ms_spread``, a
+        fraction), the sprung mass with the inertias, every unsprung mass together."""
+        if raw is None:
+            # Table 1's relative spread, as the quarter car's default
+            return (UncertaintyLevel("table1", BodyMassRanges()),)
+        levels = []
+        for i, entry in enumerate(self.tables("uncertainty", raw, required=False)):
+            table = self.table(f"uncertainty[{i}]", entry, _UNCERTAINTY)
+            spreads = {}
+            for mass in ("ms", "mu"):
+                given = [k for k in (f"{mass}_percent", f"{mass}_spread") if k in table.values]
+                if mass in table.values:
+                    raise _fail(table.key(mass), f"a {model} car's mass uncertainty is "
+                                f"relative: give {mass}_percent (+- percent of every "
+                                f"{'sprung mass and inertia' if mass == 'ms' else 'wheel'}"
+                                "), not a range in kg")
+                if len(given) == 2:
+                    raise _fail(table.key(given[1]), f"give {given[0]} or {given[1]}, not both")
+                if given:
+                    with _at(table.path, _UNCERTAINTY):
+                        value = check_nonnegative(given[0], table.values[given[0]])
+                    spreads[f"{mass}_spread"] = (value / 100 if given[0].endswith("percent")
+                                                 else value)
+            if not spreads:
+                levels.append(UncertaintyLevel(table.label(f"u{i}"), None))
+                continue
+            try:
+                ranges = BodyMassRanges(**spreads)
+            except SuspensionError as exc:
+                mass = exc.argument.split("_")[0] if exc.argument else "ms"
+                key = next(k for k in (f"{mass}_percent", f"{mass}_spread")
+                           if k in table.values)
+                raise _fail(table.key(key), f"must be below {100 if 'percent' in key else 1} "
+                            f"(a share of the nominal mass); got {table.values[key]!r}"
+                            ) from None
+            levels.append(UncertaintyLevel(table.label(f"u{i}"), ranges))
         return _unique("uncertainty", levels)
 
     def controllers(self, raw) -> tuple[ControllerSpec, ...]:
@@ -593,15 +704,26 @@ class _Reader:
         with _at("bump_stops", _BUMP_STOPS):
             return BumpStops(**table.values)
 
-    def roads(self, raw, dt: float, duration: float) -> tuple[RoadSpec, ...]:
+    def roads(self, raw, dt: float, duration: float, model: str = "quarter"
+              ) -> tuple[RoadSpec, ...]:
         specs = []
         for i, entry in enumerate(self.tables("roads", raw, required=True)):
             path = f"roads[{i}]"
             kind = entry.get("kind")
             if kind not in _KINDS:
                 raise _fail(f"{path}.kind", f"must be one of {', '.join(_KINDS)}; got {kind!r}")
+            if model != "quarter" and kind != "random":
+                raise _fail(f"{path}.kind", f"a {model} car runs on random roads only in a "
+                            f"study so far; got {kind!r}")
             allowed = _KINDS[kind]
             table = self.table(path, entry, allowed, RENAMED["roads"])
+            tracks = None
+            if "tracks" in table.values and model != "full":
+                raise _fail(table.key("tracks"), "a full car's left and right tracks; a "
+                            f"{model} car has one track")
+            if model == "full":
+                with _at(path, {"tracks"}):
+                    tracks = check_tracks(table.values.get("tracks", "independent"))
             get = table.values.get
             source = None
             with _at(path, allowed):
@@ -632,7 +754,7 @@ class _Reader:
                         dataclasses.replace(road, speed_kmh=v).require_length(
                             timing.get("duration", duration))
             specs.append(RoadSpec(table.label(kind), first, speeds, classes, **timing,
-                                  source=source))
+                                  source=source, tracks=tracks))
         return tuple(specs)
 
     def profile(self, table: _Table) -> tuple[Profile, dict]:
@@ -679,10 +801,14 @@ class _Reader:
         with _at("simulation", _SIMULATION):
             return SimulationSpec(**table.values)
 
-    def outputs(self, raw, dt: float) -> OutputsSpec:
+    def outputs(self, raw, dt: float, model: str = "quarter") -> OutputsSpec:
         table = self.table("outputs", raw, _OUTPUTS)
+        values = dict(table.values)
+        if model != "quarter":
+            # the ISO 2631-1 filter is the quarter car's (docs/studies.md): off unless asked
+            values.setdefault("comfort", False)
         with _at("outputs", _OUTPUTS):
-            outputs = OutputsSpec(**table.values)
+            outputs = OutputsSpec(**values)
         if outputs.comfort:
             try:
                 wk_sections(dt)
@@ -690,6 +816,11 @@ class _Reader:
                 raise _fail("outputs.comfort", f"needs a finer simulation.dt: {exc}; "
                             "or set it to false") from None
         return outputs
+
+
+def _vehicle_normalised(car) -> dict:
+    """A car's values as plain JSON (a quarter car's as before: no ``model`` key)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in car.to_dict().items()}
 
 
 def _string(path: str, value) -> str:
@@ -726,10 +857,12 @@ def _unique(path: str, entries: list) -> tuple:
     return tuple(entries)
 
 
-def read_study(raw: dict, *, base: str | Path | None = None) -> StudySpec:
+def read_study(raw: dict, *, base: str | Path | None = None, vehicle=None) -> StudySpec:
     """Check a parsed study file and build its parts; old key spellings warn.
 
-    ``base`` is the folder that relative profile files are in (the study file's).
+    ``base`` is the folder that relative profile and vehicle files are in (the study
+    file's). ``vehicle`` (a ``QuarterCar``, ``HalfCar`` or ``FullCar``) takes the place of
+    the file's ``vehicle``: the study is then the one of that car (its hash too).
 
     Raises
     ------
@@ -745,7 +878,10 @@ def read_study(raw: dict, *, base: str | Path | None = None) -> StudySpec:
     ...
     suspensim._checks.SuspensionError: roads[0].speed_kmh: speed_kmh must be within [0.1, 500] ...
     """
-    return _Reader(base=None if base is None else Path(base)).study(raw)
+    if vehicle is not None and not isinstance(vehicle, (QuarterCar, HalfCar, FullCar)):
+        raise SuspensionError("vehicle must be a QuarterCar, HalfCar or FullCar; got "
+                              f"{vehicle!r}", argument="vehicle")
+    return _Reader(base=None if base is None else Path(base), car=vehicle).study(raw)
 
 
 def normalise_study(raw: dict) -> dict:
@@ -762,8 +898,9 @@ def study_hash(normalised: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def read_study_file(path: str | Path) -> StudySpec:
-    """Read and check a study file (TOML).
+def read_study_file(path: str | Path, *, vehicle=None) -> StudySpec:
+    """Read and check a study file (TOML); ``vehicle``: a car in place of the file's
+    (:func:`read_study`).
 
     Raises
     ------
@@ -773,6 +910,6 @@ def read_study_file(path: str | Path) -> StudySpec:
     path = Path(path)
     raw = read_toml(path, "study file")
     try:
-        return read_study(raw, base=path.parent)
+        return read_study(raw, base=path.parent, vehicle=vehicle)
     except SuspensionError as exc:
         raise SuspensionError(f"{path.name}: {exc}", argument=exc.argument) from None

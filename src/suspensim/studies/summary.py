@@ -9,7 +9,7 @@ import numpy as np
 
 from .._checks import SuspensionError
 from .._markdown import markdown_table
-from ..signals import Status
+from ..signals import Status, metric_signals
 from .scenarios import Study
 from .store import need_pandas, read_results, study_status
 
@@ -17,9 +17,9 @@ __all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md"]
 
 
 def _quantities(study: Study) -> list[str]:
-    outputs = study.spec.outputs
-    return ([f"rms_{m}" for m in outputs.metrics] + [f"peak_{m}" for m in outputs.metrics]
-            + (["aw", "vdv"] if outputs.comfort else []))
+    signals = study.spec.signals
+    return ([f"rms_{m}" for m in signals] + [f"peak_{m}" for m in signals]
+            + (["aw", "vdv"] if study.spec.outputs.comfort else []))
 
 
 def summarise(table, study: Study):
@@ -39,7 +39,9 @@ def summarise(table, study: Study):
     -------
     pandas.DataFrame
         One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ..., and ISO 2631-1
-        ``aw`` and ``vdv`` with ``outputs.comfort``).
+        ``aw`` and ``vdv`` with ``outputs.comfort``); on a half or full car one per
+        signal (``rms_swsc_fl``, ..., ``rms_acc``, ``rms_pitch_acc``, ...:
+        ``StudySpec.signals``).
     """
     pd = need_pandas()
     pct = study.spec.outputs.percentiles
@@ -86,7 +88,8 @@ def summarise(table, study: Study):
         ref = summary[summary["controller"] == passive[0]][env + ["mean"]]
         merged = summary.merge(ref, on=env, how="left", suffixes=("", "_passive"))
         # aw is an RMS too (of the weighted acceleration); lower VDV is better as well
-        rms = ((merged["quantity"].str.startswith("rms_") & (merged["quantity"] != "rms_force"))
+        forces = [f"rms_{f}" for f in metric_signals(("force",), study.spec.model)]
+        rms = ((merged["quantity"].str.startswith("rms_") & ~merged["quantity"].isin(forces))
                | merged["quantity"].isin(["aw", "vdv"]))
         imp = 100.0 * (merged["mean_passive"] - merged["mean"]) / merged["mean_passive"]
         summary["improvement_pct"] = np.where(rms, imp, np.nan)
@@ -187,13 +190,27 @@ def problems(summary) -> list[str]:
     return lines
 
 
+def _tables(study: Study, summary) -> list[str]:
+    """The mean tables of study.md: one for a quarter car, one per metric for a half or
+    full car (its signals at every corner, or the body's accelerations and the corners')."""
+    spec = study.spec
+    if spec.model == "quarter":
+        return [markdown_table(*overview(summary, spec.outputs.metrics)), ""]
+    lines = [f"The {spec.model} car: every signal by name (`_fl` ... the corners; `acc` the "
+             "heave at the centre of gravity, m/s^2, `pitch_acc` and `roll_acc` in rad/s^2, "
+             "`acc_fl` ... the body's vertical acceleration at the corners).", ""]
+    for metric in spec.outputs.metrics:
+        lines += [f"### {metric}", "",
+                  markdown_table(*overview(summary, metric_signals((metric,), spec.model))), ""]
+    return lines
+
+
 def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path]) -> Path:
     """``study.md``: what was run, how to reproduce it, the results and the figures.
 
     ``run`` is the :class:`~suspensim.studies.StudyRun` that computed the chunks.
     """
     sim = study.spec.simulation
-    header, rows = overview(summary, study.spec.outputs.metrics)
     lines = [
         f"# Study: {study.name}", "",
         study.spec.description or "", "",
@@ -212,7 +229,7 @@ def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path
         "brackets how far the Monte Carlo mean is from it (sampling error). All percentiles "
         "are in `summary.csv` (columns `exact`, `gap_pct`); every car is a row of "
         "`results.parquet`.", "",
-        markdown_table(header, rows), "",
+        *_tables(study, summary),
         "On each road and speed, every controller, sensor grade and uncertainty level meets "
         "the same sampled cars, road profile and unit noise draws (common random numbers); "
         "roads and speeds get independent streams spawned from the study seed.", "",
