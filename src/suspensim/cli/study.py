@@ -45,8 +45,12 @@ def _progress_bar(total: int, initial: int):
               help="Start a local Dask cluster of this many worker processes.")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Run on an existing Dask cluster.")
+@click.option("--vehicle", "vehicle_file", type=click.Path(dir_okay=False), default=None,
+              help="A vehicle file of any model (model = \"quarter\", \"half\" or "
+                   "\"full\", docs/vehicle.md) in place of the study's vehicle; a resumed "
+                   "run needs the same car.")
 @click.option("--json", "as_json", is_flag=True, help="Print what was done as JSON.")
-def study_run(study_file, out_dir, resume, workers, scheduler, as_json):
+def study_run(study_file, out_dir, resume, workers, scheduler, vehicle_file, as_json):
     """Run every scenario of STUDY_FILE over its sampled cars and write the results.
 
     Without --workers or --scheduler it runs in this process (Dask is not imported).
@@ -57,13 +61,15 @@ def study_run(study_file, out_dir, resume, workers, scheduler, as_json):
       suspensim study run examples/paper_section4.toml --out runs/paper
       suspensim study run examples/robustness.toml --out runs/robustness --workers 2
       suspensim study run examples/robustness.toml --out runs/robustness --resume
+      suspensim study run examples/fullcar.toml --out runs/fullcar
+      suspensim study run examples/fullcar.toml --out runs/mycar --vehicle mycar.toml
     """
     from ..plots.studies import write_study_figures
     from ..studies import dask_client, load_study, run_study, study_status
 
     if workers is not None and scheduler is not None:
         raise click.UsageError("give --workers or --scheduler, not both")
-    study_obj = load_study(study_file)
+    study_obj = load_study(study_file, vehicle=vehicle_file)
     out = Path(out_dir)
     initial = 0
     if resume and (out / "manifest.json").exists():

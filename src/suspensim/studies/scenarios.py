@@ -35,7 +35,7 @@ __all__ = ["SCENARIO_COLUMNS", "Scenario", "Chunk", "Study", "load_study", "road
 #: Columns that describe a scenario in the results table (one value per scenario).
 SCENARIO_COLUMNS = ("scenario", "controller", "controller_name", "damper", "road", "road_kind",
                     "road_class", "speed_kmh", "sensors", "travel_std", "acc_std",
-                    "noise", "uncertainty", "seed", "tracks")
+                    "noise", "uncertainty", "seed")
 
 
 def road_seed(study_seed: int, road: RandomRoad | Bump) -> int:
@@ -103,7 +103,8 @@ class Scenario:
     tracks: str | None = None
 
     def columns(self) -> dict:
-        """This scenario's values of :data:`SCENARIO_COLUMNS`."""
+        """This scenario's values of :data:`SCENARIO_COLUMNS`, and ``tracks`` after them on
+        a full car (a quarter car's tables keep their columns)."""
         noise = self.sensors.noise
         return {
             "scenario": self.index, "controller": self.controller.label,
@@ -113,8 +114,8 @@ class Scenario:
             "speed_kmh": self.road.speed_kmh, "sensors": self.sensors.label,
             "travel_std": noise.rms[0], "acc_std": noise.rms[1],
             "noise": noise.enabled, "uncertainty": self.uncertainty.label,
-            "seed": self.seed, "tracks": self.tracks or "",
-        }
+            "seed": self.seed,
+        } | ({} if self.tracks is None else {"tracks": self.tracks})
 
 
 @dataclass(frozen=True)

@@ -652,7 +652,8 @@ class _Reader:
                 levels.append(UncertaintyLevel(table.label(f"u{i}"), None))
                 continue
             try:
-                ranges = BodyMassRanges(**spreads)
+                # a mass given neither way stays nominal, as on a quarter car
+                ranges = BodyMassRanges(**({"ms_spread": 0.0, "mu_spread": 0.0} | spreads))
             except SuspensionError as exc:
                 mass = exc.argument.split("_")[0] if exc.argument else "ms"
                 key = next(k for k in (f"{mass}_percent", f"{mass}_spread")
