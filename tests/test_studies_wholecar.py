@@ -192,8 +192,9 @@ def test_exact_columns_are_the_exact_statistics_of_each_car(which, request):
 def test_summary_is_per_signal(full):
     study, table = full
     summary = summarise(table, study)
+    worst = {f"{k}_{m}_worst" for k in ("rms", "peak") for m in ("swsc", "dtlc", "force")}
     assert set(summary["quantity"]) == ({f"rms_{s}" for s in study.spec.signals}
-                                        | {f"peak_{s}" for s in study.spec.signals})
+                                        | {f"peak_{s}" for s in study.spec.signals} | worst)
     lqr = summary[(summary["controller"] == "lqr") & (summary["speed_kmh"] == 60)]
     passive = summary[(summary["controller"] == "passive") & (summary["speed_kmh"] == 60)]
     for q in ("rms_acc", "rms_pitch_acc", "rms_swsc_fl"):
@@ -203,7 +204,19 @@ def test_summary_is_per_signal(full):
         rows = table[(table["scenario"] == mine["scenario"])]
         assert mine["exact"] == pytest.approx(rows[f"exact_{q}"].mean(), rel=1e-12)
     # a force is no improvement, at any corner
-    assert lqr[lqr["quantity"] == "rms_force_fl"]["improvement_pct"].isna().all()
+    for q in ("rms_force_fl", "rms_force_worst"):
+        assert lqr[lqr["quantity"] == q]["improvement_pct"].isna().all()
+    # the worst corner: statistics over the cars of each car's largest corner value
+    for kind, metric in (("rms", "dtlc"), ("peak", "swsc")):
+        row = lqr[lqr["quantity"] == f"{kind}_{metric}_worst"].iloc[0]
+        cars = table[table["scenario"] == row["scenario"]]
+        per_car = cars[[f"{kind}_{s}" for s in corner_signals(metric, "full")]].max(axis=1)
+        assert row["mean"] == pytest.approx(per_car.mean(), rel=1e-14)
+        assert row["p95"] == pytest.approx(np.percentile(per_car, 95), rel=1e-14)
+    row = lqr[lqr["quantity"] == "rms_swsc_worst"].iloc[0]
+    cars = table[table["scenario"] == row["scenario"]]
+    exact = cars[[f"exact_rms_{s}" for s in corner_signals("swsc", "full")]].max(axis=1)
+    assert row["exact"] == pytest.approx(exact.mean(), rel=1e-14)
     header, rows = overview(summary, metric_signals(("acc",), "full"))
     assert "RMS pitch_acc" in header and "RMS acc_rr" in header and len(rows) == 4
 
@@ -216,8 +229,9 @@ def test_study_md_has_a_table_per_metric(tmp_path):
     study = load_study(write(tmp_path, text))
     run = run_study(study, tmp_path / "run", figures=write_study_figures)
     md = (tmp_path / "run" / "study.md").read_text()
-    for metric in ("swsc", "dtlc", "acc", "force"):
+    for metric in ("At a glance", "swsc", "dtlc", "acc", "force"):
         assert f"### {metric}" in md
+    assert "RMS swsc_worst" in md and "RMS force_worst" in md
     assert "RMS swsc_fl" in md and "RMS roll_acc" in md and "RMS force_rr" in md
     names = {p.name for p in run.files}
     assert {"whole_car_vs_speed.png", "rms_pitch_acc_vs_speed.png",
@@ -402,29 +416,21 @@ def test_example_fullcar_study_with_passive_and_lqr(tmp_path):
 
 
 def test_figure_of_the_whole_car_has_a_panel_per_body_motion_and_worst_corner(full):
-    from matplotlib.figure import Figure  # noqa: F401  (matplotlib present)
-
-    from suspensim.plots.studies import whole_car_figure, worst_corner
+    from suspensim.plots.studies import whole_car_figure
 
     study, table = full
     summary = summarise(table, study)
-    fig = whole_car_figure(summary)
-    axes = fig.axes
-    assert len(axes) == 5
+    axes = whole_car_figure(summary).axes
     assert [a.get_ylabel() for a in axes] == [
         "RMS acc, m/s^2", "RMS pitch_acc, rad/s^2", "RMS roll_acc, rad/s^2",
         "RMS swsc (worst corner), 1", "RMS dtlc (worst corner), 1"]
-    worst = worst_corner(summary, "swsc")
-    for _, row in worst.iterrows():
-        corners = summary[(summary["scenario"] == row["scenario"])
-                          & summary["quantity"].isin([f"rms_{s}" for s in
-                                                      corner_signals("swsc", "full")])]
-        assert row["mean"] == corners["mean"].max()
-    # a line per controller, a point per speed, the worst corner's means
-    lines = axes[3].get_lines()
-    assert [ln.get_label() for ln in lines] == ["passive", "lqr"]
-    lqr = worst[worst["controller"] == "lqr"].sort_values("speed_kmh")
-    np.testing.assert_array_equal(lines[1].get_ydata(), lqr["mean"].to_numpy())
+    # a line per controller, a point per speed: the summary's means
+    for ax, q in ((axes[0], "rms_acc"), (axes[3], "rms_swsc_worst")):
+        lines = ax.get_lines()
+        assert [ln.get_label() for ln in lines] == ["passive", "lqr"]
+        lqr = summary[(summary["quantity"] == q) & (summary["controller"] == "lqr")]
+        np.testing.assert_array_equal(lines[1].get_ydata(),
+                                      lqr.sort_values("speed_kmh")["mean"].to_numpy())
 
 
 @pytest.mark.dask

@@ -10,7 +10,7 @@ import numpy as np
 from ..signals import BODY_ACCELERATION, CORNERS, Status, signal
 
 __all__ = ["plot_vs_speed", "plot_boxes", "speed_figure", "boxplot_figure",
-           "plot_survival", "survival_figure", "worst_corner", "whole_car_figure",
+           "plot_survival", "survival_figure", "whole_car_figure",
            "write_study_figures"]
 
 #: What may vary between the lines of one road's panel, in the order they are named.
@@ -172,48 +172,27 @@ def _corner_of(name: str) -> str:
     return corner if base and corner in whole else ""
 
 
-def worst_corner(summary, metric: str):
-    """The rows of a whole car's summary for the worst corner of ``metric`` (``"swsc"``,
-    ``"dtlc"``): per scenario the largest over the corners of the mean RMS, as rows of
-    quantity ``rms_<metric>_worst`` (the other columns those of the worst corner's row)."""
-    prefix = f"rms_{metric}_"
-    rows = summary[summary["quantity"].str.startswith(prefix)
-                   & summary["quantity"].map(lambda q: bool(_corner_of(q)))]
-    worst = rows.loc[rows.groupby("scenario", sort=True)["mean"].idxmax().dropna()].copy()
-    worst["quantity"] = f"rms_{metric}_worst"
-    return worst
-
-
 def whole_car_figure(summary):
     """A half or full car's study against speed: the mean RMS of the body's accelerations
-    (``acc``, ``pitch_acc``, ``roll_acc``) and of the worst corner's SWSc and DTLc
-    (:func:`worst_corner`), one line per controller, one row of panels per road (and
-    class)."""
+    (``acc``, ``pitch_acc``, ``roll_acc``) and of the worst corner's SWSc and DTLc (the
+    summary's ``rms_swsc_worst``, ``rms_dtlc_worst``: each car's largest over its
+    corners), one line per controller, one row of panels per road (and class)."""
     from matplotlib.figure import Figure
 
     present = set(summary["quantity"])
-    body = [f"rms_{a}" for a in BODY_ACCELERATION.values() if f"rms_{a}" in present]
-    derived = [worst_corner(summary, m) for m in ("swsc", "dtlc")]
-    frame = _concat(summary, derived)
-    panels = body + [d["quantity"].iloc[0] for d in derived if len(d)]
+    panels = [q for q in [f"rms_{a}" for a in BODY_ACCELERATION.values()]
+              + ["rms_swsc_worst", "rms_dtlc_worst"] if q in present]
     groups = list(summary[["road", "road_class"]].drop_duplicates().itertuples(index=False))
     fig = Figure(figsize=(3.6 * len(panels), 3.4 * len(groups)), layout="constrained")
-    axes = np.atleast_2d(fig.subplots(len(groups), len(panels), squeeze=False))
+    axes = fig.subplots(len(groups), len(panels), squeeze=False)
     for row, (road, road_class) in zip(axes, groups):
         for ax, q in zip(row, panels):
-            plot_vs_speed(frame, q, road=road, road_class=road_class, ax=ax)
-            name = q.removeprefix("rms_")
-            worst = name.endswith("_worst")
-            base = name.removesuffix("_worst")
-            unit = signal(base).unit
-            ax.set_ylabel(f"RMS {base}{' (worst corner)' if worst else ''}, {unit}")
+            plot_vs_speed(summary, q, road=road, road_class=road_class, ax=ax)
+            base, worst = q.removeprefix("rms_"), q.endswith("_worst")
+            base = base.removesuffix("_worst")
+            ax.set_ylabel(f"RMS {base}{' (worst corner)' if worst else ''}, "
+                          f"{signal(base).unit}")
     return fig
-
-
-def _concat(summary, parts):
-    import pandas as pd  # the summary is a DataFrame already
-
-    return pd.concat([summary, *parts], ignore_index=True)
 
 
 def write_study_figures(out: Path, table, summary, metrics: Sequence[str]) -> list[Path]:

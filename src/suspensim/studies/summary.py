@@ -9,15 +9,47 @@ import numpy as np
 
 from .._checks import SuspensionError
 from .._markdown import markdown_table
-from ..signals import Status, metric_signals
+from ..signals import CORNERS, Status, metric_signals
 from .scenarios import Study
 from .store import need_pandas, read_results, study_status
 
-__all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md"]
+__all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md",
+           "worst_corner_metrics", "WORST"]
+
+#: The suffix of a whole car's worst-corner quantities (``rms_swsc_worst``).
+WORST = "worst"
+#: What a whole car reports at a glance in study.md: the body's accelerations and the
+#: worst corner of the others.
+_GLANCE = ("acc", "pitch_acc", "roll_acc")
+
+
+def worst_corner_metrics(study: Study) -> tuple[str, ...]:
+    """The study's metrics reported at every corner of its half or full car (``swsc``,
+    ``dtlc``, ``force``); none on a quarter car."""
+    if study.spec.model == "quarter":
+        return ()
+    return tuple(m for m in study.spec.outputs.metrics if m != "acc")
+
+
+def _with_worst(table, study: Study):
+    """``table`` with, per car, the largest over the corners of each corner metric's RMS,
+    peak and exact RMS (``rms_swsc_worst``, ...): the worst corner of that car."""
+    metrics = worst_corner_metrics(study)
+    if not metrics:
+        return table
+    table = table.copy()
+    model = study.spec.model
+    for m in metrics:
+        for kind in ("rms", "peak", "exact_rms"):
+            columns = [f"{kind}_{m}_{c}" for c in CORNERS[model]]
+            if all(c in table for c in columns):
+                # skipna=False: a car without an exact value has no worst one either
+                table[f"{kind}_{m}_{WORST}"] = table[columns].max(axis=1, skipna=False)
+    return table
 
 
 def _quantities(study: Study) -> list[str]:
-    signals = study.spec.signals
+    signals = study.spec.signals + tuple(f"{m}_{WORST}" for m in worst_corner_metrics(study))
     return ([f"rms_{m}" for m in signals] + [f"peak_{m}" for m in signals]
             + (["aw", "vdv"] if study.spec.outputs.comfort else []))
 
@@ -41,9 +73,11 @@ def summarise(table, study: Study):
         One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ..., and ISO 2631-1
         ``aw`` and ``vdv`` with ``outputs.comfort``); on a half or full car one per
         signal (``rms_swsc_fl``, ..., ``rms_acc``, ``rms_pitch_acc``, ...:
-        ``StudySpec.signals``).
+        ``StudySpec.signals``) and per worst corner (``rms_swsc_worst``, ``peak_dtlc_worst``,
+        ...: the statistics over the cars of each car's largest value over its corners).
     """
     pd = need_pandas()
+    table = _with_worst(table, study)
     pct = study.spec.outputs.percentiles
     scen = pd.DataFrame([s.columns() for s in study.scenarios])
     rows = []
@@ -88,7 +122,8 @@ def summarise(table, study: Study):
         ref = summary[summary["controller"] == passive[0]][env + ["mean"]]
         merged = summary.merge(ref, on=env, how="left", suffixes=("", "_passive"))
         # aw is an RMS too (of the weighted acceleration); lower VDV is better as well
-        forces = [f"rms_{f}" for f in metric_signals(("force",), study.spec.model)]
+        forces = [f"rms_{f}" for f in metric_signals(("force",), study.spec.model)
+                  + (f"force_{WORST}",)]
         rms = ((merged["quantity"].str.startswith("rms_") & ~merged["quantity"].isin(forces))
                | merged["quantity"].isin(["aw", "vdv"]))
         imp = 100.0 * (merged["mean_passive"] - merged["mean"]) / merged["mean_passive"]
@@ -196,9 +231,14 @@ def _tables(study: Study, summary) -> list[str]:
     spec = study.spec
     if spec.model == "quarter":
         return [markdown_table(*overview(summary, spec.outputs.metrics)), ""]
+    glance = [m for m in _GLANCE if m in spec.signals]
+    glance += [f"{m}_{WORST}" for m in worst_corner_metrics(study)]
     lines = [f"The {spec.model} car: every signal by name (`_fl` ... the corners; `acc` the "
              "heave at the centre of gravity, m/s^2, `pitch_acc` and `roll_acc` in rad/s^2, "
-             "`acc_fl` ... the body's vertical acceleration at the corners).", ""]
+             "`acc_fl` ... the body's vertical acceleration at the corners; `_worst` the "
+             "largest over each car's corners).", ""]
+    if glance:
+        lines += ["### At a glance", "", markdown_table(*overview(summary, glance)), ""]
     for metric in spec.outputs.metrics:
         lines += [f"### {metric}", "",
                   markdown_table(*overview(summary, metric_signals((metric,), spec.model))), ""]
