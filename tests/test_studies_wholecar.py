@@ -451,3 +451,17 @@ def test_a_path_given_as_text_and_as_a_path_is_the_same_car(tmp_path):
     a = load_study(write(tmp_path, HALF_STUDY), vehicle=str(FULL))
     b = load_study(tmp_path / "study.toml", vehicle=Path(FULL))
     assert a.car == b.car and a.hash == b.hash
+
+
+def test_study_show_of_a_whole_car_shows_the_body_and_the_worst_corners(full, tmp_path,
+                                                                         capsys):
+    from suspensim.studies import headline
+
+    study, _ = full
+    assert headline(study) == ("acc", "pitch_acc", "roll_acc", "swsc_worst", "dtlc_worst",
+                               "force_worst")
+    path = write(tmp_path, FULL_STUDY.replace("samples = 5", "samples = 1"))
+    run_study(load_study(path), tmp_path / "run")
+    code, out, _ = run_cli(["study", "show", str(tmp_path / "run")], capsys)
+    assert code == 0
+    assert "RMS pitch_acc" in out and "RMS dtlc_worst" in out and "RMS swsc_fl" not in out

@@ -117,7 +117,7 @@ def study_show(run_dir, as_json):
     Example:
       suspensim study show runs/paper
     """
-    from ..studies import overview, run_summary
+    from ..studies import headline, overview, run_summary
 
     status, summary = run_summary(run_dir)
     state = "complete" if status["complete"] else "partial"
@@ -128,7 +128,7 @@ def study_show(run_dir, as_json):
         payload["summary"] = json.loads(summary.to_json(orient="records"))
         click.echo(json.dumps(to_jsonable(payload), indent=2))
         return
-    header, rows = overview(summary, status["study"].spec.signals)
+    header, rows = overview(summary, headline(status["study"]))
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
     lines = [head, "  ".join(h.ljust(w) for h, w in zip(header, widths))]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]

@@ -18,7 +18,7 @@ from .schema import (
     study_hash,
 )
 from .store import read_results, read_run, study_status
-from .summary import overview, problems, run_summary, summarise, write_study_md
+from .summary import headline, overview, problems, run_summary, summarise, write_study_md
 
 __all__ = [
     "Study",
@@ -51,6 +51,7 @@ __all__ = [
     "summarise",
     "run_summary",
     "overview",
+    "headline",
     "problems",
     "write_study_md",
 ]

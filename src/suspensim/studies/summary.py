@@ -9,18 +9,15 @@ import numpy as np
 
 from .._checks import SuspensionError
 from .._markdown import markdown_table
-from ..signals import CORNERS, Status, metric_signals
+from ..signals import BODY_ACCELERATION, CORNERS, Status, metric_signals
 from .scenarios import Study
 from .store import need_pandas, read_results, study_status
 
 __all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md",
-           "worst_corner_metrics", "WORST"]
+           "worst_corner_metrics", "headline", "WORST"]
 
 #: The suffix of a whole car's worst-corner quantities (``rms_swsc_worst``).
 WORST = "worst"
-#: What a whole car reports at a glance in study.md: the body's accelerations and the
-#: worst corner of the others.
-_GLANCE = ("acc", "pitch_acc", "roll_acc")
 
 
 def worst_corner_metrics(study: Study) -> tuple[str, ...]:
@@ -29,6 +26,16 @@ def worst_corner_metrics(study: Study) -> tuple[str, ...]:
     if study.spec.model == "quarter":
         return ()
     return tuple(m for m in study.spec.outputs.metrics if m != "acc")
+
+
+def headline(study: Study) -> tuple[str, ...]:
+    """What the overview of a study shows: its metrics on a quarter car; on a half or full
+    car the body's accelerations and the worst corner of the others (``swsc_worst``, ...)."""
+    spec = study.spec
+    if spec.model == "quarter":
+        return spec.outputs.metrics
+    return (tuple(m for m in BODY_ACCELERATION.values() if m in spec.signals)
+            + tuple(f"{m}_{WORST}" for m in worst_corner_metrics(study)))
 
 
 def _with_worst(table, study: Study):
@@ -231,8 +238,7 @@ def _tables(study: Study, summary) -> list[str]:
     spec = study.spec
     if spec.model == "quarter":
         return [markdown_table(*overview(summary, spec.outputs.metrics)), ""]
-    glance = [m for m in _GLANCE if m in spec.signals]
-    glance += [f"{m}_{WORST}" for m in worst_corner_metrics(study)]
+    glance = headline(study)
     lines = [f"The {spec.model} car: every signal by name (`_fl` ... the corners; `acc` the "
              "heave at the centre of gravity, m/s^2, `pitch_acc` and `roll_acc` in rad/s^2, "
              "`acc_fl` ... the body's vertical acceleration at the corners; `_worst` the "
