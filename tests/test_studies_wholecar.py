@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import cli_json, run_cli
 from study_files import EXAMPLES, write
 
@@ -379,7 +378,7 @@ def test_cli_refuses_a_controller_not_on_the_vehicle_in_one_line(tmp_path, capsy
     text = FULL_STUDY.replace('name = "lqr"', 'name = "pid"')
     if "pid" in BODY_CONTROLLERS:
         pytest.skip("pid runs on a whole car")
-    code, out, err = run_cli(["study", "run", str(write(tmp_path, text)), "--out",
+    code, _, err = run_cli(["study", "run", str(write(tmp_path, text)), "--out",
                               str(tmp_path / "run")], capsys)
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert "controllers[1].name: pid does not run on a full car yet (scenario 1" in err
@@ -465,3 +464,10 @@ def test_study_show_of_a_whole_car_shows_the_body_and_the_worst_corners(full, tm
     code, out, _ = run_cli(["study", "show", str(tmp_path / "run")], capsys)
     assert code == 0
     assert "RMS pitch_acc" in out and "RMS dtlc_worst" in out and "RMS swsc_fl" not in out
+
+
+def test_an_exact_zero_has_no_gap_in_the_overview(full):
+    study, table = full
+    header, rows = overview(summarise(table, study), ("force_worst",))
+    passive = next(r for r in rows if r[1] == "passive")
+    assert passive[-1] == "0" and "nan" not in " ".join(passive)

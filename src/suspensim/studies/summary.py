@@ -194,8 +194,9 @@ def overview(summary, metrics: Sequence[str]) -> tuple[list[str], list[list[str]
                 cell += f" ({r['improvement_pct']:+.1f} %)"
             row.append(cell)
             if has_exact:
-                row.append(f"{r['exact']:.4g} ({r['gap_pct']:+.1f} %)"
-                           if np.isfinite(r["exact"]) else "-")
+                # no gap to an exact zero (the passive car's force)
+                row.append("-" if not np.isfinite(r["exact"]) else f"{r['exact']:.4g}" + (
+                    f" ({r['gap_pct']:+.1f} %)" if np.isfinite(r["gap_pct"]) else ""))
         row += [f"{first[c]:.3g}" for c in limits]
         rows.append(row)
     return header, rows
