@@ -471,3 +471,15 @@ def test_an_exact_zero_has_no_gap_in_the_overview(full):
     header, rows = overview(summarise(table, study), ("force_worst",))
     passive = next(r for r in rows if r[1] == "passive")
     assert passive[-1] == "0" and "nan" not in " ".join(passive)
+
+
+def test_cli_study_run_with_a_bad_vehicle_file_is_one_line(tmp_path, capsys):
+    study = write(tmp_path, FULL_STUDY)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('model = "full"\nmu = [35, 35, 40]\n')
+    for vehicle, expected in ((tmp_path / "missing.toml", "missing.toml"),
+                              (bad, "mu must be one number or 4")):
+        code, _, err = run_cli(["study", "run", str(study), "--out", str(tmp_path / "run"),
+                                "--vehicle", str(vehicle)], capsys)
+        assert code == 2 and err.count("\n") == 1 and expected in err, err
+    assert not (tmp_path / "run").exists()
