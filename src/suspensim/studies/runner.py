@@ -34,7 +34,8 @@ from .summary import problems, summarise, write_study_md
 
 __all__ = ["StudyRun", "FigureWriter", "run_chunk", "run_study", "dask_client"]
 
-#: Draws a run's figures: ``(out, table, summary, metrics) -> paths written``, e.g.
+#: Draws a run's figures: ``(out, table, summary, signals) -> paths written`` (the
+#: study's ``StudySpec.signals``: its metrics on a quarter car, per signal on a whole car), e.g.
 #: :func:`suspensim.plots.studies.write_study_figures` (the core draws nothing itself).
 FigureWriter = Callable[[Path, object, object, Sequence[str]], list[Path]]
 
