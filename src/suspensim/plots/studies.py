@@ -168,8 +168,8 @@ def survival_figure(summary, quantities: Sequence[str] = ("rms_acc", "rms_dtlc")
 def _corner_of(name: str) -> str:
     """The corner suffix of a signal name (``"fl"`` of ``swsc_fl``), ``""`` if it has none."""
     base, _, corner = name.rpartition("_")
-    whole = {c for model in ("half", "full") for c in CORNERS[model]}
-    return corner if base and corner in whole else ""
+    suffixes = {c for corners in CORNERS.values() for c in corners if c}
+    return corner if base and corner in suffixes else ""
 
 
 def whole_car_figure(summary):
