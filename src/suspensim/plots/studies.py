@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..signals import Status
+from ..signals import BODY_ACCELERATION, CORNERS, Status, signal
 
 __all__ = ["plot_vs_speed", "plot_boxes", "speed_figure", "boxplot_figure",
-           "plot_survival", "survival_figure", "write_study_figures"]
+           "plot_survival", "survival_figure", "whole_car_figure",
+           "write_study_figures"]
 
 #: What may vary between the lines of one road's panel, in the order they are named.
 _LEVELS = ("controller", "damper", "sensors", "uncertainty")
@@ -164,19 +165,58 @@ def survival_figure(summary, quantities: Sequence[str] = ("rms_acc", "rms_dtlc")
     return fig
 
 
+def _corner_of(name: str) -> str:
+    """The corner suffix of a signal name (``"fl"`` of ``swsc_fl``), ``""`` if it has none."""
+    base, _, corner = name.rpartition("_")
+    suffixes = {c for corners in CORNERS.values() for c in corners if c}
+    return corner if base and corner in suffixes else ""
+
+
+def whole_car_figure(summary):
+    """A half or full car's study against speed: the mean RMS of the body's accelerations
+    (``acc``, ``pitch_acc``, ``roll_acc``) and of the worst corner's SWSc and DTLc (the
+    summary's ``rms_swsc_worst``, ``rms_dtlc_worst``: each car's largest over its
+    corners), one line per controller, one row of panels per road (and class)."""
+    from matplotlib.figure import Figure
+
+    present = set(summary["quantity"])
+    panels = [q for q in [f"rms_{a}" for a in BODY_ACCELERATION.values()]
+              + ["rms_swsc_worst", "rms_dtlc_worst"] if q in present]
+    groups = list(summary[["road", "road_class"]].drop_duplicates().itertuples(index=False))
+    fig = Figure(figsize=(3.6 * len(panels), 3.4 * len(groups)), layout="constrained")
+    axes = fig.subplots(len(groups), len(panels), squeeze=False)
+    for row, (road, road_class) in zip(axes, groups):
+        for ax, q in zip(row, panels):
+            plot_vs_speed(summary, q, road=road, road_class=road_class, ax=ax)
+            base, worst = q.removeprefix("rms_"), q.endswith("_worst")
+            base = base.removesuffix("_worst")
+            ax.set_ylabel(f"RMS {base}{' (worst corner)' if worst else ''}, "
+                          f"{signal(base).unit}")
+    return fig
+
+
 def write_study_figures(out: Path, table, summary, metrics: Sequence[str]) -> list[Path]:
     """Metric-vs-speed and boxplot PNGs in ``out/figures`` for every RMS metric of a study.
 
+    ``metrics`` are the study's signals (``StudySpec.signals``). On a half or full car the
+    signals at the corners are drawn together, in ``whole_car_vs_speed.png``
+    (:func:`whole_car_figure`), and each body acceleration gets its own figures.
     Fits :data:`suspensim.studies.FigureWriter`: pass it to ``run_study(figures=...)``.
     """
     figdir = Path(out) / "figures"
     figdir.mkdir(exist_ok=True)
     written = []
     for m in metrics:
+        if _corner_of(m):
+            continue
         q = f"rms_{m}"
         for fig, kind in ((speed_figure(summary, q), "vs_speed"),
                           (boxplot_figure(table, q), "boxplot")):
             path = figdir / f"{q}_{kind}.png"
             fig.savefig(path, dpi=110)
             written.append(path)
+    if any(_corner_of(m) for m in metrics):
+        path = figdir / "whole_car_vs_speed.png"
+        whole_car_figure(summary).savefig(path, dpi=110)
+        written.append(path)
     return written

@@ -9,17 +9,56 @@ import numpy as np
 
 from .._checks import SuspensionError
 from .._markdown import markdown_table
-from ..signals import Status
+from ..signals import BODY_ACCELERATION, CORNERS, Status, metric_signals
 from .scenarios import Study
 from .store import need_pandas, read_results, study_status
 
-__all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md"]
+__all__ = ["summarise", "run_summary", "overview", "problems", "write_study_md",
+           "worst_corner_metrics", "headline", "WORST"]
+
+#: The suffix of a whole car's worst-corner quantities (``rms_swsc_worst``).
+WORST = "worst"
+
+
+def worst_corner_metrics(study: Study) -> tuple[str, ...]:
+    """The study's metrics reported at every corner of its half or full car (``swsc``,
+    ``dtlc``, ``force``); none on a quarter car."""
+    if study.spec.model == "quarter":
+        return ()
+    return tuple(m for m in study.spec.outputs.metrics if m != "acc")
+
+
+def headline(study: Study) -> tuple[str, ...]:
+    """What the overview of a study shows: its metrics on a quarter car; on a half or full
+    car the body's accelerations and the worst corner of the others (``swsc_worst``, ...)."""
+    spec = study.spec
+    if spec.model == "quarter":
+        return spec.outputs.metrics
+    return (tuple(m for m in BODY_ACCELERATION.values() if m in spec.signals)
+            + tuple(f"{m}_{WORST}" for m in worst_corner_metrics(study)))
+
+
+def _with_worst(table, study: Study):
+    """``table`` with, per car, the largest over the corners of each corner metric's RMS,
+    peak and exact RMS (``rms_swsc_worst``, ...): the worst corner of that car."""
+    metrics = worst_corner_metrics(study)
+    if not metrics:
+        return table
+    table = table.copy()
+    model = study.spec.model
+    for m in metrics:
+        for kind in ("rms", "peak", "exact_rms"):
+            columns = [f"{kind}_{m}_{c}" for c in CORNERS[model]]
+            if all(c in table for c in columns):
+                # skipna=False: a car without an exact value has no worst one either
+                table[f"{kind}_{m}_{WORST}"] = table[columns].max(axis=1, skipna=False)
+    return table
 
 
 def _quantities(study: Study) -> list[str]:
-    outputs = study.spec.outputs
-    return ([f"rms_{m}" for m in outputs.metrics] + [f"peak_{m}" for m in outputs.metrics]
-            + (["aw", "vdv"] if outputs.comfort else []))
+    signals = study.spec.signals + tuple(f"{m}_{WORST}" for m in worst_corner_metrics(study))
+    return ([f"rms_{m}" for m in signals] + [f"peak_{m}" for m in signals]
+            + (["aw", "vdv"] if study.spec.outputs.comfort else []))
 
 
 def summarise(table, study: Study):
@@ -39,9 +78,13 @@ def summarise(table, study: Study):
     -------
     pandas.DataFrame
         One row per scenario x quantity (``rms_acc``, ``peak_swsc``, ..., and ISO 2631-1
-        ``aw`` and ``vdv`` with ``outputs.comfort``).
+        ``aw`` and ``vdv`` with ``outputs.comfort``); on a half or full car one per
+        signal (``rms_swsc_fl``, ..., ``rms_acc``, ``rms_pitch_acc``, ...:
+        ``StudySpec.signals``) and per worst corner (``rms_swsc_worst``, ``peak_dtlc_worst``,
+        ...: the statistics over the cars of each car's largest value over its corners).
     """
     pd = need_pandas()
+    table = _with_worst(table, study)
     pct = study.spec.outputs.percentiles
     scen = pd.DataFrame([s.columns() for s in study.scenarios])
     rows = []
@@ -86,7 +129,9 @@ def summarise(table, study: Study):
         ref = summary[summary["controller"] == passive[0]][env + ["mean"]]
         merged = summary.merge(ref, on=env, how="left", suffixes=("", "_passive"))
         # aw is an RMS too (of the weighted acceleration); lower VDV is better as well
-        rms = ((merged["quantity"].str.startswith("rms_") & (merged["quantity"] != "rms_force"))
+        forces = [f"rms_{f}" for f in metric_signals(("force",), study.spec.model)
+                  + (f"force_{WORST}",)]
+        rms = ((merged["quantity"].str.startswith("rms_") & ~merged["quantity"].isin(forces))
                | merged["quantity"].isin(["aw", "vdv"]))
         imp = 100.0 * (merged["mean_passive"] - merged["mean"]) / merged["mean_passive"]
         summary["improvement_pct"] = np.where(rms, imp, np.nan)
@@ -149,8 +194,9 @@ def overview(summary, metrics: Sequence[str]) -> tuple[list[str], list[list[str]
                 cell += f" ({r['improvement_pct']:+.1f} %)"
             row.append(cell)
             if has_exact:
-                row.append(f"{r['exact']:.4g} ({r['gap_pct']:+.1f} %)"
-                           if np.isfinite(r["exact"]) else "-")
+                # no gap to an exact zero (the passive car's force)
+                row.append("-" if not np.isfinite(r["exact"]) else f"{r['exact']:.4g}" + (
+                    f" ({r['gap_pct']:+.1f} %)" if np.isfinite(r["gap_pct"]) else ""))
         row += [f"{first[c]:.3g}" for c in limits]
         rows.append(row)
     return header, rows
@@ -187,13 +233,31 @@ def problems(summary) -> list[str]:
     return lines
 
 
+def _tables(study: Study, summary) -> list[str]:
+    """The mean tables of study.md: one for a quarter car, one per metric for a half or
+    full car (its signals at every corner, or the body's accelerations and the corners')."""
+    spec = study.spec
+    if spec.model == "quarter":
+        return [markdown_table(*overview(summary, spec.outputs.metrics)), ""]
+    glance = headline(study)
+    lines = [f"The {spec.model} car: every signal by name (`_fl` ... the corners; `acc` the "
+             "heave at the centre of gravity, m/s^2, `pitch_acc` and `roll_acc` in rad/s^2, "
+             "`acc_fl` ... the body's vertical acceleration at the corners; `_worst` the "
+             "largest over each car's corners).", ""]
+    if glance:
+        lines += ["### At a glance", "", markdown_table(*overview(summary, glance)), ""]
+    for metric in spec.outputs.metrics:
+        lines += [f"### {metric}", "",
+                  markdown_table(*overview(summary, metric_signals((metric,), spec.model))), ""]
+    return lines
+
+
 def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path]) -> Path:
     """``study.md``: what was run, how to reproduce it, the results and the figures.
 
     ``run`` is the :class:`~suspensim.studies.StudyRun` that computed the chunks.
     """
     sim = study.spec.simulation
-    header, rows = overview(summary, study.spec.outputs.metrics)
     lines = [
         f"# Study: {study.name}", "",
         study.spec.description or "", "",
@@ -212,7 +276,7 @@ def write_study_md(out: Path, study: Study, run, summary, figures: Sequence[Path
         "brackets how far the Monte Carlo mean is from it (sampling error). All percentiles "
         "are in `summary.csv` (columns `exact`, `gap_pct`); every car is a row of "
         "`results.parquet`.", "",
-        markdown_table(header, rows), "",
+        *_tables(study, summary),
         "On each road and speed, every controller, sensor grade and uncertainty level meets "
         "the same sampled cars, road profile and unit noise draws (common random numbers); "
         "roads and speeds get independent streams spawned from the study seed.", "",
