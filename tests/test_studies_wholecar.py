@@ -125,7 +125,8 @@ def _simulated(study: Study, scenario, **options):
     with one_blas_thread():
             return simulate(controller, scenario.road, car=study.car, duration=scenario.duration,
                         dt=study.spec.simulation.dt, seed=scenario.seed,
-                        ranges=scenario.uncertainty.ranges, record="stats", **tracks, **options)
+                        ranges=scenario.uncertainty.ranges, record="stats",
+                        comfort=study.spec.outputs.comfort, **tracks, **options)
 
 
 @pytest.mark.parametrize("which", ["full", "half"])
@@ -154,7 +155,9 @@ def test_full_car_columns_are_signal_names_and_the_tracks(full):
     for name in ("rms_swsc_fl", "rms_dtlc_rr", "rms_acc", "rms_pitch_acc", "rms_roll_acc",
                  "rms_acc_fl", "rms_force_rl", "peak_swsc_fr", "exact_rms_roll_acc"):
         assert name in table, name
-    assert "rms_swsc" not in table and "aw" not in table  # no quarter-car columns
+    assert "rms_swsc" not in table  # no quarter-car columns
+    # ISO 2631-1 of the heave acceleration at the centre of gravity, as on a quarter car
+    assert {"aw", "vdv"} <= set(table)
     assert set(table["tracks"]) == {"coherent"}
     # within limits: every corner's SWSc and DTLc peak below 1
     corners = corner_signals("swsc", "full") + corner_signals("dtlc", "full")
@@ -192,8 +195,10 @@ def test_summary_is_per_signal(full):
     study, table = full
     summary = summarise(table, study)
     worst = {f"{k}_{m}_worst" for k in ("rms", "peak") for m in ("swsc", "dtlc", "force")}
+    comfort = {"aw", "vdv"} if study.spec.outputs.comfort else set()
     assert set(summary["quantity"]) == ({f"rms_{s}" for s in study.spec.signals}
-                                        | {f"peak_{s}" for s in study.spec.signals} | worst)
+                                        | {f"peak_{s}" for s in study.spec.signals} | worst
+                                        | comfort)
     lqr = summary[(summary["controller"] == "lqr") & (summary["speed_kmh"] == 60)]
     passive = summary[(summary["controller"] == "passive") & (summary["speed_kmh"] == 60)]
     for q in ("rms_acc", "rms_pitch_acc", "rms_swsc_fl"):
@@ -284,7 +289,7 @@ def test_default_uncertainty_of_a_whole_car_is_table1_relative_spread():
     spec = read_study(raw)
     assert [u.label for u in spec.uncertainty] == ["table1"]
     assert spec.uncertainty[0].ranges == BodyMassRanges()
-    assert spec.outputs.comfort is False  # not on a whole car yet, unless asked
+    assert spec.outputs.comfort is True  # the Wk filter on the heave at the CG, as on a quarter car
     raw["uncertainty"] = [{"label": "spread", "ms_spread": 0.02}, {"label": "none"}]
     levels = read_study(raw).uncertainty
     assert levels[0].ranges == BodyMassRanges(ms_spread=0.02, mu_spread=0.0)

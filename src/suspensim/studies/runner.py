@@ -64,19 +64,20 @@ def _exact_rms(result, chunk: Chunk) -> dict[str, np.ndarray] | None:
     """Each car's exact stationary RMS at the result's instant, None where there is none.
 
     The simulator gives it when it knows it (the covariance each car's stationary start
-    drew from); a whole car's run at the samples gives none, so it is the Lyapunov
-    solution of each sampled car's loop (:func:`~suspensim.bodysim.exact_body_rms`), the
-    same statistics ``suspensim simulate --vehicle`` reports.
+    drew from); a whole car started at rest gives none, so it is the Lyapunov solution
+    of each sampled car's loop (:func:`~suspensim.bodysim.exact_body_rms`), the same
+    statistics ``suspensim simulate --vehicle`` reports.
     """
     if result.exact_rms is not None:
         return result.exact_rms
     road, s = chunk.scenario.road, result.settings
-    if (not isinstance(chunk.car, (HalfCar, FullCar)) or not isinstance(road, RandomRoad)
-            or result.instant != "samples"):
+    if not isinstance(chunk.car, (HalfCar, FullCar)) or not isinstance(road, RandomRoad):
         return None
     each = []
     for car, rho in zip(s["cars"], result.spectral_radius):
-        each.append(exact_body_rms([car], s["gain"], road, dt=chunk.dt, tracks=s["tracks"])
+        each.append(exact_body_rms([car], s["law"], road, dt=chunk.dt, tracks=s["tracks"],
+                                   noise=s["noise"], actuator=s["actuator"],
+                                   comfort=s["comfort"], instant=result.instant)
                     if rho < 1.0 else None)
     return {m: np.array([np.nan if e is None else e[m] for e in each]) for m in chunk.metrics}
 

@@ -805,9 +805,6 @@ class _Reader:
     def outputs(self, raw, dt: float, model: str = "quarter") -> OutputsSpec:
         table = self.table("outputs", raw, _OUTPUTS)
         values = dict(table.values)
-        if model != "quarter":
-            # the ISO 2631-1 filter is the quarter car's (docs/studies.md): off unless asked
-            values.setdefault("comfort", False)
         with _at("outputs", _OUTPUTS):
             outputs = OutputsSpec(**values)
         if outputs.comfort:
