@@ -160,5 +160,5 @@ def test_modes_command(capsys, tmp_path):
     assert code == 2 and out == "" and err.count("\n") == 1
     assert "mu must be one number or 4 (FL, FR, RL, RR); got 2" in err
     # a command that runs the quarter car only says so, in one line
-    code, _, err = run_cli(["design", "lqr", "--vehicle", str(EXAMPLES / "half.toml")], capsys)
+    code, _, err = run_cli(["design", "robust", "--vehicle", str(EXAMPLES / "half.toml")], capsys)
     assert code == 2 and err.count("\n") == 1 and "is a half car" in err
