@@ -116,3 +116,56 @@ def test_whole_car_refusals_name_their_argument():
         with pytest.raises(SuspensionError) as info:
             simulate(p, **kwargs)
         assert info.value.argument == argument
+
+
+def _kernel_both_ways(loop, n, steps, x0, kernel):
+    """The kernel on ``loop`` (n copies) with every state dense, and with its delay
+    lines as ring buffers: sums of squares, peaks and the series of both."""
+    from suspensim._kernel import seed_words
+    from suspensim.bodysim import compact_delay, compacted
+    from suspensim.sampling import ROAD_STREAM
+
+    F, G, H, J = (np.repeat(m, n, axis=0) for m in (loop.F, loop.G, loop.H, loop.J))
+    runs = []
+    for ring in (False, True):
+        delay = compact_delay(F, G, loop.states["delay"], H) if ring else None
+        Fk, Gk, Hk = compacted(delay, F, G, H)
+        start = x0 if delay is None or not x0.shape[0] else x0[:, delay.keep]
+        nd, ny = Gk.shape[2], Hk.shape[1]
+        sq, peak, out = np.empty((n, ny)), np.empty((n, ny)), np.empty((n, ny, steps))
+        kernel(Fk, Gk, Hk, J, seed_words(4), 0, np.array([ROAD_STREAM], dtype=np.uint64),
+               np.zeros(nd, dtype=np.int64), True, -1, 0.0, 0.0, start, np.zeros(0), 3,
+               steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
+               -1, -1, np.zeros((n, 0, Fk.shape[1] + nd)), np.zeros((n, 0, 1)), out, sq,
+               peak, np.zeros(0), np.empty((n, 0)), np.ones(n, dtype=bool),
+               delay=None if delay is None else delay.kernel_args(x0, n))
+        runs.append((sq, peak, out))
+    return runs
+
+
+@pytest.mark.parametrize("kernel_name", ["run_lanes", "run_narrow"])
+@pytest.mark.parametrize("tracks", ["independent", "coherent"])
+def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name, tracks):
+    from suspensim import _kernel
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodysim import body_gain, compact_delay
+
+    car = OTHER
+    loop = body_closed_loop(car, RandomRoad("C", 83.0), gain=body_gain(
+        make_controller("lqr", PAPER_VEHICLE), car), tracks=tracks)
+    steps = WheelbaseDelay.of(car.wheelbase, 83.0 / 3.6, 1e-3).steps
+    # the delay line is one chain per track; only its last states are read
+    delay = compact_delay(loop.F, loop.G, loop.states["delay"], loop.H)
+    assert len(delay.links) == 2 and delay.size > steps + 1 >= delay.size // 2
+    links = sum(len(chain) for chain in delay.links)
+    assert links >= 2 * steps and loop.n_states - len(delay.keep) == links - len(delay.tap_state)
+    assert len(delay.keep) <= 30
+    for chain, lag in zip(delay.tap_chain, delay.tap_lag):
+        assert len(delay.links[chain]) - 2 <= lag <= len(delay.links[chain])
+    n = 9 if kernel_name == "run_lanes" else 2
+    # a start in the stationary state's neighbourhood fills the rings' history
+    x0 = np.random.default_rng(2).standard_normal((n, loop.n_states)) * 1e-3
+    for start in (np.empty((0, 0)), x0):
+        dense, ring = _kernel_both_ways(loop, n, 4 * steps, start, getattr(_kernel, kernel_name))
+        for a, b in zip(dense, ring):
+            np.testing.assert_array_equal(a, b)

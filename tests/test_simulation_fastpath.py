@@ -271,7 +271,8 @@ import numpy as np
 from numba.core import config
 config.SLP_VECTORIZE = 0
 from suspensim import _kernel, simulation
-simulation.run_lanes = _kernel._run_lanes  # the plain dispatcher: no SLP vectoriser
+# the plain dispatcher: no SLP vectoriser (and no delay line: the quarter car has none)
+simulation.run_lanes = lambda *args: _kernel._run_lanes(*args, *_kernel._NO_DELAY)
 from suspensim.controllers import make_controller
 from suspensim.roads import RandomRoad
 from suspensim.vehicle import PAPER_VEHICLE

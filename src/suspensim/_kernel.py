@@ -527,11 +527,45 @@ def _finish(sq, pk, q4, so, b0, nl, sumsq, peak, sum4, sumouter, finite):
         finite[b0 + lane] = ok
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _ring_of(ring0, b0, nl, width):
+    """The delay lines' history (chains, R, width) of lanes b0 .. b0+nl from ``ring0``
+    (n, chains, R); none when the loop has no delay line."""
+    c, r = ring0.shape[1], ring0.shape[2]
+    ring = np.zeros((c, max(r, 1), width))
+    for lane in range(nl if c > 0 else 0):
+        for t in range(c):
+            for i in range(r):
+                ring[t, i, lane] = ring0[b0 + lane, t, i]
+    return ring
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag):
+    """Keep a delay line as a ring buffer instead of a chain of shift states.
+
+    A chain ``c_0, c_1, ..., c_L`` with ``c_j[k+1] = c_{j-1}[k]`` holds ``c_j[k] =
+    c_0[k - j]``: step ``k`` stores its head ``c_0[k]`` (state ``heads[t]``) at ``k mod
+    R`` and sets each tap state (``tap_state``, the links that some row reads) to the
+    head ``tap_lag`` steps ago. The taps are exact copies, so every sum is the dense
+    loop's, term for term.
+    """
+    for t in range(heads.shape[0]):
+        at = k & mask
+        for lane in range(z.shape[1]):
+            ring[t, at, lane] = z[heads[t], lane]
+    for p in range(tap_state.shape[0]):
+        at = (k - tap_lag[p]) & mask
+        for lane in range(z.shape[1]):
+            z[tap_state[p], lane] = ring[tap_chain[p], at, lane]
+
+
 @njit(cache=True, nogil=True)
 def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road, road_state,
                zr0, road_std, x0, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
-               k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq, peak, sum4, sumouter, finite):
+               k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq, peak, sum4, sumouter, finite,
+               heads, tap_state, tap_chain, tap_lag, ring0):
     """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
     ns = F.shape[1]
     ny = H.shape[1]
@@ -556,6 +590,8 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     sq = np.zeros((ny, width))
     pk = np.zeros((ny, width))
     q4 = np.zeros(width)
+    ring = _ring_of(ring0, b0, nl, width)
+    mask = ring.shape[1] - 1
     for k0 in range(0, warm + T, BLOCK):
         nk = min(BLOCK, warm + T - k0)
         for lane in range(nl):
@@ -563,6 +599,8 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
         for kk in range(nk):
             k = k0 + kk
             _load(z, ns, buf, kk)
+            if heads.shape[0] > 0:
+                _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag)
             record = k >= warm
             # eight lanes take the register-blocked loop, a narrow group the plain one
             if width == LANES:
@@ -644,6 +682,12 @@ def _notice_compile() -> None:
         notice()
 
 
+#: No delay line: the kernel's last five arguments (heads, tap_state, tap_chain, tap_lag,
+#: ring0) when a loop keeps every state as a state.
+_NO_DELAY = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 0, 0)))
+
+
 def _slp_vectorised(kernel):
     """``kernel`` compiled (or loaded from the cache) with LLVM's SLP vectoriser on.
 
@@ -655,7 +699,8 @@ def _slp_vectorised(kernel):
     """
 
     @functools.wraps(kernel)
-    def call(*args):
+    def call(*args, delay=None):
+        args = args + (_NO_DELAY if delay is None else tuple(delay))
         if kernel.overloads:
             return kernel(*args)
         _notice_compile()
@@ -674,7 +719,7 @@ def _slp_vectorised(kernel):
 @njit(cache=True, nogil=True, parallel=True)
 def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-              sumouter, finite):
+              sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     The loop's inputs are its own count, ``nd = G.shape[2]``: input j is drawn from
@@ -698,6 +743,12 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     ``sumouter`` (n, m (m+1) / 2) receives the sum of ``s_k s_k'`` over the recorded
     steps, its upper triangle column by column; with ``sumouter`` of no columns they are skipped
     (the at-the-samples statistics alone).
+
+    ``delay`` (keyword of the Python wrapper: heads, tap_state, tap_chain, tap_lag, ring0)
+    runs delay lines as ring buffers (:func:`_taps`): chain ``t`` of head state
+    ``heads[t]``, its history before step 0 in ``ring0`` (n, chains, R), ``R`` a power of
+    two above the longest lag; ``bodysim.compact_delay`` makes them from a loop's chains of
+    shift states. Without it every state is a state.
     """
     m_ptr, m_idx = _pattern(F, G)
     n_ptr, n_idx = _pattern(H, J)
@@ -708,13 +759,14 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, sources, random_road,
                    road_state, zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
                    m_idx, n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out,
-                   sumsq, peak, sum4, sumouter, finite)
+                   sumsq, peak, sum4, sumouter, finite, heads, tap_state, tap_chain, tap_lag,
+                   ring0)
 
 
 @njit(cache=True, nogil=True)
 def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                 road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-               sumouter, finite):
+               sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
     For a handful of cars, where padding to eight lanes would do up to eight times the
@@ -730,7 +782,7 @@ def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_sta
         _run_group(F, G, H, J, seed, first, b, 1, streams, sources, random_road, road_state,
                    zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
                    n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq,
-                   peak, sum4, sumouter, finite)
+                   peak, sum4, sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0)
 
 
 run_lanes = _slp_vectorised(_run_lanes)

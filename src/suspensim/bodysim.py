@@ -22,8 +22,9 @@ from .roads import RandomRoad
 from .sampling import MASS_STREAM, ROAD_STREAM, stationary_draws
 from .vehicle import ParameterRanges, RelativeRanges
 
-__all__ = ["BODY_CONTROLLERS", "BodyRun", "body_gain", "body_lqr_weights", "body_ranges",
-           "body_cars", "run_body", "exact_body_rms"]
+__all__ = ["BODY_CONTROLLERS", "BodyRun", "DelayLines", "body_gain", "body_lqr_weights",
+           "body_ranges", "body_cars", "compact_delay", "compacted", "run_body",
+           "exact_body_rms"]
 
 #: The controllers that run on a half or a full car so far.
 BODY_CONTROLLERS = ("passive", "lqr")
@@ -89,6 +90,98 @@ def body_cars(car: HalfCar | FullCar, ranges: BodyMassRanges | None, seed: int,
     if ranges is None:
         return [car] * len(idx)
     return ranges.cars(car, uniforms(seed_words(seed), idx, MASS_STREAM, 2))
+
+
+@dataclass(frozen=True, eq=False)
+class DelayLines:
+    """A loop's chains of shift states run as ring buffers in the kernel.
+
+    ``keep`` are the loop's states that the kernel still holds (in order): every state
+    but the links of a chain that no row reads; the links some row reads are the taps,
+    set each step from their chain's history (:func:`~suspensim._kernel._taps`).
+    """
+
+    keep: np.ndarray
+    heads: np.ndarray
+    tap_state: np.ndarray
+    tap_chain: np.ndarray
+    tap_lag: np.ndarray
+    links: tuple
+    size: int
+
+    def kernel_args(self, x0: np.ndarray, n: int) -> tuple:
+        """The kernel's ``delay`` for ``n`` cars starting at ``x0`` (n, states of the
+        loop; no rows: at rest): each chain's head before step 0, ``c_0[-j] = c_j[0]``."""
+        ring0 = np.zeros((n, len(self.links), self.size))
+        if x0.shape[0]:
+            for t, links in enumerate(self.links):
+                lags = np.arange(1, len(links) + 1)
+                ring0[:, t, (-lags) % self.size] = x0[:, links]
+        return self.heads, self.tap_state, self.tap_chain, self.tap_lag, ring0
+
+
+def compact_delay(F: np.ndarray, G: np.ndarray, block: slice, *readers) -> DelayLines | None:
+    """The chains of shift states of the loop ``F``, ``G`` (n, ns, ns), (n, ns, nd) in
+    ``block`` (the loop's ``"delay"`` states), for the kernel to run as ring buffers.
+
+    A link is a state whose row of ``[F G]`` is one 1 at an earlier state for every car
+    (``c_j[k+1] = c_{j-1}[k]``); following them from a state that is no link (the head,
+    the front road of a track) gives a chain. Rows of ``F`` outside the chains and the
+    ``readers`` (matrices whose last axis is the state: ``H``, a hold's ``P``) say which
+    links are read: the taps. None when ``block`` holds no chain.
+
+    The delay line of the wheelbase is ``steps + 1`` states per track, each one multiply
+    and one store per step in the dense loop, of which two or three are read: as ring
+    buffers the full car's loop at 100 km/h and 1 ms drops from 212 states to 20.
+    """
+    ns = F.shape[1]
+    used = np.any(F != 0.0, axis=0)
+    fed = np.any(G != 0.0, axis=(0, 2))
+    pred = {}
+    for i in range(ns)[block]:
+        cols = np.flatnonzero(used[i])
+        if (len(cols) == 1 and not fed[i] and cols[0] < i
+                and np.all(F[:, i, cols[0]] == 1.0)):
+            pred[int(i)] = int(cols[0])
+    if not pred:
+        return None
+    succ = {p: i for i, p in pred.items()}
+    chains = []
+    for head in sorted(set(succ) - set(pred)):
+        links, at = [], head
+        while at in succ:
+            at = succ[at]
+            links.append(at)
+        chains.append((head, np.array(links)))
+    linked = np.zeros(ns, dtype=bool)
+    linked[list(pred)] = True
+    read = np.any(used[~linked], axis=0)
+    for M in readers:
+        read |= np.any(M.reshape(-1, ns) != 0.0, axis=0)
+    keep = np.flatnonzero(~linked | read)
+    where = np.full(ns, -1)
+    where[keep] = np.arange(len(keep))
+    taps = [(t, lag + 1, int(link)) for t, (_, links) in enumerate(chains)
+            for lag, link in enumerate(links) if read[link]]
+    longest = max(len(links) for _, links in chains)
+    return DelayLines(
+        keep=keep, heads=np.array([where[h] for h, _ in chains], dtype=np.int64),
+        tap_state=np.array([where[s] for *_, s in taps], dtype=np.int64),
+        tap_chain=np.array([t for t, *_ in taps], dtype=np.int64),
+        tap_lag=np.array([lag for _, lag, _ in taps], dtype=np.int64),
+        links=tuple(links for _, links in chains),
+        size=1 << int(longest).bit_length())
+
+
+def compacted(delay: DelayLines | None, F, G, H, *columns):
+    """``F``, ``G``, ``H`` and further state-column matrices with the states ``delay``
+    keeps; a tap's row of ``F`` is zero (the kernel sets the tap from its chain)."""
+    if delay is None:
+        return (F, G, H) + columns
+    k = delay.keep
+    Fc = F[:, k][:, :, k]
+    Fc[:, delay.tap_state] = 0.0
+    return (Fc, G[:, k], H[:, :, k]) + tuple(M[..., k] for M in columns)
 
 
 @dataclass(eq=False)
@@ -159,12 +252,18 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
         nd = G.shape[2]
         out = signals[lo:hi] if series else np.empty((0, 0, 0))
         sq = np.empty((hi - lo, n_out))
+        delay = compact_delay(F, G, loops[0].states["delay"], H)
+        F, G, H = compacted(delay, F, G, H)
+        ring = None if delay is None else delay.kernel_args(x0, hi - lo)
+        if delay is not None and x0.shape[0]:
+            x0 = x0[:, delay.keep]
         kernel = run_narrow if hi - lo <= _NARROW else run_lanes
         kernel(F, G, H, J, words, first_vehicle + lo, np.array([ROAD_STREAM], dtype=np.uint64),
                np.zeros(nd, dtype=np.int64), True, -1, 0.0, 0.0, x0, np.zeros(0), warm,
                steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
                -1, -1, np.zeros((hi - lo, 0, F.shape[1] + nd)), np.zeros((hi - lo, 0, 1)),
-               out, sq, peak[lo:hi], np.zeros(0), np.empty((hi - lo, 0)), finite[lo:hi])
+               out, sq, peak[lo:hi], np.zeros(0), np.empty((hi - lo, 0)), finite[lo:hi],
+               delay=ring)
         rms[lo:hi] = np.sqrt(sq / steps)
         if progress is not None:
             progress(hi - lo)
