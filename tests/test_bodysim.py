@@ -9,7 +9,7 @@ from suspensim.bodies import BodyMassRanges, FullCar, HalfCar
 from suspensim.bodyloop import WheelbaseDelay
 from suspensim.bodysim import body_lqr_weights, exact_body_rms
 from suspensim.controllers import make_controller
-from suspensim.roads import Bump
+from suspensim.roads import Bump, Profile
 from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_VEHICLE, QuarterCar
 
@@ -109,7 +109,7 @@ def test_other_controllers_are_refused_naming_what_works(name):
 
 def test_whole_car_refusals_name_their_argument():
     p = make_controller("passive", PAPER_VEHICLE)
-    cases = [(dict(road=Bump()), "road"), (dict(comfort=True), "comfort"),
+    cases = [(dict(road=Profile((0.0, 100.0), (0.0, 0.01))), "road"), (dict(comfort=True), "comfort"),
              (dict(tracks="coherent-ish"), "tracks")]
     for change, argument in cases:
         kwargs = dict(road=RandomRoad("C", 60.0), car=FullCar(), duration=0.1) | change
@@ -169,3 +169,76 @@ def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name,
         dense, ring = _kernel_both_ways(loop, n, 4 * steps, start, getattr(_kernel, kernel_name))
         for a, b in zip(dense, ring):
             np.testing.assert_array_equal(a, b)
+
+
+def test_rear_wheels_meet_the_bump_one_wheelbase_later():
+    car = FullCar()
+    for speed_kmh in (97.2, 100.0):  # 100 steps exactly; 97.2 steps, interpolated
+        bump = Bump(speed_kmh=speed_kmh, start=0.05, side="left")
+        delay = WheelbaseDelay.of(car.wheelbase, bump.speed, 1e-3)
+        r = simulate(make_controller("passive", PAPER_VEHICLE), bump, car=car,
+                     duration=0.6, samples=1, ranges=None)
+        t = r.time
+        front = bump.profile(t)
+        np.testing.assert_allclose(r.signals["road_height_fl"][0], front, atol=1e-15)
+        c = delay.weights
+        rear = sum(c[j] * np.concatenate([np.zeros(j), front[:len(t) - j]])
+                   for j in range(len(c)))
+        np.testing.assert_allclose(r.signals["road_height_rl"][0], rear, atol=1e-15)
+        # the delay is the wheelbase's: the interpolation is within (w dt)^2 / 8 of it
+        ahead = bump.profile(t - car.wheelbase / bump.speed)
+        w = 2 * np.pi * bump.speed / bump.length
+        assert np.abs(rear - ahead).max() <= bump.height * (w * 1e-3) ** 2 / 8 + 1e-15
+        for right in ("road_height_fr", "road_height_rr"):
+            assert not r.signals[right].any()
+
+
+def test_a_bump_on_one_side_rolls_a_symmetric_car_on_both_it_does_not():
+    car, lqr = FullCar(), make_controller("lqr", PAPER_VEHICLE)
+    runs = {side: simulate(lqr, Bump(speed_kmh=50.0, side=side), car=car, duration=1.5,
+                           samples=1, ranges=None)
+            for side in ("left", "right", "both")}
+    left, right, both = (runs[s].signals for s in ("left", "right", "both"))
+    scale = np.abs(left["roll_acc"]).max()
+    assert scale > 0.1 * np.abs(left["pitch_acc"]).max()
+    # round-off only: the gain and the geometry are symmetric to the last few digits
+    assert np.abs(both["roll_acc"]).max() <= 1e-9 * scale
+    np.testing.assert_allclose(right["roll_acc"], -left["roll_acc"], atol=1e-9 * scale)
+    np.testing.assert_allclose(right["swsc_fr"], left["swsc_fl"], atol=1e-9)
+    # a linear car: the two sides' responses add up to the bump under both
+    np.testing.assert_allclose(left["acc"] + right["acc"], both["acc"],
+                               atol=1e-9 * np.abs(both["acc"]).max())
+
+
+@pytest.mark.parametrize("car", [
+    HalfCar(),
+    HalfCar(ms=450.0, iy=700.0, a=1.1, b=1.4, mu=(28.0, 36.0), ks=(17000.0, 14000.0),
+            cs=(1100.0, 900.0), kt=180000.0, ct=50.0),
+], ids=["example", "other"])
+def test_half_car_on_a_bump_against_the_continuous_car(car):
+    from scipy.integrate import solve_ivp
+
+    from suspensim.bodies import state_space
+
+    bump = Bump(height=0.04, length=3.0, speed_kmh=54.0, start=0.02)
+    tau = car.wheelbase / bump.speed
+    wn = 2 * np.pi * bump.speed / bump.length
+
+    def velocity(t):  # d/dt of eq. 23, the cosine bump
+        s = t - bump.start
+        return np.where((s >= 0) & (s <= bump.duration),
+                        0.5 * bump.height * wn * np.sin(wn * s), 0.0)
+
+    ss = state_space(car)
+    dt, duration = 1e-3, 1.2
+    t = dt * np.arange(int(round(duration / dt)))
+    sol = solve_ivp(lambda s, x: ss.A @ x + ss.E @ np.array([velocity(s), velocity(s - tau)]),
+                    (0.0, t[-1]), np.zeros(ss.A.shape[0]), t_eval=t, rtol=1e-10,
+                    atol=1e-13, max_step=dt / 4)
+    y = ss.C @ sol.y
+    r = simulate(make_controller("passive", PAPER_VEHICLE), bump, car=car, duration=duration,
+                 dt=dt, samples=1, ranges=None)
+    for name in ("swsc_f", "swsc_r", "dtlc_f", "dtlc_r", "acc", "pitch_acc", "acc_r"):
+        ours, theirs = r.signals[name][0], y[ss.outputs.index(name)]
+        # the simulator's road is linear between the samples: O((w dt)^2) of the bump
+        assert np.abs(ours - theirs).max() <= 2e-3 * np.abs(theirs).max(), name

@@ -61,13 +61,27 @@ def test_simulate_full_car_lqr_identical_tracks_does_not_roll(capsys):
     assert np.isclose(p["rms"]["swsc_fl"], p["rms"]["swsc_fr"], rtol=1e-9)
 
 
+def test_simulate_full_car_bump_on_one_side_rolls_on_both_does_not(capsys):
+    base = ["simulate", "--controller", "lqr", "--vehicle", FULL, "--road", "bump",
+            "--speed-kmh", "60", "--duration", "1.5"]
+    one = cli_json(base + ["--bump-side", "left"], capsys)
+    both = cli_json(base, capsys)
+    assert one["road"] == "bump" and one["bump_side"] == "left" and both["bump_side"] == "both"
+    assert "exact_rms" not in one and "road_class" not in one
+    assert one["rms"]["roll_acc"] > 0.1 * one["rms"]["pitch_acc"] > 0
+    assert both["rms"]["roll_acc"] < 1e-9 * both["rms"]["pitch_acc"]
+    assert one["peak"]["swsc_fr"] < 0.5 * one["peak"]["swsc_fl"]
+    code, out, err = run_cli(base + ["--bump-side", "middle"], capsys)
+    assert code == 2 and "--bump-side" in err and "middle" in err
+
+
 @pytest.mark.parametrize("argv,flag", [
     (["analyze", "--controller", "fslqr", "--vehicle", FULL], "--controller"),
     (["simulate", "--controller", "pid", "--vehicle", HALF], "--controller"),
     (["analyze", "--controller", "lqr", "--vehicle", HALF, "--ms", "300"], "--ms"),
     (["simulate", "--controller", "lqr", "--vehicle", HALF, "--ms-range", "900,950"],
      "--ms-range"),
-    (["simulate", "--controller", "lqr", "--vehicle", HALF, "--road", "bump"], "--road"),
+    (["simulate", "--controller", "lqr", "--vehicle", HALF, "--road", "profile"], "--road"),
     (["simulate", "--controller", "lqr", "--vehicle", HALF, "--damper", "semi-active"],
      "--damper"),
     (["simulate", "--controller", "lqr", "--vehicle", FULL, "--bump-stops"], "--bump-stops"),

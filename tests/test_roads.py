@@ -193,3 +193,14 @@ def test_old_field_names_still_work_for_one_release_and_say_so():
     with pytest.warns(SuspensimDeprecationWarning, match="'distance_m'|'height_values_m'"):
         prof = MeasuredProfile(distance_m=(0.0, 1.0), height_values_m=(0.0, 0.1))
     assert prof.heights == (0.0, 0.1)
+
+
+def test_bump_side_is_checked_and_defaults_to_both():
+    from suspensim.roads import BUMP_SIDES
+
+    assert Bump().side == "both" and BUMP_SIDES == ("left", "right", "both")
+    assert Bump(side="left").side == "left"
+    with pytest.raises(SuspensionError, match="side must be one of left, right, both; "
+                                              "got 'up'") as exc:
+        Bump(side="up")
+    assert exc.value.argument == "side"

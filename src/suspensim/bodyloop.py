@@ -10,6 +10,7 @@ error). The statistics and the simulation here are at the samples.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -21,7 +22,7 @@ from ._blas import one_blas_thread
 from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
 from .bodies import FullCar, HalfCar, state_space
 from .closedloop import ClosedLoop, require_stable
-from .roads import WHITE_NOISE_INTENSITY, RandomRoad
+from .roads import WHITE_NOISE_INTENSITY, Bump, RandomRoad
 from .signals import corner_signals
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "check_tracks",
     "track_coherence",
     "WheelbaseDelay",
+    "road_tracks",
     "body_closed_loop",
     "stationary_rms",
     "simulate_samples",
@@ -150,6 +152,12 @@ def _check_car(car):
                               argument="vehicle")
 
 
+def _check_road(road):
+    if not isinstance(road, (RandomRoad, Bump)):
+        raise SuspensionError(f"a whole car's road must be a RandomRoad or a Bump; got "
+                              f"{type(road).__name__}", argument="road")
+
+
 def _gain(car, gain, nx, nc) -> np.ndarray:
     return np.zeros((nc, nx)) if gain is None else check_shape("gain", gain, (nc, nx))
 
@@ -187,11 +195,10 @@ def _lowpassed_road(road: RandomRoad, speed: float, wavenumber: float, dt: float
     return Ad, np.linalg.cholesky(0.5 * (Q + Q.T))
 
 
-def _track_sources(car, road: RandomRoad, dt: float, tracks):
-    """The roads that make the tracks: ``s[k+1] = Fs s[k] + Gs e[k]``, the front road of
-    each track ``Hs s[k]`` (rows: tracks)."""
-    nt = 1 if isinstance(car, HalfCar) else 2
-    name, coherent = _tracks(tracks)
+def _track_sources(nt: int, cutoff: float | None, road: RandomRoad, dt: float, tracks):
+    """The roads that make the ``nt`` tracks: ``s[k+1] = Fs s[k] + Gs e[k]``, the front
+    road of each track ``Hs s[k]`` (rows: tracks); ``cutoff`` the coherent pair's ``n_c``."""
+    name, _ = _tracks(tracks)
     if name != "coherent" or nt == 1:
         phi, sigma = road.ar1(dt)
         Gs = np.zeros((nt, nt))
@@ -199,23 +206,55 @@ def _track_sources(car, road: RandomRoad, dt: float, tracks):
         Gs[np.arange(nt), 0 if name == "identical" else np.arange(nt)] = sigma
         return phi * np.eye(nt), Gs, np.eye(nt)
     # [common road, its low-pass; left road, its low-pass; right road, its low-pass]
-    Ad, Lq = _lowpassed_road(road, road.speed, coherent.cutoff(car), dt)
+    Ad, Lq = _lowpassed_road(road, road.speed, cutoff, dt)
     Fs, Gs = scipy.linalg.block_diag(Ad, Ad, Ad), scipy.linalg.block_diag(Lq, Lq, Lq)
     Hs = np.array([[0.0, 1.0, 1.0, -1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 1.0, -1.0]])
     return Fs, Gs, Hs
 
 
-def _road_system(car, road: RandomRoad, dt: float, tracks):
+def road_tracks(car, road: Bump) -> np.ndarray:
+    """Which tracks of ``car`` a deterministic road lies under, in track order (left,
+    right; a half car's one track): a :class:`~suspensim.roads.Bump` by its ``side``, any
+    other road under every track."""
+    if isinstance(car, HalfCar):
+        return np.array([True])
+    side = getattr(road, "side", "both")
+    return np.array([side in ("left", "both"), side in ("right", "both")])
+
+
+def _deterministic_sources(nt: int, dt: float):
+    """The front road of each of the ``nt`` tracks as the quarter car's deterministic
+    road: ``zr[k+1] = zr[k] + dt w[k]``, ``w[k]`` its velocity over the step (the profile
+    linear between the samples), one input per track."""
+    return np.eye(nt), dt * np.eye(nt), np.eye(nt)
+
+
+def _road_system(car, road: RandomRoad | Bump, dt: float, tracks):
     """The road states r = [the roads that make the tracks; each track's past front
     samples], and the wheels'.
 
     Returns (Fr, Gr, Rw, delay, sources): ``r[k+1] = Fr r[k] + Gr e[k]`` with ``e`` unit
-    normals (one per track; two per road of a coherent pair), ``zr_wheels[k] = Rw r[k]``
-    in corner order, ``sources`` the number of leading states that are roads.
+    normals (one per track; two per road of a coherent pair), or for a deterministic road
+    each track's road velocity ``w[k]`` (:func:`road_tracks` says which tracks carry it),
+    ``zr_wheels[k] = Rw r[k]`` in corner order, ``sources`` the number of leading states
+    that are roads. It depends on the car through its model, wheelbase and track only, not
+    its masses: the cars of a Monte Carlo share it (made once, read-only).
     """
-    Fs, Gs, Hs = _track_sources(car, road, dt, tracks)
+    nt = 1 if isinstance(car, HalfCar) else 2
+    name, coherent = _tracks(tracks)
+    cutoff = coherent.cutoff(car) if name == "coherent" and nt == 2 else None
+    return _road_parts(nt, car.wheelbase, cutoff, road, dt, tracks)
+
+
+@functools.lru_cache(maxsize=16)
+def _road_parts(nt: int, wheelbase: float, cutoff: float | None, road, dt: float, tracks):
+    """:func:`_road_system` of a car with ``nt`` tracks and this wheelbase."""
+    if isinstance(road, RandomRoad):
+        Fs, Gs, Hs = _track_sources(nt, cutoff, road, dt, tracks)
+    else:
+        Fs, Gs, Hs = _deterministic_sources(nt, dt)
     nt, ns = Hs.shape
-    delay = WheelbaseDelay.of(car.wheelbase, road.speed, dt)
+    delay = WheelbaseDelay.of(wheelbase, road.speed, dt)
     c = delay.weights
     length = len(c) - 1  # past samples held per track
     nr = ns + nt * length
@@ -232,10 +271,12 @@ def _road_system(car, road: RandomRoad, dt: float, tracks):
         Rw[t, :ns] = Hs[t]
         Rw[nt + t, :ns] = c[0] * Hs[t]
         Rw[nt + t, past] = c[1:]
+    for part in (Fr, Gr, Rw):
+        part.flags.writeable = False
     return Fr, Gr, Rw, delay, ns
 
 
-def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e-3,
+def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: float = 1e-3,
                      gain=None, tracks="independent") -> ClosedLoop:
     """The discrete closed loop of ``car`` on ``road`` under ``u[k] = -gain x[k]``.
 
@@ -249,6 +290,11 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e
     force and of each wheel's road velocity over the step, ``w = (zr[k+1] - zr[k]) / dt``,
     as the quarter car's loop).
 
+    On a :class:`~suspensim.roads.Bump` the road of each track is an integrator of its
+    velocity, ``d`` one input per track (the bump's ``w[k]`` under the tracks of
+    :func:`road_tracks`, zero under the other), and the rear wheels meet it through the
+    same delay line; ``tracks`` is then ignored.
+
     Parameters
     ----------
     gain : array (corners, states), optional
@@ -258,9 +304,7 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad, *, dt: float = 1e
         road of a coherent pair (six).
     """
     _check_car(car)
-    if not isinstance(road, RandomRoad):
-        raise SuspensionError(f"road must be a RandomRoad; got {type(road).__name__}",
-                              argument="road")
+    _check_road(road)
     _tracks(tracks)
     dt = check_positive("dt", dt)
     ss = state_space(car)
@@ -333,6 +377,9 @@ def simulate_samples(car: HalfCar | FullCar, road: RandomRoad, *, steps: int, se
     at the ``steps`` samples after ``warmup``, keyed by name. Normals from
     ``numpy.random.default_rng(seed)``.
     """
+    if not isinstance(road, RandomRoad):
+        raise SuspensionError("simulate_samples draws a random road; simulation.simulate "
+                              "runs a bump", argument="road")
     loop = body_closed_loop(car, road, dt=dt, gain=gain, tracks=tracks)
     if _tracks(tracks)[0] == "coherent":
         raise SuspensionError("simulate_samples draws independent or identical tracks; "

@@ -10,15 +10,15 @@ import scipy.linalg
 
 from ._blas import one_blas_thread
 from ._checks import SuspensionError
-from ._kernel import run_lanes, run_narrow, seed_words, uniforms
+from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uniforms
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import body_closed_loop, stationary_rms
+from .bodyloop import body_closed_loop, road_tracks, stationary_rms
 from .closedloop import require_stable
 from .controllers.base import Controller
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
 from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
-from .roads import RandomRoad
+from .roads import Bump, RandomRoad
 from .sampling import MASS_STREAM, ROAD_STREAM, stationary_draws
 from .vehicle import ParameterRanges, RelativeRanges
 
@@ -201,6 +201,18 @@ class BodyRun:
     spectral_radius: np.ndarray
 
 
+def _road_inputs(car, road, dt: float, warm: int, steps: int):
+    """The kernel's ``sources`` and ``w`` for the whole car's road inputs: on a random
+    road one normal per input from the road stream; on a bump its velocity ``w[k]``
+    under the tracks it lies under (:func:`~suspensim.bodyloop.road_tracks`), zero
+    under the others, from ``warm`` steps before the recording."""
+    if isinstance(road, RandomRoad):
+        return None, np.zeros(0)
+    on = road_tracks(car, road)
+    sources = np.where(on, DETERMINISTIC, ZERO).astype(np.int64)
+    return sources, road.velocity_input(dt, warm + steps, start=-warm * dt)
+
+
 def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt: float,
              steps: int, warm: int, samples: int, seed: int, ranges, series: bool,
              stationary: bool, allow_unstable: bool, chunk_size: int, first_vehicle: int,
@@ -214,9 +226,10 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
     (:func:`~suspensim.sampling.stationary_draws`). The numbers depend on (seed, index)
     only: not on the chunk or the batch.
     """
-    if not isinstance(road, RandomRoad):
-        raise SuspensionError(f"a {car.model} car runs on a random road only so far; got "
+    if not isinstance(road, (RandomRoad, Bump)):
+        raise SuspensionError(f"a {car.model} car runs on a random road or a bump; got "
                               f"{type(road).__name__}", argument="road")
+    sources, w = _road_inputs(car, road, dt, warm, steps)
     ranges = body_ranges(ranges)
     words = seed_words(seed)
     rms = peak = signals = None
@@ -250,6 +263,8 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
                         S[b] = scipy.linalg.solve_discrete_lyapunov(F[b], G[b] @ G[b].T)
             x0 = stationary_draws(S, seed, indices)
         nd = G.shape[2]
+        if sources is None:
+            sources = np.zeros(nd, dtype=np.int64)
         out = signals[lo:hi] if series else np.empty((0, 0, 0))
         sq = np.empty((hi - lo, n_out))
         delay = compact_delay(F, G, loops[0].states["delay"], H)
@@ -259,7 +274,7 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
             x0 = x0[:, delay.keep]
         kernel = run_narrow if hi - lo <= _NARROW else run_lanes
         kernel(F, G, H, J, words, first_vehicle + lo, np.array([ROAD_STREAM], dtype=np.uint64),
-               np.zeros(nd, dtype=np.int64), True, -1, 0.0, 0.0, x0, np.zeros(0), warm,
+               sources, True, -1, 0.0, 0.0, x0, w, warm,
                steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
                -1, -1, np.zeros((hi - lo, 0, F.shape[1] + nd)), np.zeros((hi - lo, 0, 1)),
                out, sq, peak[lo:hi], np.zeros(0), np.empty((hi - lo, 0)), finite[lo:hi],
@@ -272,7 +287,11 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
 
 def exact_body_rms(cars, gain, road: RandomRoad, *, dt: float, tracks: str
                    ) -> dict[str, float]:
-    """Mean over ``cars`` of each output's exact stationary RMS at the samples."""
+    """Mean over ``cars`` of each output's exact stationary RMS at the samples (a random
+    road: a bump has no stationary state)."""
+    if not isinstance(road, RandomRoad):
+        raise SuspensionError(f"the exact stationary RMS needs a random road; got "
+                              f"{type(road).__name__}", argument="road")
     each = [stationary_rms(body_closed_loop(c, road, dt=dt, gain=gain, tracks=tracks))
             for c in cars]
     return {k: float(np.mean([e[k] for e in each])) for k in each[0]}

@@ -23,6 +23,7 @@ from ._checks import (
 __all__ = [
     "ROAD_CLASSES",
     "ROAD_LIMITS",
+    "BUMP_SIDES",
     "Bump",
     "RandomRoad",
     "MeasuredProfile",
@@ -90,6 +91,11 @@ class _DeterministicRoad:
         return np.diff(self.profile(t)) / dt
 
 
+#: Where a bump lies across a whole car's road: under the left track, the right one, or
+#: both. A quarter car (one wheel) and a half car (one track) have it under their track.
+BUMP_SIDES = ("left", "right", "both")
+
+
 @renamed_fields(height_m="height", length_m="length", start_s="start")
 @dataclass(frozen=True)
 class Bump(_DeterministicRoad):
@@ -105,18 +111,24 @@ class Bump(_DeterministicRoad):
     speed_kmh : float
         Vehicle speed, km/h.
     start : float
-        When the wheel reaches the bump, s.
+        When the wheel reaches the bump, s (a whole car's front wheels; its rear wheels
+        ``(a + b) / V`` later).
+    side : {"left", "right", "both"}
+        Under which track of a full car the bump lies (:data:`BUMP_SIDES`); a quarter
+        car's wheel and a half car's track meet it whatever the side.
     """
 
     height: float = 0.05
     length: float = 6.0
     speed_kmh: float = 35.0
     start: float = 0.0
+    side: str = "both"
     kind: ClassVar[str] = "bump"
 
     def __post_init__(self):
         for name in ("height", "length", "speed_kmh", "start"):
             object.__setattr__(self, name, ROAD_LIMITS[name].check(name, getattr(self, name)))
+        check_choice("side", self.side, BUMP_SIDES)
 
     @property
     def speed(self) -> float:

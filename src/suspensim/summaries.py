@@ -27,7 +27,7 @@ from .controllers.robust import RobustFSLQR, worst_case_margin
 from .frequency import FrequencyResponse, frequency_response, invariant_frequencies
 from .metrics import improvement, within_limits
 from .modes import modes
-from .roads import RandomRoad
+from .roads import Bump, RandomRoad
 from .sensors import SensorNoise
 from .signals import DAMPER_OUTPUTS, LIMIT_EVENTS, METRICS, PERFORMANCE
 from .vehicle import ParameterRanges, QuarterCar, RelativeRanges, VehicleBatch, resolve_ranges
@@ -501,19 +501,21 @@ def body_analysis_summary(name: str, controller: Controller, road: RandomRoad, *
     return payload
 
 
-def body_simulation_summary(name: str, controller: Controller, result, *, road: RandomRoad,
-                            samples: int, seed: int, duration: float, dt: float) -> dict:
+def body_simulation_summary(name: str, controller: Controller, result, *,
+                            road: RandomRoad | Bump, samples: int, seed: int,
+                            duration: float, dt: float) -> dict:
     """``simulate`` of a half or a full car: the mean RMS and peaks over the cars, keyed by
     signal name, beside the exact RMS of the same cars.
 
     Returns
     -------
     dict
-        ``controller``, ``model``, ``road``, ``road_class``, ``speed_kmh``, ``tracks``,
+        ``controller``, ``model``, ``road``, ``road_class`` (a random road) or
+        ``bump_height``, ``bump_length``, ``bump_side`` (a bump), ``speed_kmh``, ``tracks``,
         ``samples``, ``seed``, ``duration``, ``dt``, ``start``, ``rms`` and ``peak`` (means
         over the cars that did not diverge, at the samples), ``rms_instant``,
         ``exact_rms`` (mean over the same cars of their exact RMS) and ``relative_error``
-        when every car is stable, ``within_limits`` (no car diverged, and every corner's
+        on a random road when every car is stable, ``within_limits`` (no car diverged, and every corner's
         SWSc and DTLc peak below 1 on every car), ``diverged``, ``unstable``,
         ``cars_in_mean``, the controller's description.
     """
@@ -526,8 +528,9 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
                  for c in corners)
     payload = {
         "controller": name, "model": s["car"].model, "road": road.kind,
-        "road_class": road.road_class, "speed_kmh": road.speed_kmh,
-        "tracks": check_tracks(s["tracks"]),
+        **({"road_class": road.road_class} if isinstance(road, RandomRoad) else {
+            "bump_height": road.height, "bump_length": road.length, "bump_side": road.side}),
+        "speed_kmh": road.speed_kmh, "tracks": check_tracks(s["tracks"]),
         "samples": samples, "seed": seed, "duration": duration, "dt": dt,
         "start": s["start"], "rms": {k: rms[k] for k in names},
         "peak": {k: peak[k] for k in names}, "rms_instant": result.instant,
@@ -535,7 +538,7 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
         "unstable": int(np.sum(~(result.spectral_radius < 1.0))),
         "cars_in_mean": len(result.ok) - diverged,
     }
-    if np.all(result.spectral_radius < 1.0):
+    if isinstance(road, RandomRoad) and np.all(result.spectral_radius < 1.0):
         exact = exact_body_rms([c for c, ok in zip(s["cars"], result.ok) if ok] or s["cars"],
                                s["gain"], road, dt=dt, tracks=s["tracks"])
         payload["exact_rms"] = {k: exact[k] for k in names}

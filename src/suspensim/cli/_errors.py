@@ -19,6 +19,7 @@ __all__ = ["OPTION_OF", "option_of", "option_hint", "OptionError", "Group", "one
 OPTION_OF = {
     "height": "--bump-height",
     "length": "--bump-length",
+    "side": "--bump-side",
     "bandwidth_hz": "--actuator-bandwidth",
     "lift_off": "--no-lift-off",
     "bump_stops": "--bump-stops",

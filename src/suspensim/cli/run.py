@@ -8,7 +8,7 @@ from ..bodies import BodyMassRanges
 from ..bodyloop import TRACKS
 from ..controllers import CONTROLLER_NAMES, SEMI_ACTIVE_NAMES, make_controller
 from ..dampers import BumpStops, SemiActiveDamper
-from ..roads import ROAD_CLASSES, WAVINESS_RANGE, Bump, RandomRoad
+from ..roads import BUMP_SIDES, ROAD_CLASSES, WAVINESS_RANGE, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
 from ..signals import METRICS
 from ..simulation import STARTS, simulate
@@ -271,6 +271,9 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
               help="Bump height A_b, m.")
 @click.option("--bump-length", type=float, default=6.0, show_default=True,
               help="Bump length L, m (the paper prints 6 mm; read as 6 m).")
+@click.option("--bump-side", type=click.Choice(BUMP_SIDES), default="both", show_default=True,
+              help="Under which track of a full car the bump lies (a quarter car's wheel "
+                   "and a half car's track meet it on any side).")
 @click.option("--duration", type=float, default=None,
               help="Simulated time, s (default 3 for the bump, 10 for the random road).")
 @click.option("--warmup", type=float, default=0.0, show_default=True,
@@ -301,7 +304,7 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile_path, track,
                  offset, repeat, speed_kmh, bump_height,
-                 bump_length, duration, warmup, start, dt, samples, seed, no_uncertainty,
+                 bump_length, bump_side, duration, warmup, start, dt, samples, seed, no_uncertainty,
                  allow_unstable, force_limit, actuator_bandwidth, damper, c_min, c_max,
                  damper_bandwidth, bump_stops, bump_clearance, rebound_clearance,
                  bump_stop_stiffness, no_lift_off, rate_limit, comfort, csv_path,
@@ -330,6 +333,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
                                          param_hint=flag)
         _simulate_body(controller, _body_controller(controller, weights, gains), body,
                        road=road, road_class=road_class, speed_kmh=speed_kmh,
+                       bump=(bump_height, bump_length, bump_side),
                        duration=duration, warmup=warmup, start=start, dt=dt, samples=samples,
                        seed=seed, no_uncertainty=no_uncertainty, allow_unstable=allow_unstable,
                        force_limit=force_limit, actuator_bandwidth=actuator_bandwidth,
@@ -351,7 +355,8 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
                                  "profile file: they need --road profile",
                                  param_hint="'--road'")
     if road == "bump":
-        road_obj = Bump(height=bump_height, length=bump_length, speed_kmh=speed_kmh)
+        road_obj = Bump(height=bump_height, length=bump_length, speed_kmh=speed_kmh,
+                        side=bump_side)
     elif road == "profile":
         from ..profiles import read_profile
 
@@ -428,8 +433,8 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
     emit(payload, as_json, "\n".join(lines))
 
 
-def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, duration, warmup, start,
-                   dt, samples, seed, no_uncertainty, allow_unstable, force_limit,
+def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, duration, warmup,
+                   start, dt, samples, seed, no_uncertainty, allow_unstable, force_limit,
                    actuator_bandwidth, csv_path, plot_path, tracks, as_json):
     """``simulate`` of a half or full car: statistics only, the ideal actuator, no comfort."""
     refused = [(force_limit, "--force-limit"), (actuator_bandwidth, "--actuator-bandwidth"),
@@ -438,11 +443,17 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, duration, wa
         if value is not None:
             raise click.BadParameter(f"not on a {car.model} car yet (passive and LQR "
                                      "statistics, the ideal actuator)", param_hint=flag)
-    if road != "random":
-        raise click.BadParameter(f"a {car.model} car runs on a random road only so far",
+    if road == "profile":
+        raise click.BadParameter(f"a {car.model} car runs on a random road or a bump so far",
                                  param_hint="--road")
-    road_obj = RandomRoad(road_class, speed_kmh)
-    duration = 10.0 if duration is None else duration
+    if road == "bump":
+        height, length, side = bump
+        road_obj = Bump(height=height, length=length, speed_kmh=speed_kmh, side=side)
+        where = f"a bump ({side} side{'s' if side == 'both' else ''})"
+    else:
+        road_obj = RandomRoad(road_class, speed_kmh)
+        where = f"class {road_class}"
+    duration = {"bump": 3.0, "random": 10.0}[road] if duration is None else duration
     result = simulate(ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples,
                       seed=seed, ranges=None if no_uncertainty else BodyMassRanges(),
                       warmup=warmup, record="stats", allow_unstable=allow_unstable,
@@ -450,7 +461,7 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, duration, wa
     payload = body_simulation_summary(name, ctrl, result, road=road_obj, samples=samples,
                                       seed=seed, duration=duration, dt=dt)
     exact = payload.get("exact_rms")
-    lines = [f"{name} on the {car.model} car, class {road_class} at {speed_kmh:g} km/h "
+    lines = [f"{name} on the {car.model} car, {where} at {speed_kmh:g} km/h "
              f"({tracks} tracks), {samples} car(s), {duration:g} s: RMS at the samples"]
     width = max(len(k) for k in payload["rms"])
     for k in payload["rms"]:
