@@ -242,3 +242,38 @@ def test_half_car_on_a_bump_against_the_continuous_car(car):
         ours, theirs = r.signals[name][0], y[ss.outputs.index(name)]
         # the simulator's road is linear between the samples: O((w dt)^2) of the bump
         assert np.abs(ours - theirs).max() <= 2e-3 * np.abs(theirs).max(), name
+
+
+@pytest.mark.parametrize("car,name,tracks", [
+    (HalfCar(), "passive", "independent"),
+    (OTHER, "lqr", "independent"),
+    (FullCar(), "lqr", "coherent"),
+])
+def test_block_stationary_covariance_is_bartels_stewarts(car, name, tracks):
+    import scipy.linalg
+
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodysim import body_gain, stationary_covariance
+
+    loop = body_closed_loop(car, RandomRoad("C", 90.0), tracks=tracks,
+                            gain=body_gain(make_controller(name, PAPER_VEHICLE), car))
+    F, G = loop.F[0], loop.G[0]
+    S, road_part = stationary_covariance(F, G, loop.states["road"])
+    assert road_part is not None  # the block solve, not the fallback
+    whole = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    scale = np.sqrt(np.outer(np.diag(whole), np.diag(whole)))
+    np.testing.assert_allclose(S / np.where(scale > 0, scale, 1.0),
+                               whole / np.where(scale > 0, scale, 1.0), atol=1e-9)
+    np.testing.assert_allclose(S, F @ S @ F.T + G @ G.T, atol=1e-12 * np.abs(S).max())
+    again, _ = stationary_covariance(F, G, loop.states["road"], road_part)
+    np.testing.assert_array_equal(again, S)
+
+
+def test_identical_tracks_start_stationary():
+    r = simulate(make_controller("lqr", PAPER_VEHICLE), RandomRoad("C", 80.0), car=FullCar(),
+                 duration=0.3, samples=2, seed=5, tracks="identical")
+    assert r.settings["start"] == "stationary" and r.ok.all()
+    # the same road under both sides, drawn from its singular covariance: to round-off
+    np.testing.assert_allclose(r.signals["road_height_fl"], r.signals["road_height_fr"],
+                               rtol=0, atol=1e-12)
+    assert np.abs(r.signals["roll_acc"]).max() <= 1e-8 * np.abs(r.signals["acc"]).max()

@@ -170,3 +170,28 @@ def test_stationary_draws_have_the_covariance_and_depend_on_the_car_only():
     bad = S[:2].copy()
     bad[1] = np.nan
     assert np.all(stationary_draws(bad, 5, range(2))[1] == 0.0)
+
+
+def test_road_first_stationary_draws_have_the_covariance_even_with_a_singular_road():
+    from suspensim.sampling import stationary_draws
+
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((7, 7))
+    A[5] = A[4]  # two road states always equal (identical tracks): Srr is singular
+    other = A.copy()
+    other[:3] = rng.standard_normal((3, 7))  # the same road for both cars, another car
+    S = np.stack([A @ A.T, other @ other.T])
+    n = 40000
+    x = np.stack([stationary_draws(S[b:b + 1].repeat(n, 0), 5, range(n), road=slice(3, 7))
+                  for b in range(2)])
+    for b in range(2):
+        np.testing.assert_allclose(x[b, :, 4], x[b, :, 5], rtol=0, atol=1e-12)
+        cov = x[b].T @ x[b] / n
+        # the sample covariance's standard error, sqrt((S_ii S_jj + S_ij^2) / n)
+        d = np.sqrt(np.diag(S[b]))
+        err = np.sqrt((np.outer(d, d) ** 2 + S[b] ** 2) / n)
+        assert np.all(np.abs(cov - S[b]) < 5 * err)
+    # a car's draws depend on the car only
+    np.testing.assert_array_equal(
+        stationary_draws(S[:1].repeat(5, 0), 5, range(20, 25), road=slice(3, 7)),
+        stationary_draws(S[:1].repeat(30, 0), 5, range(30), road=slice(3, 7))[20:25])

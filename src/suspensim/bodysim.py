@@ -23,8 +23,8 @@ from .sampling import MASS_STREAM, ROAD_STREAM, stationary_draws
 from .vehicle import ParameterRanges, RelativeRanges
 
 __all__ = ["BODY_CONTROLLERS", "BodyRun", "DelayLines", "body_gain", "body_lqr_weights",
-           "body_ranges", "body_cars", "compact_delay", "compacted", "run_body",
-           "exact_body_rms"]
+           "body_ranges", "body_cars", "compact_delay", "compacted", "kernel_matrices",
+           "stationary_covariance", "run_body", "exact_body_rms"]
 
 #: The controllers that run on a half or a full car so far.
 BODY_CONTROLLERS = ("passive", "lqr")
@@ -184,6 +184,73 @@ def compacted(delay: DelayLines | None, F, G, H, *columns):
     return (Fc, G[:, k], H[:, :, k]) + tuple(M[..., k] for M in columns)
 
 
+def kernel_matrices(loops) -> tuple:
+    """The loops of a chunk stacked for the kernel, their delay lines as ring buffers.
+
+    Returns ``(F, G, H, J, delay)`` (:func:`compact_delay`, :func:`compacted`). The chains
+    and taps are found on the first car's loop and every car is compacted on its own (no
+    dense stack of the chunk), once each car is seen to share them: the same link rows
+    and no other link read (the cars differ in their masses, not in their road). Else
+    they are found on the stacked loops.
+    """
+    first = loops[0]
+    delay = compact_delay(first.F, first.G, first.states["delay"], first.H)
+    if delay is not None and not all(_shares(delay, first, lp) for lp in loops[1:]):
+        stack = [np.concatenate([getattr(lp, m) for lp in loops]) for m in "FGH"]
+        delay = compact_delay(*stack[:2], first.states["delay"], stack[2])
+    parts = [compacted(delay, lp.F, lp.G, lp.H) for lp in loops]
+    F, G, H = (np.concatenate(m) for m in zip(*parts))
+    return F, G, H, np.concatenate([lp.J for lp in loops]), delay
+
+
+def _shares(delay: DelayLines, first, loop) -> bool:
+    """Whether ``loop`` has ``first``'s chains (:func:`compact_delay`) and reads no link
+    that they drop."""
+    links = np.concatenate(delay.links)
+    dropped = np.setdiff1d(links, delay.keep)
+    others = np.setdiff1d(np.arange(loop.n_states), links)
+    F, G, H = loop.F[0], loop.G[0], loop.H[0]
+    return (np.array_equal(F[links], first.F[0][links]) and not G[links].any()
+            and not F[np.ix_(others, dropped)].any() and not H[:, dropped].any())
+
+
+def stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_part=None):
+    """``S = F S F' + G G'`` of one car's loop whose trailing ``road`` block is fed by
+    no other state, and lower triangular (the roads, then each track's delay line).
+
+    With ``F = [[A, B], [0, R]]`` and ``G = [Gz; Gr]``: ``Srr = R Srr R' + Gr Gr'`` (the
+    road's own, the same for every car: give it as ``road_part``), then ``Szr = A Szr R'
+    + B Srr R' + Gz Gr'``, a Stein equation solved row by row in the Schur basis of
+    ``A`` (``A = U T U*``; each row is a triangular solve with ``I - T_ii R``), then
+    ``Szz`` from the car's small Lyapunov equation. A few milliseconds for the full car's
+    212 states where Bartels and Stewart on the whole loop take tens. Returns ``(S,
+    Srr)``; falls back to the whole loop's solve when the blocks are not so.
+    """
+    n = F.shape[0]
+    r0 = road.start
+    A, B, R = F[:r0, :r0], F[:r0, r0:], F[r0:, r0:]
+    Gz, Gr = G[:r0], G[r0:]
+    if road.stop != n or F[r0:, :r0].any() or np.triu(R, 1).any():
+        return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
+    Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
+        R, Gr @ Gr.T)
+    T, U = scipy.linalg.schur(A, output="complex")
+    Q = U.conj().T @ (B @ Srr @ R.T + Gz @ Gr.T)
+    Y = np.zeros(Q.shape, dtype=complex)
+    eye = np.eye(R.shape[0])
+    for i in range(r0 - 1, -1, -1):
+        rhs = Q[i] + (T[i, i + 1:] @ Y[i + 1:]) @ R.T
+        # Y_i (I - T_ii R') = rhs: the transpose is lower triangular
+        Y[i] = scipy.linalg.solve_triangular(eye - T[i, i] * R, rhs, lower=True)
+    Szr = (U @ Y).real
+    cross = A @ Szr @ B.T
+    Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
+                                               + Gz @ Gz.T)
+    S = np.empty((n, n))
+    S[:r0, :r0], S[:r0, r0:], S[r0:, :r0], S[r0:, r0:] = Szz, Szr, Szr.T, Srr
+    return S, Srr
+
+
 @dataclass(eq=False)
 class BodyRun:
     """What the compiled kernel did to a batch of whole cars.
@@ -211,6 +278,30 @@ def _road_inputs(car, road, dt: float, warm: int, steps: int):
     on = road_tracks(car, road)
     sources = np.where(on, DETERMINISTIC, ZERO).astype(np.int64)
     return sources, road.velocity_input(dt, warm + steps, start=-warm * dt)
+
+
+def _stationary(loops, cars, rho) -> np.ndarray:
+    """Each car's stationary covariance (:func:`stationary_covariance`), NaN for a car
+    that has none; solved once per distinct car (every car, without mass ranges), the
+    road's part once per chunk (the same road for every car)."""
+    n = loops[0].n_states
+    S = np.full((len(loops), n, n), np.nan)
+    done, shared = {}, None
+    with one_blas_thread():
+        for b, (lp, car, r) in enumerate(zip(loops, cars, rho)):
+            if r >= 1.0:
+                continue
+            if id(car) not in done:
+                road = lp.states["road"]
+                part = None
+                if shared is not None and np.array_equal(lp.F[0, road, road], shared[0]) \
+                        and np.array_equal(lp.G[0, road], shared[1]):
+                    part = shared[2]
+                done[id(car)], part = stationary_covariance(lp.F[0], lp.G[0], road, part)
+                if shared is None and part is not None:
+                    shared = (lp.F[0, road, road], lp.G[0, road], part)
+            S[b] = done[id(car)]
+    return S
 
 
 def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt: float,
@@ -242,9 +333,7 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
         chunk = body_cars(car, ranges, seed, indices)
         cars += chunk
         loops = [body_closed_loop(c, road, dt=dt, gain=gain, tracks=tracks) for c in chunk]
-        F, G, H, J = (np.concatenate([getattr(lp, m) for lp in loops])
-                      for m in ("F", "G", "H", "J"))
-        outputs, n_out = loops[0].outputs, H.shape[1]
+        outputs, n_out = loops[0].outputs, loops[0].H.shape[1]
         if rms is None:
             rms, peak = np.empty((samples, n_out)), np.empty((samples, n_out))
             signals = np.empty((samples, n_out, steps)) if series else None
@@ -256,19 +345,14 @@ def run_body(car: HalfCar | FullCar, gain, road: RandomRoad, *, tracks: str, dt:
                 require_stable(lp, name, np.array([r]), simulating=True)
         x0 = np.empty((0, 0))
         if stationary:
-            S = np.full(F.shape, np.nan)
-            with one_blas_thread():
-                for b, r in enumerate(rho[lo:hi]):
-                    if r < 1.0:
-                        S[b] = scipy.linalg.solve_discrete_lyapunov(F[b], G[b] @ G[b].T)
-            x0 = stationary_draws(S, seed, indices)
+            x0 = stationary_draws(_stationary(loops, chunk, rho[lo:hi]), seed, indices,
+                                  road=loops[0].states["road"])
+        F, G, H, J, delay = kernel_matrices(loops)
         nd = G.shape[2]
         if sources is None:
             sources = np.zeros(nd, dtype=np.int64)
         out = signals[lo:hi] if series else np.empty((0, 0, 0))
         sq = np.empty((hi - lo, n_out))
-        delay = compact_delay(F, G, loops[0].states["delay"], H)
-        F, G, H = compacted(delay, F, G, H)
         ring = None if delay is None else delay.kernel_args(x0, hi - lo)
         if delay is not None and x0.shape[0]:
             x0 = x0[:, delay.keep]

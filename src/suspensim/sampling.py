@@ -121,7 +121,8 @@ def _conditional(S, given, values, drawn, e):
     return mean + _correlated(C, e)
 
 
-def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int]) -> np.ndarray:
+def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], *,
+                     road: slice | None = None) -> np.ndarray:
     """Initial states of cars ``indices``, every state drawn from the stationary
     ``covariance`` (n, ns, ns) with the car's start stream (zero mean).
 
@@ -129,14 +130,40 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int]) 
     track each and the wheelbase delay line): drawn together, as
     :func:`stationary_states` draws the states given the road. A car whose covariance
     is not finite starts at rest.
+
+    With ``road`` (the trailing states of the road, the same road for every car) the road
+    is drawn first, ``r = Lr e_r`` with ``Lr Lr' = Srr`` from one eigen-decomposition
+    for all the cars (exact also for a singular ``Srr``: identical tracks), and the car's
+    states given it, ``z = W e_r + Lc e_z`` with ``W = Szr Srr^+ Lr`` and ``Lc Lc' = Szz
+    - W W'``: the same distribution at the cost of the car's block per car instead of a
+    Cholesky factor of the whole loop.
     """
     S = np.asarray(covariance, dtype=float)
     n, ns, _ = S.shape
     idx = np.asarray(indices, dtype=np.uint64).reshape(-1)
     out = np.zeros((n, ns))
     ok = np.all(np.isfinite(S.reshape(n, -1)), axis=1)
-    if ok.any():
-        out[ok] = _correlated(S[ok], normals(seed_words(seed), idx[ok], START_STREAM, ns))
+    if not ok.any():
+        return out
+    e = normals(seed_words(seed), idx[ok], START_STREAM, ns)
+    if road is None:
+        out[ok] = _correlated(S[ok], e)
+        return out
+    r0, factors = road.start, None
+    for row, b in enumerate(np.flatnonzero(ok)):
+        Srr = S[b, r0:, r0:]
+        if factors is None or not np.array_equal(Srr, factors[0]):
+            lam, V = np.linalg.eigh(Srr)
+            keep = lam > 1e-12 * max(lam.max(), 0.0)
+            factors = (Srr, V[:, keep] * np.sqrt(lam[keep]), V[:, keep] / np.sqrt(lam[keep]))
+        _, Lr, Pinv = factors
+        er, ez = e[row, r0:r0 + Lr.shape[1]], e[row, :r0]
+        W = S[b, :r0, r0:] @ Pinv
+        mu, Q = np.linalg.eigh(S[b, :r0, :r0] - W @ W.T)
+        # what the road fixes has no variance left: round-off, not a motion of its own
+        mu[mu < 1e-12 * max(mu.max(), 0.0)] = 0.0
+        out[b, r0:] = Lr @ er
+        out[b, :r0] = W @ er + (Q * np.sqrt(mu)) @ ez
     return out
 
 
