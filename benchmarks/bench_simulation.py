@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from suspensim.actuator import IDEAL_ACTUATOR, Actuator
+from suspensim import bodysim
 from suspensim.bodies import FullCar
 from suspensim.bodyloop import body_closed_loop
 from suspensim.bodysim import body_gain
@@ -85,25 +86,39 @@ def bench_python_control(cars, steps, repeats):
 #: 14 car states and 2 x 99 road states per car).
 FULLCAR_ROAD = RandomRoad("C", 100.0)
 
+#: The full car's law: the issue's is the four-wheel finite-state law with noisy sensors
+#: ("fslqr", once the whole car's dispatch bodysim.body_law runs it); full-state LQR, which
+#: reads the ideal state, until then.
+FULLCAR_CONTROLLER = "lqr"
+
+
+def fullcar_loop(ctrl, car):
+    """The full car's closed loop that ``simulate`` runs: the law from
+    ``bodysim.body_law`` (with the default sensor noise) where it exists, else the state
+    feedback of ``bodysim.body_gain``."""
+    body_law = getattr(bodysim, "body_law", None)
+    if body_law is None:
+        return body_closed_loop(car, FULLCAR_ROAD, dt=DT, gain=body_gain(ctrl, car))
+    return body_closed_loop(car, FULLCAR_ROAD, dt=DT, law=body_law(ctrl, car, DT),
+                            noise=DEFAULT_NOISE)
+
 
 def bench_fullcar(n, steps, repeats, n_ref):
-    """The full car with four-wheel LQR on independent tracks: suspensim's kernel (streamed
-    statistics, started at rest, masses sampled) and python-control's forced_response on
-    the same loop (one car's F, G, H, J, its two road normals per step), in steps/s.
-
-    The full-state law reads the ideal state, so no sensor noise enters this loop (the
-    finite-state law of the whole car, which reads noisy sensors, is not there yet).
+    """The full car under :data:`FULLCAR_CONTROLLER` on independent tracks: suspensim's
+    kernel (streamed statistics, started at rest, masses sampled) and python-control's
+    forced_response on the same loop (one car's F, G, H, J, every input of it a normal
+    per step), in steps/s.
     """
     import control
 
     car = FullCar()
-    ctrl = make_controller("lqr", PAPER_VEHICLE)
+    ctrl = make_controller(FULLCAR_CONTROLLER, PAPER_VEHICLE)
     duration = steps * DT
     simulate(ctrl, FULLCAR_ROAD, car=car, duration=0.01, samples=1, start="rest")
     ours = n * steps / best_of(repeats, lambda: simulate(
         ctrl, FULLCAR_ROAD, car=car, duration=duration, samples=n, seed=SEED,
         record="stats", start="rest"))
-    loop = body_closed_loop(car, FULLCAR_ROAD, dt=DT, gain=body_gain(ctrl, car))
+    loop = fullcar_loop(ctrl, car)
     sys_ = control.ss(loop.F[0], loop.G[0], loop.H[0], loop.J[0], DT)
     t = DT * np.arange(steps)
     inputs = [np.random.default_rng(b).standard_normal((loop.G.shape[2], steps))
@@ -256,7 +271,8 @@ def main(argv=None):
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
     if args.fullcar:
         full, full_pc, states = bench_fullcar(n // 4, steps, rep, n_ref)
-        print(f"full car, four-wheel LQR, {states} states, class C at 100 km/h: suspensim "
+        print(f"full car, four-wheel {FULLCAR_CONTROLLER}, {states} states, class C at "
+              f"100 km/h: suspensim "
               f"{full:.4g} steps/s, python-control {full_pc:.4g} steps/s "
               f"({full / full_pc:.0f}x)")
         print(json.dumps({"fullcar_steps_per_s": full,
@@ -313,7 +329,8 @@ def main(argv=None):
         ("NumPy RNG floor, with Generators", floor_gens, "incl. 3 Generators per car"),
         ("python-control forced_response", pc, f"{n_ref} cars, scaled"),
         ("scipy.signal.dlsim", sp, f"{n_ref} cars, scaled"),
-        ("suspensim, full car, 4-wheel LQR", full, f"{n // 4} cars, {full_states} states"),
+        (f"suspensim, full car, 4-wheel {FULLCAR_CONTROLLER}", full,
+         f"{n // 4} cars, {full_states} states"),
         ("python-control, the same full car", full_pc, f"{n_ref} cars, scaled"),
     ]
     print(f"\n{'method':36s} {'steps/s':>12s} {'vs suspensim':>13s}  note")

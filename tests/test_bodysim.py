@@ -148,7 +148,7 @@ def _kernel_both_ways(loop, n, steps, x0, kernel):
 def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name, tracks):
     from suspensim import _kernel
     from suspensim.bodyloop import body_closed_loop
-    from suspensim.bodysim import body_gain, compact_delay
+    from suspensim.bodysim import body_gain, compact_delay, compacted
 
     car = OTHER
     loop = body_closed_loop(car, RandomRoad("C", 83.0), gain=body_gain(
@@ -162,6 +162,10 @@ def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name,
     assert len(delay.keep) <= 30
     for chain, lag in zip(delay.tap_chain, delay.tap_lag):
         assert len(delay.links[chain]) - 2 <= lag <= len(delay.links[chain])
+    # a matrix over [xi; d] (a hold's P) keeps its inputs' columns
+    P = np.concatenate([loop.H, loop.J], axis=2)
+    *_, Hc, Pc = compacted(delay, loop.F, loop.G, loop.H, P)
+    np.testing.assert_array_equal(Pc, np.concatenate([Hc, loop.J], axis=2))
     n = 9 if kernel_name == "run_lanes" else 2
     # a start in the stationary state's neighbourhood fills the rings' history
     x0 = np.random.default_rng(2).standard_normal((n, loop.n_states)) * 1e-3

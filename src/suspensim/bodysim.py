@@ -127,8 +127,8 @@ def compact_delay(F: np.ndarray, G: np.ndarray, block: slice, *readers) -> Delay
     A link is a state whose row of ``[F G]`` is one 1 at an earlier state for every car
     (``c_j[k+1] = c_{j-1}[k]``); following them from a state that is no link (the head,
     the front road of a track) gives a chain. Rows of ``F`` outside the chains and the
-    ``readers`` (matrices whose last axis is the state: ``H``, a hold's ``P``) say which
-    links are read: the taps. None when ``block`` holds no chain.
+    ``readers`` (matrices whose last axis starts with the states: ``H``, a hold's ``P``
+    over ``[xi; d]``) say which links are read: the taps. None when ``block`` holds no chain.
 
     The delay line of the wheelbase is ``steps + 1`` states per track, each one multiply
     and one store per step in the dense loop, of which two or three are read: as ring
@@ -157,7 +157,7 @@ def compact_delay(F: np.ndarray, G: np.ndarray, block: slice, *readers) -> Delay
     linked[list(pred)] = True
     read = np.any(used[~linked], axis=0)
     for M in readers:
-        read |= np.any(M.reshape(-1, ns) != 0.0, axis=0)
+        read |= np.any(M[..., :ns].reshape(-1, ns) != 0.0, axis=0)
     keep = np.flatnonzero(~linked | read)
     where = np.full(ns, -1)
     where[keep] = np.arange(len(keep))
@@ -174,14 +174,16 @@ def compact_delay(F: np.ndarray, G: np.ndarray, block: slice, *readers) -> Delay
 
 
 def compacted(delay: DelayLines | None, F, G, H, *columns):
-    """``F``, ``G``, ``H`` and further state-column matrices with the states ``delay``
-    keeps; a tap's row of ``F`` is zero (the kernel sets the tap from its chain)."""
+    """``F``, ``G``, ``H`` and further matrices over the states (or over ``[xi; d]``, a
+    hold's ``P``: the inputs' columns stay) with the states ``delay`` keeps; a tap's row
+    of ``F`` is zero (the kernel sets the tap from its chain)."""
     if delay is None:
         return (F, G, H) + columns
-    k = delay.keep
+    k, ns = delay.keep, F.shape[1]
     Fc = F[:, k][:, :, k]
     Fc[:, delay.tap_state] = 0.0
-    return (Fc, G[:, k], H[:, :, k]) + tuple(M[..., k] for M in columns)
+    return (Fc, G[:, k], H[:, :, k]) + tuple(
+        M[..., np.concatenate([k, np.arange(ns, M.shape[-1])])] for M in columns)
 
 
 def kernel_matrices(loops) -> tuple:
