@@ -197,7 +197,7 @@ def kernel_matrices(loops) -> tuple:
     """
     first = loops[0]
     delay = compact_delay(first.F, first.G, first.states["delay"], first.H)
-    if delay is not None and not all(_shares(delay, first, lp) for lp in loops[1:]):
+    if delay is not None and not _share(delay, first, loops[1:]):
         stack = [np.concatenate([getattr(lp, m) for lp in loops]) for m in "FGH"]
         delay = compact_delay(*stack[:2], first.states["delay"], stack[2])
     parts = [compacted(delay, lp.F, lp.G, lp.H) for lp in loops]
@@ -205,15 +205,16 @@ def kernel_matrices(loops) -> tuple:
     return F, G, H, np.concatenate([lp.J for lp in loops]), delay
 
 
-def _shares(delay: DelayLines, first, loop) -> bool:
-    """Whether ``loop`` has ``first``'s chains (:func:`compact_delay`) and reads no link
-    that they drop."""
+def _share(delay: DelayLines, first, loops) -> bool:
+    """Whether every loop of ``loops`` has ``first``'s chains (:func:`compact_delay`) and
+    reads no link that they drop."""
     links = np.concatenate(delay.links)
     dropped = np.setdiff1d(links, delay.keep)
-    others = np.setdiff1d(np.arange(loop.n_states), links)
-    F, G, H = loop.F[0], loop.G[0], loop.H[0]
-    return (np.array_equal(F[links], first.F[0][links]) and not G[links].any()
-            and not F[np.ix_(others, dropped)].any() and not H[:, dropped].any())
+    others = np.setdiff1d(np.arange(first.n_states), links)
+    rows = first.F[0][links]
+    return all(np.array_equal(lp.F[0][links], rows) and not lp.G[0][links].any()
+               and not lp.F[0][np.ix_(others, dropped)].any()
+               and not lp.H[0][:, dropped].any() for lp in loops)
 
 
 def stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_part=None):
