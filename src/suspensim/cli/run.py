@@ -320,6 +320,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
       suspensim simulate --controller sh-onoff --damper semi-active --c-min 300 --c-max 4000
       suspensim simulate --controller lqr --damper semi-active --road-class H --bump-stops
       suspensim simulate --controller lqr --vehicle full.toml --speed-kmh 100 --samples 8
+      suspensim simulate --controller lqr --vehicle full.toml --road bump --bump-side left
     """
     body = body_from_options(opts)
     if body is not None:
