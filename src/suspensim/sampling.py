@@ -131,8 +131,8 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
     :func:`stationary_states` draws the states given the road. A car whose covariance
     is not finite starts at rest.
 
-    With ``road`` (the trailing states of the road, the same road for every car) the road
-    is drawn first, ``r = Lr e_r`` with ``Lr Lr' = Srr`` from one eigen-decomposition
+    With ``road`` (the trailing states of the road, the same road for every car; any
+    other slice draws every state together) the road is drawn first, ``r = Lr e_r`` with ``Lr Lr' = Srr`` from one eigen-decomposition
     for all the cars (exact also for a singular ``Srr``: identical tracks), and the car's
     states given it, ``z = W e_r + Lc e_z`` with ``W = Szr Srr^+ Lr`` and ``Lc Lc' = Szz
     - W W'``: the same distribution at the cost of the car's block per car instead of a
@@ -146,7 +146,7 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
     if not ok.any():
         return out
     e = normals(seed_words(seed), idx[ok], START_STREAM, ns)
-    if road is None:
+    if road is None or road.stop not in (ns, None):
         out[ok] = _correlated(S[ok], e)
         return out
     r0, factors = road.start, None
