@@ -9,7 +9,7 @@ from suspensim.bodies import BodyMassRanges, FullCar, HalfCar
 from suspensim.bodyloop import WheelbaseDelay
 from suspensim.bodysim import body_lqr_weights, exact_body_rms
 from suspensim.controllers import make_controller
-from suspensim.roads import Bump
+from suspensim.roads import Bump, Profile
 from suspensim.simulation import simulate
 from suspensim.vehicle import PAPER_VEHICLE, QuarterCar
 
@@ -110,10 +110,176 @@ def test_other_controllers_are_refused_naming_what_works(name):
 
 def test_whole_car_refusals_name_their_argument():
     p = make_controller("passive", PAPER_VEHICLE)
-    cases = [(dict(road=Bump()), "road"), (dict(comfort=1), "comfort"),
+    cases = [(dict(road=Profile((0.0, 100.0), (0.0, 0.01))), "road"),
+             (dict(comfort=1), "comfort"),
              (dict(tracks="coherent-ish"), "tracks")]
     for change, argument in cases:
         kwargs = dict(road=RandomRoad("C", 60.0), car=FullCar(), duration=0.1) | change
         with pytest.raises(SuspensionError) as info:
             simulate(p, **kwargs)
         assert info.value.argument == argument
+
+
+def _kernel_both_ways(loop, n, steps, x0, kernel):
+    """The kernel on ``loop`` (n copies) with every state dense, and with its delay
+    lines as ring buffers: sums of squares, peaks and the series of both."""
+    from suspensim._kernel import seed_words
+    from suspensim.bodysim import compact_delay, compacted
+    from suspensim.sampling import ROAD_STREAM
+
+    F, G, H, J = (np.repeat(m, n, axis=0) for m in (loop.F, loop.G, loop.H, loop.J))
+    runs = []
+    for ring in (False, True):
+        delay = compact_delay(F, G, loop.states["delay"], H) if ring else None
+        Fk, Gk, Hk = compacted(delay, F, G, H)
+        start = x0 if delay is None or not x0.shape[0] else x0[:, delay.keep]
+        nd, ny = Gk.shape[2], Hk.shape[1]
+        sq, peak, out = np.empty((n, ny)), np.empty((n, ny)), np.empty((n, ny, steps))
+        kernel(Fk, Gk, Hk, J, seed_words(4), 0, np.array([ROAD_STREAM], dtype=np.uint64),
+               np.zeros(nd, dtype=np.int64), True, -1, 0.0, 0.0, start, np.zeros(0), 3,
+               steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
+               -1, -1, np.zeros((n, 0, Fk.shape[1] + nd)), np.zeros((n, 0, 1)), out, sq,
+               peak, np.zeros(0), np.empty((n, 0)), np.ones(n, dtype=bool),
+               delay=None if delay is None else delay.kernel_args(x0, n))
+        runs.append((sq, peak, out))
+    return runs
+
+
+@pytest.mark.parametrize("kernel_name", ["run_lanes", "run_narrow"])
+@pytest.mark.parametrize("tracks", ["independent", "coherent"])
+def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name, tracks):
+    from suspensim import _kernel
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodysim import body_gain, compact_delay, compacted
+
+    car = OTHER
+    loop = body_closed_loop(car, RandomRoad("C", 83.0), gain=body_gain(
+        make_controller("lqr", PAPER_VEHICLE), car), tracks=tracks)
+    steps = WheelbaseDelay.of(car.wheelbase, 83.0 / 3.6, 1e-3).steps
+    # the delay line is one chain per track; only its last states are read
+    delay = compact_delay(loop.F, loop.G, loop.states["delay"], loop.H)
+    assert len(delay.links) == 2 and delay.size > steps + 1 >= delay.size // 2
+    links = sum(len(chain) for chain in delay.links)
+    assert links >= 2 * steps and loop.n_states - len(delay.keep) == links - len(delay.tap_state)
+    assert len(delay.keep) <= 30
+    for chain, lag in zip(delay.tap_chain, delay.tap_lag):
+        assert len(delay.links[chain]) - 2 <= lag <= len(delay.links[chain])
+    # a matrix over [xi; d] (a hold's P) keeps its inputs' columns
+    P = np.concatenate([loop.H, loop.J], axis=2)
+    *_, Hc, Pc = compacted(delay, loop.F, loop.G, loop.H, P)
+    np.testing.assert_array_equal(Pc, np.concatenate([Hc, loop.J], axis=2))
+    n = 9 if kernel_name == "run_lanes" else 2
+    # a start in the stationary state's neighbourhood fills the rings' history
+    x0 = np.random.default_rng(2).standard_normal((n, loop.n_states)) * 1e-3
+    for start in (np.empty((0, 0)), x0):
+        dense, ring = _kernel_both_ways(loop, n, 4 * steps, start, getattr(_kernel, kernel_name))
+        for a, b in zip(dense, ring):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_rear_wheels_meet_the_bump_one_wheelbase_later():
+    car = FullCar()
+    for speed_kmh in (97.2, 100.0):  # 100 steps exactly; 97.2 steps, interpolated
+        bump = Bump(speed_kmh=speed_kmh, start=0.05, side="left")
+        delay = WheelbaseDelay.of(car.wheelbase, bump.speed, 1e-3)
+        r = simulate(make_controller("passive", PAPER_VEHICLE), bump, car=car,
+                     duration=0.6, samples=1, ranges=None)
+        t = r.time
+        front = bump.profile(t)
+        np.testing.assert_allclose(r.signals["road_height_fl"][0], front, atol=1e-15)
+        c = delay.weights
+        rear = sum(c[j] * np.concatenate([np.zeros(j), front[:len(t) - j]])
+                   for j in range(len(c)))
+        np.testing.assert_allclose(r.signals["road_height_rl"][0], rear, atol=1e-15)
+        # the delay is the wheelbase's: the interpolation is within (w dt)^2 / 8 of it
+        ahead = bump.profile(t - car.wheelbase / bump.speed)
+        w = 2 * np.pi * bump.speed / bump.length
+        assert np.abs(rear - ahead).max() <= bump.height * (w * 1e-3) ** 2 / 8 + 1e-15
+        for right in ("road_height_fr", "road_height_rr"):
+            assert not r.signals[right].any()
+
+
+def test_a_bump_on_one_side_rolls_a_symmetric_car_on_both_it_does_not():
+    car, lqr = FullCar(), make_controller("lqr", PAPER_VEHICLE)
+    runs = {side: simulate(lqr, Bump(speed_kmh=50.0, side=side), car=car, duration=1.5,
+                           samples=1, ranges=None)
+            for side in ("left", "right", "both")}
+    left, right, both = (runs[s].signals for s in ("left", "right", "both"))
+    scale = np.abs(left["roll_acc"]).max()
+    assert scale > 0.1 * np.abs(left["pitch_acc"]).max()
+    # round-off only: the gain and the geometry are symmetric to the last few digits
+    assert np.abs(both["roll_acc"]).max() <= 1e-9 * scale
+    np.testing.assert_allclose(right["roll_acc"], -left["roll_acc"], atol=1e-9 * scale)
+    np.testing.assert_allclose(right["swsc_fr"], left["swsc_fl"], atol=1e-9)
+    # a linear car: the two sides' responses add up to the bump under both
+    np.testing.assert_allclose(left["acc"] + right["acc"], both["acc"],
+                               atol=1e-9 * np.abs(both["acc"]).max())
+
+
+@pytest.mark.parametrize("car", [
+    HalfCar(),
+    HalfCar(ms=450.0, iy=700.0, a=1.1, b=1.4, mu=(28.0, 36.0), ks=(17000.0, 14000.0),
+            cs=(1100.0, 900.0), kt=180000.0, ct=50.0),
+], ids=["example", "other"])
+def test_half_car_on_a_bump_against_the_continuous_car(car):
+    from scipy.integrate import solve_ivp
+
+    from suspensim.bodies import state_space
+
+    bump = Bump(height=0.04, length=3.0, speed_kmh=54.0, start=0.02)
+    tau = car.wheelbase / bump.speed
+    wn = 2 * np.pi * bump.speed / bump.length
+
+    def velocity(t):  # d/dt of eq. 23, the cosine bump
+        s = t - bump.start
+        return np.where((s >= 0) & (s <= bump.duration),
+                        0.5 * bump.height * wn * np.sin(wn * s), 0.0)
+
+    ss = state_space(car)
+    dt, duration = 1e-3, 1.2
+    t = dt * np.arange(int(round(duration / dt)))
+    sol = solve_ivp(lambda s, x: ss.A @ x + ss.E @ np.array([velocity(s), velocity(s - tau)]),
+                    (0.0, t[-1]), np.zeros(ss.A.shape[0]), t_eval=t, rtol=1e-10,
+                    atol=1e-13, max_step=dt / 4)
+    y = ss.C @ sol.y
+    r = simulate(make_controller("passive", PAPER_VEHICLE), bump, car=car, duration=duration,
+                 dt=dt, samples=1, ranges=None)
+    for name in ("swsc_f", "swsc_r", "dtlc_f", "dtlc_r", "acc", "pitch_acc", "acc_r"):
+        ours, theirs = r.signals[name][0], y[ss.outputs.index(name)]
+        # the simulator's road is linear between the samples: O((w dt)^2) of the bump
+        assert np.abs(ours - theirs).max() <= 2e-3 * np.abs(theirs).max(), name
+
+
+@pytest.mark.parametrize("car,name,tracks", [
+    (HalfCar(), "passive", "independent"),
+    (OTHER, "lqr", "independent"),
+    (FullCar(), "lqr", "coherent"),
+])
+def test_block_stationary_covariance_is_bartels_stewarts(car, name, tracks):
+    import scipy.linalg
+
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodysim import body_gain, stationary_covariance
+
+    loop = body_closed_loop(car, RandomRoad("C", 90.0), tracks=tracks,
+                            gain=body_gain(make_controller(name, PAPER_VEHICLE), car))
+    F, G = loop.F[0], loop.G[0]
+    S, road_part = stationary_covariance(F, G, loop.states["road"])
+    assert road_part is not None  # the block solve, not the fallback
+    whole = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+    scale = np.sqrt(np.outer(np.diag(whole), np.diag(whole)))
+    np.testing.assert_allclose(S / np.where(scale > 0, scale, 1.0),
+                               whole / np.where(scale > 0, scale, 1.0), atol=1e-9)
+    np.testing.assert_allclose(S, F @ S @ F.T + G @ G.T, atol=1e-12 * np.abs(S).max())
+    again, _ = stationary_covariance(F, G, loop.states["road"], road_part)
+    np.testing.assert_array_equal(again, S)
+
+
+def test_identical_tracks_start_stationary():
+    r = simulate(make_controller("lqr", PAPER_VEHICLE), RandomRoad("C", 80.0), car=FullCar(),
+                 duration=0.3, samples=2, seed=5, tracks="identical")
+    assert r.settings["start"] == "stationary" and r.ok.all()
+    # the same road under both sides, drawn from its singular covariance: to round-off
+    np.testing.assert_allclose(r.signals["road_height_fl"], r.signals["road_height_fr"],
+                               rtol=0, atol=1e-12)
+    assert np.abs(r.signals["roll_acc"]).max() <= 1e-8 * np.abs(r.signals["acc"]).max()

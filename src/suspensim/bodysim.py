@@ -6,14 +6,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from ._blas import one_blas_thread
 from ._checks import SuspensionError
-from ._kernel import run_lanes, run_narrow, seed_words, uniforms
+from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uniforms
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import (body_closed_loop, output_covariances, state_law, stationary_covariance,
-                       stationary_rms)
+from .bodyloop import (body_closed_loop, output_covariances, road_tracks, state_law,
+                       stationary_covariance, stationary_rms)
 from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_fs import body_finite_state
@@ -25,14 +26,15 @@ from .controllers.lqr import FullStateLQR
 from .controllers.passive import Passive
 from .controllers.skyhook import Skyhook
 from .law import DiscreteLaw
-from .roads import RandomRoad
+from .roads import Bump, RandomRoad
 from .sampling import MASS_STREAM, NOISE_STREAM, ROAD_STREAM, stationary_draws
 from .sensors import NO_NOISE, SensorNoise
 from .signals import Instant
 from .vehicle import ParameterRanges, RelativeRanges
 
-__all__ = ["BODY_CONTROLLERS", "BodyRun", "body_law", "body_gain", "body_lqr_weights",
-           "body_ranges", "body_cars", "run_body", "exact_body_rms"]
+__all__ = ["BODY_CONTROLLERS", "BodyRun", "DelayLines", "body_law", "body_gain",
+           "body_lqr_weights", "body_ranges", "body_cars", "compact_delay", "compacted",
+           "kernel_matrices", "block_stationary_covariance", "run_body", "exact_body_rms"]
 
 #: The controllers that run on a half or a full car: ``fslqr`` and ``h2`` are the
 #: vehicle's finite-state law (:mod:`~suspensim.controllers.body_fs`), ``skyhook`` the
@@ -140,6 +142,171 @@ def body_cars(car: HalfCar | FullCar, ranges: BodyMassRanges | None, seed: int,
     return ranges.cars(car, uniforms(seed_words(seed), idx, MASS_STREAM, 2))
 
 
+@dataclass(frozen=True, eq=False)
+class DelayLines:
+    """A loop's chains of shift states run as ring buffers in the kernel.
+
+    ``keep`` are the loop's states that the kernel still holds (in order): every state
+    but the links of a chain that no row reads; the links some row reads are the taps,
+    set each step from their chain's history (:func:`~suspensim._kernel._taps`).
+    """
+
+    keep: np.ndarray
+    heads: np.ndarray
+    tap_state: np.ndarray
+    tap_chain: np.ndarray
+    tap_lag: np.ndarray
+    links: tuple
+    size: int
+
+    def kernel_args(self, x0: np.ndarray, n: int) -> tuple:
+        """The kernel's ``delay`` for ``n`` cars starting at ``x0`` (n, states of the
+        loop; no rows: at rest): each chain's head before step 0, ``c_0[-j] = c_j[0]``."""
+        ring0 = np.zeros((n, len(self.links), self.size))
+        if x0.shape[0]:
+            for t, links in enumerate(self.links):
+                lags = np.arange(1, len(links) + 1)
+                ring0[:, t, (-lags) % self.size] = x0[:, links]
+        return self.heads, self.tap_state, self.tap_chain, self.tap_lag, ring0
+
+
+def compact_delay(F: np.ndarray, G: np.ndarray, block: slice, *readers) -> DelayLines | None:
+    """The chains of shift states of the loop ``F``, ``G`` (n, ns, ns), (n, ns, nd) in
+    ``block`` (the loop's ``"delay"`` states), for the kernel to run as ring buffers.
+
+    A link is a state whose row of ``[F G]`` is one 1 at an earlier state for every car
+    (``c_j[k+1] = c_{j-1}[k]``); following them from a state that is no link (the head,
+    the front road of a track) gives a chain. Rows of ``F`` outside the chains and the
+    ``readers`` (matrices whose last axis starts with the states: ``H``, a hold's ``P``
+    over ``[xi; d]``) say which links are read: the taps. None when ``block`` holds no chain.
+
+    The delay line of the wheelbase is ``steps + 1`` states per track, each one multiply
+    and one store per step in the dense loop, of which two or three are read: as ring
+    buffers the full car's loop at 100 km/h and 1 ms drops from 212 states to 20.
+    """
+    ns = F.shape[1]
+    used = np.any(F != 0.0, axis=0)
+    fed = np.any(G != 0.0, axis=(0, 2))
+    pred = {}
+    for i in range(ns)[block]:
+        cols = np.flatnonzero(used[i])
+        if (len(cols) == 1 and not fed[i] and cols[0] < i
+                and np.all(F[:, i, cols[0]] == 1.0)):
+            pred[int(i)] = int(cols[0])
+    if not pred:
+        return None
+    succ = {p: i for i, p in pred.items()}
+    chains = []
+    for head in sorted(set(succ) - set(pred)):
+        links, at = [], head
+        while at in succ:
+            at = succ[at]
+            links.append(at)
+        chains.append((head, np.array(links)))
+    linked = np.zeros(ns, dtype=bool)
+    linked[list(pred)] = True
+    read = np.any(used[~linked], axis=0)
+    for M in readers:
+        read |= np.any(M[..., :ns].reshape(-1, ns) != 0.0, axis=0)
+    keep = np.flatnonzero(~linked | read)
+    where = np.full(ns, -1)
+    where[keep] = np.arange(len(keep))
+    taps = [(t, lag + 1, int(link)) for t, (_, links) in enumerate(chains)
+            for lag, link in enumerate(links) if read[link]]
+    longest = max(len(links) for _, links in chains)
+    return DelayLines(
+        keep=keep, heads=np.array([where[h] for h, _ in chains], dtype=np.int64),
+        tap_state=np.array([where[s] for *_, s in taps], dtype=np.int64),
+        tap_chain=np.array([t for t, *_ in taps], dtype=np.int64),
+        tap_lag=np.array([lag for _, lag, _ in taps], dtype=np.int64),
+        links=tuple(links for _, links in chains),
+        size=1 << int(longest).bit_length())
+
+
+def compacted(delay: DelayLines | None, F, G, H, *columns):
+    """``F``, ``G``, ``H`` and further matrices over the states (or over ``[xi; d]``, a
+    hold's ``P``: the inputs' columns stay) with the states ``delay`` keeps; a tap's row
+    of ``F`` is zero (the kernel sets the tap from its chain)."""
+    if delay is None:
+        return (F, G, H) + columns
+    k, ns = delay.keep, F.shape[1]
+    Fc = F[:, k][:, :, k]
+    Fc[:, delay.tap_state] = 0.0
+    return (Fc, G[:, k], H[:, :, k]) + tuple(
+        M[..., np.concatenate([k, np.arange(ns, M.shape[-1])])] for M in columns)
+
+
+def kernel_matrices(loops) -> tuple:
+    """The loops of a chunk stacked for the kernel, their delay lines as ring buffers.
+
+    Returns ``(F, G, H, J, P, delay)`` (:func:`compact_delay`, :func:`compacted`), ``P``
+    the loops' Holds' (over ``[xi; d]``, for the continuous-time RMS). The chains and taps
+    are found on the first car's loop and every car is compacted on its own (no dense
+    stack of the chunk), once each car is seen to share them: the same link rows and no
+    other link read, by ``H`` or by the Hold's ``P`` (the cars differ in their masses,
+    not in their road). Else they are found on the stacked loops.
+    """
+    first = loops[0]
+    delay = compact_delay(first.F, first.G, first.states["delay"], first.H, first.hold.P)
+    if delay is not None and not _share(delay, first, loops[1:]):
+        stack = [np.concatenate([getattr(lp, m) for lp in loops]) for m in "FGH"]
+        P = np.concatenate([lp.hold.P for lp in loops])
+        delay = compact_delay(*stack[:2], first.states["delay"], stack[2], P)
+    parts = [compacted(delay, lp.F, lp.G, lp.H, lp.hold.P) for lp in loops]
+    F, G, H, P = (np.concatenate(m) for m in zip(*parts))
+    return F, G, H, np.concatenate([lp.J for lp in loops]), P, delay
+
+
+def _share(delay: DelayLines, first, loops) -> bool:
+    """Whether every loop of ``loops`` has ``first``'s chains (:func:`compact_delay`) and
+    reads no link that they drop (in ``F``, ``H`` or its Hold's ``P``)."""
+    links = np.concatenate(delay.links)
+    dropped = np.setdiff1d(links, delay.keep)
+    others = np.setdiff1d(np.arange(first.n_states), links)
+    rows = first.F[0][links]
+    return all(np.array_equal(lp.F[0][links], rows) and not lp.G[0][links].any()
+               and not lp.F[0][np.ix_(others, dropped)].any()
+               and not lp.H[0][:, dropped].any()
+               and not lp.hold.P[0][:, dropped].any() for lp in loops)
+
+
+def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_part=None):
+    """``S = F S F' + G G'`` of one car's loop whose trailing ``road`` block is fed by
+    no other state, and lower triangular (the roads, then each track's delay line).
+
+    With ``F = [[A, B], [0, R]]`` and ``G = [Gz; Gr]``: ``Srr = R Srr R' + Gr Gr'`` (the
+    road's own, the same for every car: give it as ``road_part``), then ``Szr = A Szr R'
+    + B Srr R' + Gz Gr'``, a Stein equation solved row by row in the Schur basis of
+    ``A`` (``A = U T U*``; each row is a triangular solve with ``I - T_ii R``), then
+    ``Szz`` from the car's small Lyapunov equation. A few milliseconds for the full car's
+    212 states where Bartels and Stewart on the whole loop take tens. Returns ``(S,
+    Srr)``; falls back to the whole loop's solve when the blocks are not so.
+    """
+    n = F.shape[0]
+    r0 = road.start
+    A, B, R = F[:r0, :r0], F[:r0, r0:], F[r0:, r0:]
+    Gz, Gr = G[:r0], G[r0:]
+    if road.stop != n or F[r0:, :r0].any() or np.triu(R, 1).any():
+        return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
+    Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
+        R, Gr @ Gr.T)
+    T, U = scipy.linalg.schur(A, output="complex")
+    Q = U.conj().T @ (B @ Srr @ R.T + Gz @ Gr.T)
+    Y = np.zeros(Q.shape, dtype=complex)
+    eye = np.eye(R.shape[0])
+    for i in range(r0 - 1, -1, -1):
+        rhs = Q[i] + (T[i, i + 1:] @ Y[i + 1:]) @ R.T
+        # Y_i (I - T_ii R') = rhs: the transpose is lower triangular
+        Y[i] = scipy.linalg.solve_triangular(eye - T[i, i] * R, rhs, lower=True)
+    Szr = (U @ Y).real
+    cross = A @ Szr @ B.T
+    Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
+                                               + Gz @ Gz.T)
+    S = np.empty((n, n))
+    S[:r0, :r0], S[:r0, r0:], S[r0:, :r0], S[r0:, r0:] = Szz, Szr, Szr.T, Srr
+    return S, Srr
+
+
 @dataclass(eq=False)
 class BodyRun:
     """What the compiled kernel did to a batch of whole cars.
@@ -163,6 +330,48 @@ class BodyRun:
     spectral_radius: np.ndarray
     exact_rms: np.ndarray | None = None
     sum4: np.ndarray | None = None
+
+
+def _road_inputs(car, road, dt: float, warm: int, steps: int):
+    """The kernel's ``sources`` and ``w`` for the whole car's road inputs: on a random
+    road one normal per input from the road stream; on a bump its velocity ``w[k]``
+    under the tracks it lies under (:func:`~suspensim.bodyloop.road_tracks`), zero
+    under the others, from ``warm`` steps before the recording."""
+    if isinstance(road, RandomRoad):
+        return None, np.zeros(0)
+    on = road_tracks(car, road)
+    sources = np.where(on, DETERMINISTIC, ZERO).astype(np.int64)
+    return sources, road.velocity_input(dt, warm + steps, start=-warm * dt)
+
+
+def _stationary(loops, cars, rho) -> np.ndarray:
+    """Each car's stationary covariance, NaN for a car that has none; solved once per
+    distinct car (every car, without mass ranges). A loop whose road block is trailing
+    (no Wk filter after it) by :func:`block_stationary_covariance`, the road's part once
+    per chunk (the same road for every car); any other by
+    :func:`~suspensim.bodyloop.stationary_covariance`."""
+    n = loops[0].n_states
+    S = np.full((len(loops), n, n), np.nan)
+    done, shared = {}, None
+    with one_blas_thread():
+        for b, (lp, car, r) in enumerate(zip(loops, cars, rho)):
+            if r >= 1.0:
+                continue
+            if id(car) not in done:
+                road = lp.states["road"]
+                part = None
+                if road.stop != n:
+                    done[id(car)] = stationary_covariance(lp)
+                else:
+                    if shared is not None and np.array_equal(lp.F[0, road, road], shared[0]) \
+                            and np.array_equal(lp.G[0, road], shared[1]):
+                        part = shared[2]
+                    done[id(car)], part = block_stationary_covariance(lp.F[0], lp.G[0], road,
+                                                                      part)
+                    if shared is None and part is not None:
+                        shared = (lp.F[0, road, road], lp.G[0, road], part)
+            S[b] = done[id(car)]
+    return S
 
 
 def _stack_holds(holds: list[Hold]) -> Hold:
@@ -191,10 +400,11 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
     ``y(t)^2`` over the run (as the quarter car's, :func:`~suspensim.simulation.simulate`).
     The numbers depend on (seed, index) only: not on the chunk or the batch.
     """
-    if not isinstance(road, RandomRoad):
-        raise SuspensionError(f"a {car.model} car runs on a random road only so far; got "
+    if not isinstance(road, (RandomRoad, Bump)):
+        raise SuspensionError(f"a {car.model} car runs on a random road or a bump; got "
                               f"{type(road).__name__}", argument="road")
     continuous = instant == "continuous"
+    road_sources, w = _road_inputs(car, road, dt, warm, steps)
     ranges = body_ranges(ranges)
     words = seed_words(seed)
     rms = rms_samples = peak = signals = exact = None
@@ -210,14 +420,15 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
         cars += chunk
         loops = [body_closed_loop(c, road, dt=dt, law=law, noise=noise, actuator=actuator,
                                   comfort=comfort, tracks=tracks) for c in chunk]
-        F, G, H, J = (np.concatenate([getattr(lp, m) for lp in loops])
-                      for m in ("F", "G", "H", "J"))
         hold = _stack_holds([lp.hold for lp in loops])
-        outputs, n_out = loops[0].outputs, H.shape[1]
+        outputs, n_out = loops[0].outputs, loops[0].H.shape[1]
         noisy = loops[0].states["noise"]
-        nd = G.shape[2]
-        # the road's normals from slot 0, the sensors' from slot 1 (the noise stream)
+        nd = loops[0].G.shape[2]
+        # the road's inputs (normals from slot 0, the road stream; or a bump's velocity),
+        # then the sensors' normals from slot 1 (the noise stream)
         sources = np.zeros(nd, dtype=np.int64)
+        if road_sources is not None:
+            sources[:len(road_sources)] = road_sources
         sources[nd - (noisy.stop - noisy.start):] = 1
         if rms is None:
             rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
@@ -231,24 +442,26 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                 require_stable(lp, name, np.array([r]), simulating=True)
         x0 = np.empty((0, 0))
         if stationary:
-            S = np.full(F.shape, np.nan)
-            with one_blas_thread():
-                for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
-                    if r < 1.0:
-                        S[b] = stationary_covariance(lp)
-                        cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
-                        exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
-            x0 = stationary_draws(S, seed, indices)
+            S = _stationary(loops, chunk, rho[lo:hi])
+            for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
+                if r < 1.0:
+                    cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
+                    exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
+            x0 = stationary_draws(S, seed, indices, road=loops[0].states["road"])
+        F, G, H, J, P, delay = kernel_matrices(loops)
         out = signals[lo:hi] if series else np.empty((0, 0, 0))
         sq = np.empty((hi - lo, n_out))
+        ring = None if delay is None else delay.kernel_args(x0, hi - lo)
+        if delay is not None and x0.shape[0]:
+            x0 = x0[:, delay.keep]
         m = hold.size
         outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
         fourth = outputs.index("acc_weighted") if comfort else -1
         kernel = run_narrow if hi - lo <= _NARROW else run_lanes
         kernel(F, G, H, J, words, first_vehicle + lo, streams, sources, True, -1, 0.0, 0.0,
-               x0, np.zeros(0), warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
-               np.zeros((0, 1, 1)), -1, fourth, hold.P, hold.clip_input, out, sq,
-               peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi])
+               x0, w, warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
+               np.zeros((0, 1, 1)), -1, fourth, P, hold.clip_input, out, sq,
+               peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi], delay=ring)
         rms_samples[lo:hi] = np.sqrt(sq / steps)
         if continuous:
             with np.errstate(invalid="ignore"):
@@ -269,7 +482,11 @@ def exact_body_rms(cars, law: DiscreteLaw | None, road: RandomRoad, *, dt: float
                    actuator: Actuator = IDEAL_ACTUATOR, comfort: bool = False,
                    instant: Instant = "continuous") -> dict[str, float]:
     """Mean over ``cars`` of each output's exact stationary RMS at ``instant``
-    (:func:`~suspensim.bodyloop.stationary_rms`), ``law`` (None: passive) on each."""
+    (:func:`~suspensim.bodyloop.stationary_rms`), ``law`` (None: passive) on each (a
+    random road: a bump has no stationary state)."""
+    if not isinstance(road, RandomRoad):
+        raise SuspensionError(f"the exact stationary RMS needs a random road; got "
+                              f"{type(road).__name__}", argument="road")
     each = [stationary_rms(body_closed_loop(c, road, dt=dt, law=law, noise=noise,
                                             actuator=actuator, comfort=comfort,
                                             tracks=tracks), instant)
