@@ -8,6 +8,7 @@ import pytest
 from conftest import cli_json, run_cli
 from suspensim import RandomRoad
 from suspensim.bodies import load_vehicle
+from suspensim.sensors import DEFAULT_NOISE
 from suspensim.bodyloop import body_closed_loop, stationary_rms
 from suspensim.bodysim import body_lqr_weights
 from suspensim.controllers.body_lqr import body_lqr_design
@@ -21,7 +22,9 @@ def test_analyze_full_car_keys_rms_by_signal_name(capsys):
                  capsys)
     car = load_vehicle(FULL)
     gain = body_lqr_design(car, body_lqr_weights((2.0, 1.0, 5.0, 0.0))).gain
-    exact = stationary_rms(body_closed_loop(car, RandomRoad("C", 100.0), gain=gain))
+    # the command's loop: the sensors' noise on (LQR reads none of them)
+    exact = stationary_rms(body_closed_loop(car, RandomRoad("C", 100.0), gain=gain,
+                                            noise=DEFAULT_NOISE))
     assert p["model"] == "full" and p["rms_instant"] == "continuous"
     for k in ("swsc_fl", "dtlc_rr", "acc", "pitch_acc", "roll_acc", "acc_fl", "force_fl"):
         assert p["rms"][k] == pytest.approx(exact[k], rel=1e-12)

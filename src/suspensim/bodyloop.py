@@ -42,6 +42,7 @@ __all__ = [
     "state_law",
     "sensor_signals",
     "stationary_rms",
+    "block_stationary_covariance",
     "stationary_covariance",
     "output_covariances",
     "simulate_samples",
@@ -598,16 +599,62 @@ def stationary_rms(loop: ClosedLoop, instant: Instant = "continuous") -> dict[st
 def stationary_covariance(loop: ClosedLoop) -> np.ndarray:
     """The stationary covariance of a whole car's ``loop`` (one car), ``S = F S F' + G G'``.
 
-    Bartels and Stewart's method (:func:`scipy.linalg.solve_discrete_lyapunov`) and one
-    step of iterative refinement (the same solve on the residual): the delay line's shift
-    chain makes the solve ill-conditioned (to 1e-8 of an RMS alone; 1e-10 refined, as a
-    decoupled half car against two quarter cars shows).
+    With the road block last (no Wk filter after it), by blocks
+    (:func:`block_stationary_covariance`: the road's own equation, the car-road block in
+    the Schur basis of the car's, then the car's small Lyapunov equation), which the
+    simulator's stationary start shares, so that analyze and simulate give the same
+    exact numbers. Otherwise Bartels and Stewart's method
+    (:func:`scipy.linalg.solve_discrete_lyapunov`) and one step of iterative refinement
+    (the same solve on the residual): the delay line's shift chain makes the whole solve
+    ill-conditioned (to 1e-8 of an RMS alone; 1e-10 refined, as a decoupled half car
+    against two quarter cars shows).
     """
     F, G = loop.F[0], loop.G[0]
+    road = loop.states["road"]
     with one_blas_thread():
-        S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-        S = S + scipy.linalg.solve_discrete_lyapunov(F, F @ S @ F.T + G @ G.T - S)
+        if road.stop == loop.n_states:
+            S, _ = block_stationary_covariance(F, G, road)
+        else:
+            S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
+            S = S + scipy.linalg.solve_discrete_lyapunov(F, F @ S @ F.T + G @ G.T - S)
     return 0.5 * (S + S.T)
+
+
+def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_part=None):
+    """``S = F S F' + G G'`` of one car's loop whose trailing ``road`` block is fed by
+    no other state, and lower triangular (the roads, then each track's delay line).
+
+    With ``F = [[A, B], [0, R]]`` and ``G = [Gz; Gr]``: ``Srr = R Srr R' + Gr Gr'`` (the
+    road's own, the same for every car: give it as ``road_part``), then ``Szr = A Szr R'
+    + B Srr R' + Gz Gr'``, a Stein equation solved row by row in the Schur basis of
+    ``A`` (``A = U T U*``; each row is a triangular solve with ``I - T_ii R``), then
+    ``Szz`` from the car's small Lyapunov equation. A few milliseconds for the full car's
+    212 states where Bartels and Stewart on the whole loop take tens. Returns ``(S,
+    Srr)``; falls back to the whole loop's solve when the blocks are not so.
+    """
+    n = F.shape[0]
+    r0 = road.start
+    A, B, R = F[:r0, :r0], F[:r0, r0:], F[r0:, r0:]
+    Gz, Gr = G[:r0], G[r0:]
+    if road.stop != n or F[r0:, :r0].any() or np.triu(R, 1).any():
+        return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
+    Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
+        R, Gr @ Gr.T)
+    T, U = scipy.linalg.schur(A, output="complex")
+    Q = U.conj().T @ (B @ Srr @ R.T + Gz @ Gr.T)
+    Y = np.zeros(Q.shape, dtype=complex)
+    eye = np.eye(R.shape[0])
+    for i in range(r0 - 1, -1, -1):
+        rhs = Q[i] + (T[i, i + 1:] @ Y[i + 1:]) @ R.T
+        # Y_i (I - T_ii R') = rhs: the transpose is lower triangular
+        Y[i] = scipy.linalg.solve_triangular(eye - T[i, i] * R, rhs, lower=True)
+    Szr = (U @ Y).real
+    cross = A @ Szr @ B.T
+    Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
+                                               + Gz @ Gz.T)
+    S = np.empty((n, n))
+    S[:r0, :r0], S[:r0, r0:], S[r0:, :r0], S[r0:, r0:] = Szz, Szr, Szr.T, Srr
+    return 0.5 * (S + S.T), Srr
 
 
 def output_covariances(loop: ClosedLoop, S: np.ndarray | None = None):

@@ -13,8 +13,8 @@ from ._checks import SuspensionError
 from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uniforms
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import (body_closed_loop, output_covariances, road_tracks, state_law,
-                       stationary_covariance, stationary_rms)
+from .bodyloop import (block_stationary_covariance, body_closed_loop, output_covariances,
+                       road_tracks, state_law, stationary_covariance, stationary_rms)
 from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_fs import body_finite_state
@@ -34,7 +34,7 @@ from .vehicle import ParameterRanges, RelativeRanges
 
 __all__ = ["BODY_CONTROLLERS", "BodyRun", "DelayLines", "body_law", "body_gain",
            "body_lqr_weights", "body_ranges", "body_cars", "compact_delay", "compacted",
-           "kernel_matrices", "block_stationary_covariance", "run_body", "exact_body_rms"]
+           "kernel_matrices", "run_body", "exact_body_rms"]
 
 #: The controllers that run on a half or a full car: ``fslqr`` and ``h2`` are the
 #: vehicle's finite-state law (:mod:`~suspensim.controllers.body_fs`), ``skyhook`` the
@@ -268,43 +268,6 @@ def _share(delay: DelayLines, first, loops) -> bool:
                and not lp.F[0][np.ix_(others, dropped)].any()
                and not lp.H[0][:, dropped].any()
                and not lp.hold.P[0][:, dropped].any() for lp in loops)
-
-
-def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_part=None):
-    """``S = F S F' + G G'`` of one car's loop whose trailing ``road`` block is fed by
-    no other state, and lower triangular (the roads, then each track's delay line).
-
-    With ``F = [[A, B], [0, R]]`` and ``G = [Gz; Gr]``: ``Srr = R Srr R' + Gr Gr'`` (the
-    road's own, the same for every car: give it as ``road_part``), then ``Szr = A Szr R'
-    + B Srr R' + Gz Gr'``, a Stein equation solved row by row in the Schur basis of
-    ``A`` (``A = U T U*``; each row is a triangular solve with ``I - T_ii R``), then
-    ``Szz`` from the car's small Lyapunov equation. A few milliseconds for the full car's
-    212 states where Bartels and Stewart on the whole loop take tens. Returns ``(S,
-    Srr)``; falls back to the whole loop's solve when the blocks are not so.
-    """
-    n = F.shape[0]
-    r0 = road.start
-    A, B, R = F[:r0, :r0], F[:r0, r0:], F[r0:, r0:]
-    Gz, Gr = G[:r0], G[r0:]
-    if road.stop != n or F[r0:, :r0].any() or np.triu(R, 1).any():
-        return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
-    Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
-        R, Gr @ Gr.T)
-    T, U = scipy.linalg.schur(A, output="complex")
-    Q = U.conj().T @ (B @ Srr @ R.T + Gz @ Gr.T)
-    Y = np.zeros(Q.shape, dtype=complex)
-    eye = np.eye(R.shape[0])
-    for i in range(r0 - 1, -1, -1):
-        rhs = Q[i] + (T[i, i + 1:] @ Y[i + 1:]) @ R.T
-        # Y_i (I - T_ii R') = rhs: the transpose is lower triangular
-        Y[i] = scipy.linalg.solve_triangular(eye - T[i, i] * R, rhs, lower=True)
-    Szr = (U @ Y).real
-    cross = A @ Szr @ B.T
-    Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
-                                               + Gz @ Gz.T)
-    S = np.empty((n, n))
-    S[:r0, :r0], S[:r0, r0:], S[r0:, :r0], S[r0:, r0:] = Szz, Szr, Szr.T, Srr
-    return S, Srr
 
 
 @dataclass(eq=False)

@@ -31,7 +31,7 @@ import scipy.optimize
 from .._blas import one_blas_thread
 from .._checks import SuspensionError, check_int, check_positive, check_time_step
 from ..bodies import FullCar, HalfCar, state_space
-from ..bodyloop import body_closed_loop
+from ..bodyloop import block_stationary_covariance, body_closed_loop
 from ..closedloop import continuous_poles
 from ..law import DiscreteLaw
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
@@ -397,7 +397,9 @@ class _Loop:
         loop0 = body_closed_loop(car, road, dt=dt, tracks=tracks)
         self.rows = [loop0.output_index(k) for k in weights]
         self.w = np.sqrt(np.array(list(weights.values())))
-        self.plant = loop0.states["plant"]
+        # the states before the road block (the plant, the law's, the held forces, the
+        # noise): the road block is the loop's last and nothing of them feeds it
+        self.plant = slice(0, loop0.states["road"].start)
         self.G = loop0.G[0]
         self.GG = self.G @ self.G.T
         self._road = None
@@ -444,8 +446,10 @@ class _Loop:
         """``S``, the cost and the noise's input and output matrices."""
         Gn = -self.Bu @ theta @ self.Msigma
         Jn = -self.Du @ theta @ self.Msigma
-        S = scipy.linalg.solve_discrete_lyapunov(F, self.GG + Gn @ Gn.T, method="bilinear")
-        S = 0.5 * (S + S.T)
+        # by blocks (the road last): the whole loop's solve is ill-conditioned by the
+        # delay line's shift chain
+        S, _ = block_stationary_covariance(F, np.hstack([self.G, Gn]),
+                                           slice(self.plant.stop, F.shape[0]))
         return S, float(np.einsum("ij,jk,ik->", Cz, S, Cz) + np.sum(Jn * Jn)), Gn, Jn
 
     def _road_block(self):
