@@ -20,7 +20,8 @@ import scipy.linalg
 import scipy.signal
 
 from ._blas import one_blas_thread
-from ._checks import SuspensionError, check_choice, check_int, check_positive, check_shape
+from ._checks import (SuspensionError, check_choice, check_int, check_positive, check_shape,
+                      check_time_step)
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import FullCar, HalfCar, state_space
 from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
@@ -44,6 +45,7 @@ __all__ = [
     "output_covariances",
     "simulate_samples",
     "continuous_response",
+    "frequency_response",
 ]
 
 #: How the left and the right track of a full car relate: two independent realisations
@@ -645,6 +647,26 @@ def simulate_samples(car: HalfCar | FullCar, road: RandomRoad, *, steps: int, se
     return dict(zip(loop.outputs, out.T))
 
 
+def _wheel_roads(car, tracks: str, s: complex, tau: float) -> np.ndarray:
+    """Each wheel's road height for a unit height ``e^{s t}`` under the front wheel of the
+    left track (the half car's one track): the rear wheel of that track ``e^{-s tau}``,
+    the other track flat (``"independent"``) or the same (``"identical"``)."""
+    zr = np.zeros(len(car.corners), dtype=complex)
+    for i, name in enumerate(car.corners):
+        if name in ("f", "r") or name[1] == "l" or tracks == "identical":
+            zr[i] = 1.0 if name[0] == "f" else np.exp(-s * tau)
+    return zr
+
+
+def _sinusoidal_tracks(tracks) -> str:
+    name = _tracks(tracks)[0]
+    if name == "coherent":
+        raise SuspensionError("a coherent pair of tracks is random: it has spectra, not a "
+                              "response to one road; give independent or identical",
+                              argument="tracks")
+    return name
+
+
 def continuous_response(car: HalfCar | FullCar, speed: float, frequency_hz, *, gain=None,
                         tracks: str = "independent") -> dict[str, np.ndarray]:
     """The continuous car's response to a sinusoidal road under the front wheel of the
@@ -652,13 +674,11 @@ def continuous_response(car: HalfCar | FullCar, speed: float, frequency_hz, *, g
 
     The rear wheel of that track sees the same road ``e^{-j w (a + b) / V}`` later,
     exactly; the other track is flat (``"independent"``) or the same road
-    (``"identical"``). ``u = -gain x`` acts continuously.
+    (``"identical"``). ``u = -gain x`` acts continuously: the limit of
+    :func:`frequency_response` as dt -> 0, and its check.
     """
     _check_car(car)
-    if _tracks(tracks)[0] == "coherent":
-        raise SuspensionError("a coherent pair of tracks is random: it has spectra, not a "
-                              "response to one road; give independent or identical",
-                              argument="tracks")
+    tracks = _sinusoidal_tracks(tracks)
     speed = check_positive("speed", speed)
     ss = state_space(car)
     nx, nc = ss.A.shape[0], ss.B.shape[1]
@@ -667,14 +687,153 @@ def continuous_response(car: HalfCar | FullCar, speed: float, frequency_hz, *, g
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     tau = car.wheelbase / speed
     out = np.empty((len(ss.outputs), len(f)), dtype=complex)
-    left = [i for i, name in enumerate(car.corners)
-            if name in ("f", "r") or name[1] == "l" or tracks == "identical"]
     for k, fk in enumerate(f):
         s = 2j * np.pi * fk
-        # road heights per wheel for a unit height under the front wheel; w = s zr
-        zr = np.zeros(nc, dtype=complex)
-        for i in left:
-            zr[i] = 1.0 if car.corners[i][0] == "f" else np.exp(-s * tau)
-        x = np.linalg.solve(s * np.eye(nx) - A, ss.E @ (s * zr))
+        # w = s zr: the road velocity under each wheel
+        x = np.linalg.solve(s * np.eye(nx) - A, ss.E @ (s * _wheel_roads(car, tracks, s, tau)))
         out[:, k] = C @ x
     return dict(zip(ss.outputs, out))
+
+
+def _frequencies(frequency_hz, dt: float) -> np.ndarray:
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise SuspensionError(f"frequency_hz must be positive finite numbers; got "
+                              f"{frequency_hz!r}", argument="frequency_hz")
+    if np.any(f >= 0.5 / dt):
+        raise SuspensionError(f"frequency_hz must be below the Nyquist frequency "
+                              f"{0.5 / dt:g} Hz of dt = {dt!r}; got up to {f.max():g}",
+                              argument="frequency_hz")
+    return f
+
+
+def frequency_response(car: HalfCar | FullCar, law: DiscreteLaw | None, speed: float,
+                       frequency_hz, *, dt: float = 1e-3, tracks: str = "independent",
+                       actuator: Actuator = IDEAL_ACTUATOR,
+                       instant: Instant = "continuous") -> dict[str, np.ndarray]:
+    """The sampled-data loop's response to a sinusoidal road under the front wheel of the
+    left track (the half car's one track), per m of road height, keyed by output.
+
+    The road ``zr(t) = e^{j w t}`` under that wheel is continuous, its rear wheel meets it
+    ``tau = (a + b) / V`` later, ``e^{-j w tau}``, exactly (the input is a sinusoid: no
+    delay line); the other track is flat (``"independent"``) or the same
+    (``"identical"``); no noise. ``law`` runs as in :func:`body_closed_loop` (sampled,
+    sensors read at kT-, its force held over the step, through ``actuator``'s lag if it
+    has one); None is passive. As the quarter car's
+    :func:`~suspensim.frequency.frequency_response`: the plant's state (with the lag's
+    force) is ``p(t) = P_r e^{j w t} + p_u(t)``, ``P_r = (j w I - A)^{-1} E w_r`` its forced
+    response to the wheels' road velocities ``w_r = j w zr`` and ``p_u`` moving under the
+    held force alone; the loop (plant, law, force acting at kT-) is driven at the
+    samples by ``(z I - Phi) P_r z^k``, ``z = e^{j w dt}``, so its state there is
+    ``Xi = (z I - F)^{-1} S (z I - Phi) P_r``.
+
+    ``instant="samples"``: the loop's outputs at the samples (just after the force steps;
+    the measured signals just before, as the law reads them). ``"continuous"`` (the
+    default): the fundamental of the continuous output, the mean over a step of
+    ``e^{-j w t}`` times it (the loop's :class:`~suspensim.closedloop.Hold` from the
+    state just after the sample; Yamamoto and Khargonekar, IEEE Trans. Autom. Control
+    41(2), 1996): the continuous car's exactly for the passive car
+    (:func:`continuous_response`), within O(dt) of the continuous law's for a law.
+
+    Parameters
+    ----------
+    law : DiscreteLaw or None
+        A whole car's law (:func:`~suspensim.bodysim.body_law`), None for passive.
+    speed : float
+        m/s: the wheelbase delay.
+    frequency_hz : array_like
+        Positive, below the Nyquist frequency of ``dt``.
+    tracks : {"independent", "identical"}
+    actuator : Actuator
+        Ideal or a first-order lag.
+    instant : {"continuous", "samples"}
+
+    Examples
+    --------
+    >>> car = HalfCar()
+    >>> r = frequency_response(car, None, 20.0, [1.0, 2.0])
+    >>> c = continuous_response(car, 20.0, [1.0, 2.0])
+    >>> bool(np.allclose(r["acc"], c["acc"], rtol=1e-9))
+    True
+    """
+    _check_car(car)
+    tracks = _sinusoidal_tracks(tracks)
+    speed = check_positive("speed", speed)
+    dt = check_time_step(dt)
+    check_choice("instant", instant, INSTANTS)
+    _check_options(None, actuator, False, car.model)
+    ss = state_space(car)
+    if law is not None:
+        _check_law(car, law, dt, ss)
+    f = _frequencies(frequency_hz, dt)
+    nx, nw = ss.B.shape
+    lag = actuator.bandwidth_hz is not None
+    Phi, Gu, _ = _discretise(ss, dt, actuator.bandwidth_hz)
+    npl = Phi.shape[0]
+    nc = 0 if law is None else law.n_states
+    # xi = [p (x, then the lag's force), c (the law's), the force of the step before
+    # (ideal actuator)]: body_closed_loop's blocks without the road, in x itself (the
+    # sinusoid's warp is in P_r, so the full car keeps all its states)
+    ns = npl + nc + (0 if lag else nw)
+    sc = slice(npl, npl + nc)
+    sa = slice(nx, npl) if lag else slice(npl + nc, ns)
+    X = np.eye(nx, ns)
+    Pp = np.eye(npl, ns)
+    Sa = np.zeros((nw, ns))
+    Sa[:, sa] = np.eye(nw)
+    # every sensor a corner can carry (the law reads some): the outputs of the continuous car
+    measured = ("travel_measured", "acc_measured")
+    sensors = tuple(k for k in ss.outputs if k.startswith(measured))
+    Cm = np.array([ss.output(name)[0] for name in sensors])
+    Dm = np.array([ss.output(name)[1] for name in sensors])
+    Ys = Cm @ X + Dm @ Sa
+    Ku = np.zeros((nw, ns))
+    if law is not None:
+        Mm = X if law.measures == "state" else Ys[[sensors.index(r) for r in law.reads]]
+        Ku = law.Dc @ Mm
+        Ku[:, sc] += law.Cc
+    F = np.zeros((ns, ns))
+    F[:npl] = Phi @ Pp + Gu @ Ku
+    if not lag:
+        F[sa] = Ku
+    if nc:
+        F[sc, sc] += law.Ac
+        F[sc] += law.Bc @ Mm
+    shown = [k for k in ss.outputs if not k.startswith(measured)]
+    Co = np.array([ss.output(k)[0] for k in shown])
+    Do = np.array([ss.output(k)[1] for k in shown])
+    outputs = tuple(shown) + sensors
+    ny = len(outputs)
+    H = np.vstack([Co @ X + Do @ (Sa if lag else Ku), Ys])
+    none = np.zeros((nw, ns))
+    hold = _body_hold(ss, actuator, dt, Pp, Sa, none, Ku, none, {"noise": slice(0, 0)}, ns,
+                      Co, Do, Cm, Dm)
+    M, P, C = hold.M[0], hold.P[0], hold.C[0][:ny]
+    Ap, Ep = M[:npl, :npl], M[:npl, npl + 2 * nw:npl + 3 * nw]
+    tau = car.wheelbase / speed
+    out = np.empty((ny, f.size), dtype=complex)
+    for i, fi in enumerate(f):
+        jw = 2j * np.pi * fi
+        z = np.exp(jw * dt)
+        Pr = np.linalg.solve(jw * np.eye(npl) - Ap, Ep @ (jw * _wheel_roads(car, tracks, jw,
+                                                                           tau)))
+        inject = np.zeros(ns, dtype=complex)
+        inject[:npl] = (z * np.eye(npl) - Phi) @ Pr
+        Xi = np.linalg.solve(z * np.eye(ns) - F, inject)
+        if instant == "samples":
+            out[:, i] = H @ Xi
+        else:
+            s_r = np.zeros(hold.size, dtype=complex)
+            s_r[:npl] = Pr
+            out[:, i] = C @ (s_r + _mean_rotated(M, jw, dt) @ (P @ Xi - s_r))
+    return dict(zip(outputs, out))
+
+
+def _mean_rotated(M: np.ndarray, jw: complex, dt: float) -> np.ndarray:
+    """``(1/dt) int_0^dt e^{(M - j w I) t} dt``, from one matrix exponential."""
+    m = M.shape[0]
+    big = np.zeros((2 * m, 2 * m), dtype=complex)
+    big[:m, :m] = M - jw * np.eye(m)
+    big[:m, m:] = np.eye(m)
+    with one_blas_thread():
+        return scipy.linalg.expm(big * dt)[:m, m:] / dt
