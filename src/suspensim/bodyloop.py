@@ -20,8 +20,8 @@ import scipy.linalg
 import scipy.signal
 
 from ._blas import one_blas_thread
-from ._checks import (SuspensionError, check_choice, check_int, check_positive, check_shape,
-                      check_time_step)
+from ._checks import (SuspensionError, UnstableDesignError, check_choice, check_int,
+                      check_positive, check_shape, check_time_step)
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import FullCar, HalfCar, state_space
 from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
@@ -799,6 +799,7 @@ def frequency_response(car: HalfCar | FullCar, law: DiscreteLaw | None, speed: f
     if nc:
         F[sc, sc] += law.Ac
         F[sc] += law.Bc @ Mm
+    _require_steady(F, _warp(ss) is not None, car.model)
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co = np.array([ss.output(k)[0] for k in shown])
     Do = np.array([ss.output(k)[1] for k in shown])
@@ -827,6 +828,22 @@ def frequency_response(car: HalfCar | FullCar, law: DiscreteLaw | None, speed: f
             s_r[:npl] = Pr
             out[:, i] = C @ (s_r + _mean_rotated(M, jw, dt) @ (P @ Xi - s_r))
     return dict(zip(outputs, out))
+
+
+def _require_steady(F: np.ndarray, warp: bool, model: str) -> None:
+    """Refuse a loop that does not settle to a steady response (argument ``law``).
+
+    The full car's road warp is an eigenvalue 1 of ``F`` that no force moves (``l' F =
+    l'`` on the plant's rows) and that a sinusoid never excites (``P_r`` carries it): it
+    is left out."""
+    rho = np.sort(np.abs(np.linalg.eigvals(F)))
+    if warp:
+        rho = np.delete(rho, np.argmin(np.abs(rho - 1.0)))
+    if rho.size and not rho[-1] < 1.0:
+        raise UnstableDesignError(
+            f"the law does not stabilise the {model} car: closed-loop spectral radius "
+            f"{rho[-1]:.6g} >= 1 (an unstable loop has no steady response to a sinusoidal "
+            "road; change the design or the car)", argument="law")
 
 
 def _mean_rotated(M: np.ndarray, jw: complex, dt: float) -> np.ndarray:

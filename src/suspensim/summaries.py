@@ -12,14 +12,14 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ._checks import SuspensionError
+from ._checks import SuspensionError, UnstableDesignError
 from .actuator import Actuator
 from .dampers import SemiActiveDamper
 from .analysis import closed_loop_poles, discrete_poles, stationary_stats
 from .bodies import FullCar, HalfCar, model_of, state_space
-from .bodyloop import (WheelbaseDelay, body_closed_loop, check_tracks, continuous_response,
-                       stationary_rms)
-from .bodysim import body_gain, body_law, exact_body_rms
+from .bodyloop import WheelbaseDelay, body_closed_loop, check_tracks, stationary_rms
+from .bodyloop import frequency_response as frequency_response_of_car
+from .bodysim import body_law, exact_body_rms
 from .controllers import CONTROLLER_NAMES, FSLQR, make_controller
 from .controllers.base import Controller
 from .controllers.h2 import H2Design, H2FSLQR, StaticOutputFeedback
@@ -442,13 +442,15 @@ def _exact_rms(controller: Controller, result, road: RandomRoad) -> dict[str, fl
 
 
 def frequency_responses(controllers: Sequence[str] | Mapping[str, Controller], frequency_hz, *,
-                        car: QuarterCar, dt: float, road_input: str
-                        ) -> dict[str, FrequencyResponse]:
+                        car: QuarterCar, dt: float, road_input: str,
+                        instant: str = "continuous") -> dict[str, FrequencyResponse]:
     """The closed-loop response of each controller: of each name at its default design for
-    ``car``, or of each controller of a mapping from its name."""
+    ``car``, or of each controller of a mapping from its name; the continuous output's
+    fundamental or the samples' (``instant``)."""
     if not isinstance(controllers, Mapping):
         controllers = {n: make_controller(n, car) for n in controllers}
-    return {n: frequency_response(c, frequency_hz, car=car, dt=dt, road_input=road_input)
+    return {n: frequency_response(c, frequency_hz, car=car, dt=dt, road_input=road_input,
+                                  instant=instant)
             for n, c in controllers.items()}
 
 
@@ -598,19 +600,33 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
 
 def body_frequency_summary(controllers: Mapping[str, Controller], frequency_hz, *,
                            car: HalfCar | FullCar, speed_kmh: float,
-                           tracks: str = "independent") -> dict:
+                           tracks: str = "independent", dt: float = 1e-3,
+                           instant: str = "continuous",
+                           actuator: Actuator = _IDEAL) -> dict:
     """``frequency`` of a half or a full car: the magnitude of each output per m of road
     height under the front wheel of the left track (the half car's one track), the rear
-    wheel meeting it ``(a + b) / V`` later exactly
-    (:func:`~suspensim.bodyloop.continuous_response`: the continuous car, ``u = -K x``
-    acting continuously), keyed by controller and signal name."""
+    wheel meeting it ``(a + b) / V`` later exactly, keyed by controller and signal name.
+
+    Each controller runs its law on the car (:func:`~suspensim.bodysim.body_law`, sampled
+    every ``dt``): :func:`~suspensim.bodyloop.frequency_response`, the continuous
+    output's fundamental (``instant="continuous"``) or the samples' response."""
     f = np.asarray(frequency_hz, dtype=float)
     speed = speed_kmh / 3.6
     magnitude = {}
     for name, controller in controllers.items():
-        response = continuous_response(car, speed, f, gain=body_gain(controller, car),
-                                       tracks=tracks)
+        try:
+            response = frequency_response_of_car(car, body_law(controller, car, dt), speed,
+                                                 f, dt=dt, tracks=tracks, actuator=actuator,
+                                                 instant=instant)
+        except UnstableDesignError as exc:
+            if exc.argument != "law":
+                raise
+            raise UnstableDesignError(f"controller {name!r}: {exc}",
+                                      argument="controller") from None
         magnitude[name] = {k: np.abs(response[k]) for k in _body_outputs(response)}
-    return {"model": car.model, "frequency_hz": f, "road_input": "height",
-            "speed_kmh": speed_kmh, "tracks": check_tracks(tracks),
-            "instant": "continuous", "magnitude": magnitude}
+    payload = {"model": car.model, "frequency_hz": f, "road_input": "height",
+               "speed_kmh": speed_kmh, "tracks": check_tracks(tracks), "dt": dt,
+               "instant": instant, "magnitude": magnitude}
+    if not actuator.ideal:
+        payload["actuator"] = actuator.describe()
+    return payload

@@ -11,7 +11,7 @@ from ..controllers.robust import robust_design
 from ..frequency import frequency_grid
 from ..roads import ROAD_CLASSES, RandomRoad
 from ..sensors import DEFAULT_NOISE, NO_NOISE
-from ..signals import IDEAL_SIGNALS
+from ..signals import IDEAL_SIGNALS, INSTANTS
 from ..summaries import (
     body_frequency_summary,
     frequency_responses,
@@ -149,6 +149,9 @@ def design_robust(weights, structure, outputs, road_class, speed_kmh, min_dampin
 @click.option("--points", type=click.IntRange(min=2), default=200, show_default=True,
               help="Log-spaced frequencies.")
 @click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
+@click.option("--instant", type=click.Choice(INSTANTS), default="continuous",
+              show_default=True,
+              help="The fundamental of the continuous outputs, or the samples' response.")
 @click.option("--speed-kmh", type=float, default=None,
               help="Speed of a half or full car (--vehicle), km/h: the wheelbase delay "
                    "(default 100).")
@@ -161,7 +164,7 @@ def design_robust(weights, structure, outputs, road_class, speed_kmh, min_dampin
               help="Write a figure (SWSc, DTLc, acceleration) to this PNG file.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @vehicle_options
-def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, speed_kmh, tracks,
+def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, instant, speed_kmh, tracks,
                   csv_path, plot_path, as_json, **opts):
     """Closed-loop frequency responses from the road to SWSc, DTLc and acceleration.
 
@@ -177,14 +180,15 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, speed_kmh, tr
     if body is not None:
         _frequency_body(body, controllers or ("passive", "lqr"), f, road_input=road_input,
                         speed_kmh=100.0 if speed_kmh is None else speed_kmh, tracks=tracks,
-                        refused=(csv_path, plot_path), as_json=as_json)
+                        dt=dt, instant=instant, refused=(csv_path, plot_path),
+                        as_json=as_json)
         return
     if speed_kmh is not None:
         raise click.BadParameter("a quarter car has no wheelbase: --speed-kmh is for a half "
                                  "or full car (--vehicle)", param_hint="--speed-kmh")
     car = vehicle_from_options(opts)
     responses = frequency_responses(controllers or ("passive", "lqr", "fslqr"), f, car=car,
-                                    dt=dt, road_input=road_input)
+                                    dt=dt, road_input=road_input, instant=instant)
     if csv_path:
         import pandas as pd
 
@@ -203,7 +207,8 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, speed_kmh, tr
     emit(payload, as_json, "\n".join([f"frequency response from road {road_input}"] + peaks))
 
 
-def _frequency_body(car, controllers, f, *, road_input, speed_kmh, tracks, refused, as_json):
+def _frequency_body(car, controllers, f, *, road_input, speed_kmh, tracks, dt, instant,
+                    refused, as_json):
     """``frequency`` of a half or full car: magnitudes per m of road height, by signal."""
     import numpy as np
 
@@ -226,7 +231,8 @@ def _frequency_body(car, controllers, f, *, road_input, speed_kmh, tracks, refus
                                  param_hint="--controller")
     # only the LQR's weights are used: the gain is designed on the whole car
     ctrls = {c: make_controller(c, PAPER_VEHICLE) for c in controllers}
-    payload = body_frequency_summary(ctrls, f, car=car, speed_kmh=speed_kmh, tracks=tracks)
+    payload = body_frequency_summary(ctrls, f, car=car, speed_kmh=speed_kmh, tracks=tracks,
+                                     dt=dt, instant=instant)
     lines = [f"frequency response of the {car.model} car at {speed_kmh:g} km/h, per m of "
              "road height under the front wheel of the left track"]
     for name, mags in payload["magnitude"].items():

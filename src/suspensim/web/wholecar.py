@@ -240,7 +240,7 @@ def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
     with fields_of(FrequencyRequest):
         f = frequency_grid(req.fmin, req.fmax, req.points)
         return to_jsonable(body_frequency_summary(ctrls, f, car=car, speed_kmh=speed,
-                                                  tracks=req.tracks))
+                                                  tracks=req.tracks, dt=req.dt))
 
 
 def _run(name: str, ctrl, req: Scenario, car, progress) -> dict:
