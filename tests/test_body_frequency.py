@@ -278,3 +278,18 @@ def test_cli_h2_on_a_half_car(tmp_path, capsys):
     assert set(payload["magnitude"]["h2"]) >= {"swsc_f", "swsc_r", "acc", "pitch_acc",
                                                "travel_measured_r", "acc_measured_f"}
 
+
+
+def test_cli_instant_on_the_quarter_car(capsys):
+    """``--instant samples`` is the quarter car's samples too (frequency.frequency_response)."""
+    from suspensim.controllers import make_controller
+    from suspensim.frequency import frequency_grid
+    from suspensim.frequency import frequency_response as quarter_response
+    from suspensim.vehicle import PAPER_VEHICLE
+
+    payload = cli_json(["frequency", "--controller", "lqr", "--points", "4", "--instant",
+                        "samples"], capsys)
+    assert payload["instant"] == "samples"
+    ref = quarter_response(make_controller("lqr", PAPER_VEHICLE), frequency_grid(0.1, 50.0, 4),
+                           instant="samples")
+    assert np.allclose(payload["magnitude"]["lqr"]["acc"], ref.magnitude("acc"), rtol=1e-12)

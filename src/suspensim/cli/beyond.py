@@ -233,8 +233,9 @@ def _frequency_body(car, controllers, f, *, road_input, speed_kmh, tracks, dt, i
     ctrls = {c: make_controller(c, PAPER_VEHICLE) for c in controllers}
     payload = body_frequency_summary(ctrls, f, car=car, speed_kmh=speed_kmh, tracks=tracks,
                                      dt=dt, instant=instant)
+    at = "" if instant == "continuous" else ", at the samples"
     lines = [f"frequency response of the {car.model} car at {speed_kmh:g} km/h, per m of "
-             "road height under the front wheel of the left track"]
+             f"road height under the front wheel of the left track{at}"]
     for name, mags in payload["magnitude"].items():
         for k in ("acc", "pitch_acc") + (("roll_acc",) if car.model == "full" else ()):
             lines.append(f"  {name:8s} peak |{k}| {np.max(mags[k]):.4g} at "
