@@ -293,3 +293,45 @@ def test_cli_instant_on_the_quarter_car(capsys):
     ref = quarter_response(make_controller("lqr", PAPER_VEHICLE), frequency_grid(0.1, 50.0, 4),
                            instant="samples")
     assert np.allclose(payload["magnitude"]["lqr"]["acc"], ref.magnitude("acc"), rtol=1e-12)
+
+
+def test_the_summary_runs_the_law_body_law_gives(monkeypatch):
+    """``body_frequency_summary`` is the response of ``bodysim.body_law``'s law for each
+    controller: here the half car's H2 finite-state law on its sensors, given through the
+    dispatch as the integrator wires it."""
+    from suspensim import summaries
+    from suspensim.bodysim import body_law
+    from suspensim.controllers import FSLQR, make_controller
+    from suspensim.controllers.body_fs import body_finite_state
+    from suspensim.vehicle import PAPER_VEHICLE
+
+    def dispatch(controller, car, dt):
+        if isinstance(controller, FSLQR):
+            return body_finite_state(controller, car, dt)
+        return body_law(controller, car, dt)
+
+    monkeypatch.setattr(summaries, "body_law", dispatch)
+    car, f = HalfCar(), np.logspace(-1, np.log10(40.0), 12)
+    h2 = make_controller("h2", PAPER_VEHICLE)
+    payload = summaries.body_frequency_summary({"h2": h2}, f, car=car, speed_kmh=72.0,
+                                               dt=2e-3, instant="samples")
+    law = body_finite_state(h2, car, 2e-3)
+    assert law.measures == "sensors"
+    ref = frequency_response(car, law, 20.0, f, dt=2e-3, instant="samples")
+    for k in ("swsc_f", "dtlc_r", "acc", "pitch_acc", "acc_measured_r"):
+        assert np.allclose(payload["magnitude"]["h2"][k], np.abs(ref[k]), rtol=1e-12)
+    assert payload["dt"] == 2e-3 and payload["instant"] == "samples"
+
+
+def test_the_summary_names_the_controller_that_does_not_stabilise(monkeypatch):
+    from suspensim import summaries
+    from suspensim.controllers import make_controller
+    from suspensim.vehicle import PAPER_VEHICLE
+
+    monkeypatch.setattr(summaries, "body_law", lambda c, car, dt: _sensor_law(car, dt))
+    with pytest.raises(UnstableDesignError, match="controller 'mine': the law does not "
+                                                  "stabilise the half car") as e:
+        summaries.body_frequency_summary({"mine": make_controller("lqr", PAPER_VEHICLE)},
+                                         [1.0], car=HALF, speed_kmh=50.0,
+                                         actuator=Actuator(bandwidth_hz=25.0))
+    assert e.value.argument == "controller"
