@@ -178,7 +178,8 @@ def frequency_cmd(controllers, road_input, fmin, fmax, points, dt, instant, spee
     f = frequency_grid(fmin, fmax, points)
     body = body_from_options(opts)
     if body is not None:
-        _frequency_body(body, controllers or ("passive", "lqr"), f, road_input=road_input,
+        _frequency_body(body, controllers or ("passive", "lqr", "fslqr"), f,
+                        road_input=road_input,
                         speed_kmh=100.0 if speed_kmh is None else speed_kmh, tracks=tracks,
                         dt=dt, instant=instant, refused=(csv_path, plot_path),
                         as_json=as_json)
