@@ -86,10 +86,9 @@ def bench_python_control(cars, steps, repeats):
 #: 14 car states and 2 x 99 road states per car).
 FULLCAR_ROAD = RandomRoad("C", 100.0)
 
-#: The full car's law: the issue's is the four-wheel finite-state law with noisy sensors
-#: ("fslqr", once the whole car's dispatch bodysim.body_law runs it); full-state LQR, which
-#: reads the ideal state, until then.
-FULLCAR_CONTROLLER = "lqr"
+#: The full car's law: the four-wheel finite-state law on its noisy sensors (travel at
+#: every corner, three accelerometers, its last forces), as ``simulate`` runs it.
+FULLCAR_CONTROLLER = "fslqr"
 
 
 def fullcar_loop(ctrl, car):
