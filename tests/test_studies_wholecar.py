@@ -391,18 +391,15 @@ def test_cli_refuses_a_controller_not_on_the_vehicle_in_one_line(tmp_path, capsy
 
 
 def test_example_fullcar_study_with_passive_and_lqr(tmp_path):
-    """examples/fullcar.toml as written, its controllers cut to those on a whole car now."""
+    """examples/fullcar.toml as written (every controller runs on a whole car), run short
+    with passive and LQR (the finite-state designs take minutes on the full car)."""
     path = EXAMPLES / "fullcar.toml"
     raw = tomllib.loads(path.read_text())
     names = [c["name"] for c in raw["controllers"]]
-    assert names == ["passive", "lqr", "fslqr"]
+    assert names == ["passive", "lqr", "fslqr", "h2"]
+    assert all(n in BODY_CONTROLLERS for n in names)
     assert raw["roads"][0]["speed_kmh"] == [50, 70, 90, 110, 130]
-    missing = [n for n in names if n not in BODY_CONTROLLERS]
-    if missing:
-        with pytest.raises(SuspensionError, match=rf"{missing[0]} does not run on a full car"):
-            load_study(path)
-    else:
-        assert len(load_study(path).scenarios) == 15
+    assert len(load_study(path).scenarios) == 20
     raw["controllers"] = [c for c in raw["controllers"] if c["name"] in ("passive", "lqr")]
     raw["simulation"].update(samples=2, duration=0.2, chunk_size=2)
     raw["outputs"]["figures"] = False
