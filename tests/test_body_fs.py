@@ -13,6 +13,7 @@ from suspensim.bodies import FullCar, HalfCar, load_vehicle, state_space
 from suspensim.bodyloop import body_closed_loop, stationary_rms
 from suspensim.controllers import make_controller
 from suspensim.controllers.body_fs import (
+    DEFAULT_EPSILON,
     _Loop,
     body_finite_state,
     body_fslqr_design,
@@ -160,8 +161,8 @@ def test_h2_design_between_lqr_and_the_projected_lqr(car):
     assert h2.cost < 1.2 * h2.lqr_cost and h2.spectral_radius < 1
     assert h2.details["converged"]
     fs = body_fslqr_design(car, road=ROAD, dt=DT, starts=2)
-    assert floor <= fs.cost < fs.passive_cost and fs.spectral_radius < 1
-    assert 0 <= fs.details["objective"] < 0.05
+    assert floor <= fs.cost <= projected and fs.spectral_radius < 1
+    assert 0 <= fs.details["missed_share"] <= DEFAULT_EPSILON
     # the law that runs is the design's state feedback, its noise-free cost the loop's
     y = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=h2.gain))
     assert y["acc"] < stationary_rms(body_closed_loop(car, ROAD, dt=DT))["acc"]
@@ -172,14 +173,15 @@ def test_weight_search_within_rms_limits():
     """With rms_limit the search keeps to laws whose SWSc and DTLc stay within it (the
     continuous metric car; the sampled loop agrees within a few per cent)."""
     car = HalfCar()
-    free = body_fslqr_design(car, road=ROAD, dt=DT, starts=0)
-    limited = body_fslqr_design(car, road=ROAD, dt=DT, starts=0, rms_limit=1 / 3)
+    free = body_fslqr_design(car, road=ROAD, dt=DT, starts=0, objective="structure")
+    limited = body_fslqr_design(car, road=ROAD, dt=DT, starts=0, objective="structure",
+                                rms_limit=1 / 3)
     assert free.details["within_limits"] is None and limited.details["within_limits"]
     y = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=limited.gain))
     assert max(y[k] for k in ("swsc_f", "swsc_r", "dtlc_f", "dtlc_r")) < 0.35
     y_free = stationary_rms(body_closed_loop(car, ROAD, dt=DT, gain=free.gain))
     assert y_free["dtlc_f"] > 1.0  # the unlimited search's law lifts the wheel
-    assert limited.details["objective"] > free.details["objective"]
+    assert limited.details["missed_share"] > free.details["missed_share"]
 
 
 def test_generalised_eq16_is_zero_for_a_finite_state_gain_and_not_for_lqr():

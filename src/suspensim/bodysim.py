@@ -16,7 +16,7 @@ from .bodyloop import (body_closed_loop, output_covariances, state_law, stationa
                        stationary_rms)
 from .closedloop import Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
-from .controllers.body_fs import body_finite_state
+from .controllers.body_fs import body_finite_state, body_finite_state_design
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
 from .controllers.body_skyhook import body_skyhook_law, corner_skyhook_c_sky
 from .controllers.fslqr import FSLQR
@@ -32,7 +32,7 @@ from .signals import Instant
 from .vehicle import ParameterRanges, RelativeRanges
 
 __all__ = ["BODY_CONTROLLERS", "BodyRun", "body_law", "body_gain", "body_lqr_weights",
-           "body_ranges", "body_cars", "run_body", "exact_body_rms"]
+           "body_ranges", "body_cars", "run_body", "exact_body_rms", "body_description"]
 
 #: The controllers that run on a half or a full car: ``fslqr`` and ``h2`` are the
 #: vehicle's finite-state law (:mod:`~suspensim.controllers.body_fs`), ``skyhook`` the
@@ -275,3 +275,62 @@ def exact_body_rms(cars, law: DiscreteLaw | None, road: RandomRoad, *, dt: float
                                             tracks=tracks), instant)
             for c in cars]
     return {k: float(np.mean([e[k] for e in each])) for k in each[0]}
+
+
+def body_description(controller: Controller, car: HalfCar | FullCar, dt: float) -> dict:
+    """What the law ``controller`` runs on the whole car ``car`` is (:func:`body_law`'s).
+
+    - Passive: ``controller`` only.
+    - Full-state LQR: ``method`` "lqr", ``measures`` "state", ``weights`` by output name
+      (the controller's at every corner, :func:`body_lqr_weights`).
+    - FSLQR and H2: the design's (:func:`~suspensim.controllers.body_fs.body_finite_state_design`)
+      ``method``, ``weights`` (the judged cost, by output name), ``measures``
+      "sensors" and ``reads`` (the sensor set), ``gains`` by force and travel or body
+      motion, ``cost``, ``lqr_cost``, ``passive_cost`` (``E[y' W y]`` at the samples on
+      the design loop), ``cost_vs_lqr`` and ``cost_vs_passive`` (ratios),
+      ``spectral_radius`` and ``damping`` of the design loop and ``design_loop`` (its
+      road class, speed, dt, tracks); FSLQR adds ``objective``, ``lqr_weights`` (the
+      free weights found), ``missed_share`` and ``epsilon``.
+    - Sky-hook: ``c_sky`` by corner (N s/m), ``leak_hz``, ``measures``.
+
+    Raises
+    ------
+    SuspensionError
+        A controller that does not run on a whole car (argument ``controller``).
+    """
+    out = {"controller": getattr(controller, "name", type(controller).__name__)}
+    if isinstance(controller, Passive):
+        return out
+    if isinstance(controller, FullStateLQR):
+        weights = body_lqr_design(car, body_lqr_weights(controller.design.weights)).weights
+        return {**out, "method": "lqr", "measures": "state",
+                "weights": {k: float(v) for k, v in weights.items()}}
+    if isinstance(controller, Skyhook):
+        c_sky = controller.c_sky
+        if controller.design is not None:
+            c_sky = corner_skyhook_c_sky(car, weights=controller.design.weights,
+                                         leak_hz=controller.leak_hz,
+                                         measures=controller.measures)
+        c_sky = np.broadcast_to(np.asarray(c_sky, dtype=float), (len(car.corners),))
+        return {**out, "c_sky": dict(zip(car.corners, map(float, c_sky))),
+                "leak_hz": float(controller.leak_hz), "measures": controller.measures}
+    if isinstance(controller, FSLQR) and type(controller) in (FSLQR, H2FSLQR):
+        design = body_finite_state_design(controller, car, dt)
+        out.update(method=design.method, measures="sensors",
+                   reads=list(design.law(dt).reads),
+                   weights={k: float(v) for k, v in design.weights.items()})
+        if design.method == "fslqr":
+            d = design.details
+            out.update(objective=d["objective"], lqr_weights=dict(d["lqr_weights"]),
+                       missed_share=float(d["missed_share"]), epsilon=d.get("epsilon"))
+        out.update(gains=design.named_gains(), cost=design.cost, lqr_cost=design.lqr_cost,
+                   passive_cost=design.passive_cost, cost_vs_lqr=design.relative_cost,
+                   cost_vs_passive=design.cost / design.passive_cost,
+                   spectral_radius=design.spectral_radius, damping=design.damping,
+                   design_loop={"road_class": design.road.road_class,
+                                "speed_kmh": design.road.speed_kmh, "dt": design.dt,
+                                "tracks": design.tracks})
+        return out
+    raise SuspensionError(f"controller {out['controller']!r} does not run on a {car.model} "
+                          f"car yet; give one of {', '.join(BODY_CONTROLLERS)}",
+                          argument="controller")

@@ -19,7 +19,7 @@ from .analysis import closed_loop_poles, discrete_poles, stationary_stats
 from .bodies import FullCar, HalfCar, model_of, state_space
 from .bodyloop import (WheelbaseDelay, body_closed_loop, check_tracks, continuous_response,
                        stationary_rms)
-from .bodysim import body_gain, body_law, exact_body_rms
+from .bodysim import body_description, body_gain, body_law, exact_body_rms
 from .controllers import CONTROLLER_NAMES, FSLQR, make_controller
 from .controllers.base import Controller
 from .controllers.h2 import H2Design, H2FSLQR, StaticOutputFeedback
@@ -220,7 +220,12 @@ def _describe_into(payload: dict, controller: Controller) -> None:
     LQG's ``noise`` (the sensor noise std it was designed for) is ``design_noise``, and
     ``noise`` stays the payload's flag (whether the sensors were noisy).
     """
-    for key, value in controller.describe().items():
+    _merge_description(payload, controller.describe())
+
+
+def _merge_description(payload: dict, description: dict) -> None:
+    """:func:`_describe_into` of a description already made (a whole car's)."""
+    for key, value in description.items():
         if key not in payload:
             payload[key] = value
         elif payload[key] != value:
@@ -529,7 +534,7 @@ def body_analysis_summary(name: str, controller: Controller, road: RandomRoad, *
                                      for k in _body_performance(exact)},
         "wheelbase_delay": {"steps": delay.steps, "fraction": delay.fraction},
     }
-    _describe_into(payload, controller)
+    _merge_description(payload, body_description(controller, car, dt))
     if not actuator.ideal:
         payload["actuator"] = actuator.describe()
     return payload
@@ -592,7 +597,7 @@ def body_simulation_summary(name: str, controller: Controller, result, *, road: 
         payload["actuator"] = s["actuator"].describe()
     if s["comfort"]:
         payload["comfort"] = result.comfort().summary(ok)
-    _describe_into(payload, controller)
+    _merge_description(payload, body_description(controller, s["car"], dt))
     return payload
 
 

@@ -23,6 +23,7 @@ import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 import scipy.linalg
@@ -45,12 +46,16 @@ from .h2 import H2FSLQR
 
 __all__ = [
     "DEFAULT_ACCELEROMETERS",
+    "DEFAULT_EPSILON",
     "DEFAULT_LOWER",
     "DEFAULT_UPPER",
     "DESIGN_ROAD",
     "FREE_WEIGHTS",
     "FiniteStateDesign",
+    "OBJECTIVES",
+    "Objective",
     "body_finite_state",
+    "body_finite_state_design",
     "body_fslqr_design",
     "body_h2_design",
     "design_cost",
@@ -72,6 +77,14 @@ DESIGN_ROAD = RandomRoad("C", 100.0)
 FREE_WEIGHTS = ("swsc", "dtlc", "acc_corners", "force")
 DEFAULT_LOWER = (1.0, 1.0, 1.0, 1e-8)
 DEFAULT_UPPER = (1e4, 1e4, 1e4, 1e-4)
+#: The weight searches of :func:`body_fslqr_design`.
+Objective = Literal["cost", "structure"]
+OBJECTIVES = get_args(Objective)
+#: The missed share the cost search allows: the least round value that admits the
+#: projected LQR of Table 2's weights on the full car (0.090 on full.toml, its warp
+#: mode, which no body sensor sees; 1.3e-4 on half.toml); at 0.01 the full car's best
+#: law costs twice as much, above 0.1 it gains less than 0.1 % (docs/vehicle.md).
+DEFAULT_EPSILON = 0.1
 
 
 def _check_car(car, road=None):
@@ -617,56 +630,23 @@ def _log_box(lower, upper):
     return np.log10(lo), np.log10(hi)
 
 
-def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None = None, *,
-                      road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3,
-                      tracks="independent", noise: SensorNoise = DEFAULT_NOISE,
-                      accelerometers=None, lower=DEFAULT_LOWER,
-                      upper=DEFAULT_UPPER, rms_limit: float | None = None, seed: int = 0,
-                      starts: int = 8, max_iter: int = 100) -> FiniteStateDesign:
-    """FSLQR's weight optimisation for the vehicle (eq. 15-18 generalised), then its law.
+def _structured_loop(car, w, road, dt, tracks, noise, chosen):
+    """The design loop affine in every entry of ``Theta`` and the scale it works in:
+    travel gains in 10 kN/m, the body's in N/N."""
+    nc, nb = len(car.corners), len(BODY_MOTIONS[car.model])
+    ny = nc + nb
+    scale = np.concatenate([np.full(nc, 1e4), np.ones(nb)])
+    basis = []
+    for i in range(nc):
+        for j in range(ny):
+            B = np.zeros((nc, ny))
+            B[i, j] = scale[j]
+            basis.append(B)
+    return _Loop(car, w, road, dt, tracks, basis, noise=noise, accelerometers=chosen), scale
 
-    Searches the weights of :data:`FREE_WEIGHTS` (SWSc, DTLc, the body's acceleration at
-    each corner, the force; each the same at every corner) in the box ``lower..upper``
-    (log scale) for the full-state LQR gain ``K(q)`` that the finite-state structure
-    reproduces best: the objective is :func:`missed_force_share`, the share of the LQR
-    force's variance on ``road`` that ``u = -K_d d - K_v p`` cannot give (eq. 16's
-    ``|K2| / min(|K1|, |K3|, |K4|)`` made a relative norm over every unmeasured
-    direction; eq. 17, the relative-velocity form, is part of the structure). The law
-    is the projection of the best gain (:func:`projected_gains`). With ``rms_limit``,
-    only weights whose law keeps the SWSc and DTLc RMS of every corner on ``road``
-    below it count (the continuous car of the metric; ``details["within_limits"]`` says
-    whether any did). Seeded starts: the
-    box's 16 corners and ``starts`` uniform points, then Nelder-Mead from the best
-    two (``max_iter`` each): bounded and deterministic.
 
-    ``weights`` is the cost the law is judged by (default
-    :data:`~suspensim.controllers.body_lqr.DEFAULT_BODY_WEIGHTS`), on the discrete loop
-    of ``road`` at ``dt``, against full-state LQR for those weights.
-
-    Raises
-    ------
-    SuspensionError
-        Bad bounds, an unknown weight, too few accelerometers; no weights in the box whose
-        projected law stabilises the car.
-    """
-    _check_car(car, road)
-    dt = check_time_step(dt)
-    seed = check_int("seed", seed)
-    starts = check_int("starts", starts)
-    max_iter = check_int("max_iter", max_iter, minimum=1)
-    chosen = _sensor_corners(car, accelerometers)
-    w, lqr_gain = _reference(car, weights)
-    bl, bu = _log_box(lower, upper)
-    if rms_limit is not None:
-        rms_limit = check_positive("rms_limit", rms_limit)
-
-    def gain_of(t):
-        q = 10.0 ** np.clip(t, bl, bu)
-        try:
-            return body_lqr_design(car, dict(zip(FREE_WEIGHTS, q))).gain
-        except SuspensionError:
-            return None
-
+def _structure_search(car, road, gain_of, bl, bu, rms_limit, rng, starts, max_iter):
+    """B's search: the weights whose LQR gain the structure reproduces best."""
     def objective(t):
         """log of the missed share where the law keeps within the limits, else above 0."""
         k = gain_of(t)
@@ -677,7 +657,6 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
             car, np.hstack([Kd, Kv]) @ structure_rows(car), road, rms_limit)
         return 1.0 + excess if excess > 0 else math.log(max(missed, 1e-300))
 
-    rng = np.random.default_rng(seed)
     corners = np.array([[(bl, bu)[(i >> j) & 1][j] for j in range(4)] for i in range(16)])
     points = np.vstack([corners, bl + (bu - bl) * rng.random((starts, 4))])
     ranked = sorted(points, key=objective)
@@ -695,12 +674,144 @@ def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | Non
                                                "fatol": 1e-6})
         if res.fun < best[0]:
             best = (float(res.fun), np.clip(res.x, bl, bu))
-    q = dict(zip(FREE_WEIGHTS, (float(v) for v in 10.0 ** best[1])))
+    return best[1], {"within_limits": None if rms_limit is None else best[0] <= 0}
+
+
+def _cost_search(car, road, gain_of, bl, bu, t0, loop, scale, epsilon, rms_limit, rng,
+                 starts, max_iter):
+    """The weights whose projected law costs least on the design loop, the missed share
+    at most ``epsilon`` (or the start's, if that is more), within ``rms_limit``."""
+    def evaluate(t):
+        k = gain_of(t)
+        if k is None:
+            return math.inf, math.inf, math.inf
+        try:
+            Kd, Kv, missed = projected_gains(car, k, road)
+        except SuspensionError:
+            return math.inf, math.inf, math.inf
+        theta = np.hstack([Kd, Kv])
+        excess = 0.0 if rms_limit is None else _excess(car, theta @ structure_rows(car),
+                                                       road, rms_limit)
+        return loop.cost((theta / scale).ravel(), scale, gradient=False)[0], missed, excess
+
+    cost0, missed0, excess0 = evaluate(t0)
+    bound = max(epsilon, missed0) if math.isfinite(missed0) else epsilon
+    # the start counts as feasible: the result is never worse than it
+    best = {"cost": cost0, "t": t0, "missed": missed0, "feasible": excess0 == 0}
+    count = [0]
+
+    def merit(t):
+        """log J, plus a penalty in decades of missed share above the bound and in the
+        RMS limits' relative excess; the best feasible point seen is kept."""
+        count[0] += 1
+        cost, missed, excess = evaluate(t)
+        if not math.isfinite(cost):
+            return 50.0
+        feasible = missed <= bound and excess == 0
+        if feasible and (cost < best["cost"] or not best["feasible"]):
+            best.update(cost=cost, t=np.clip(t, bl, bu), missed=missed, feasible=True)
+        return math.log(cost) + 10.0 * (max(0.0, math.log10(missed / bound)) + excess)
+
+    points = bl + (bu - bl) * rng.random((starts, len(bl)))
+    seeds = [t0]
+    if starts:
+        seeds.append(points[int(np.argmin([merit(p) for p in points]))])
+    for t in seeds:
+        scipy.optimize.minimize(merit, t, method="Nelder-Mead", bounds=list(zip(bl, bu)),
+                                options={"maxiter": max_iter, "xatol": 1e-3, "fatol": 1e-5})
+    return best["t"], {"epsilon": epsilon, "missed_share_bound": bound,
+                       "start_cost": cost0, "start_missed_share": missed0,
+                       "evaluations": count[0],
+                       "within_limits": None if rms_limit is None else best["feasible"]}
+
+
+def body_fslqr_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None = None, *,
+                      road: RandomRoad = DESIGN_ROAD, dt: float = 1e-3,
+                      tracks="independent", noise: SensorNoise = DEFAULT_NOISE,
+                      accelerometers=None, objective: Objective = "cost",
+                      epsilon: float = DEFAULT_EPSILON, lower=DEFAULT_LOWER,
+                      upper=DEFAULT_UPPER, rms_limit: float | None = None, seed: int = 0,
+                      starts: int = 8, max_iter: int = 100) -> FiniteStateDesign:
+    """FSLQR's weight optimisation for the vehicle (eq. 15-18 generalised), then its law.
+
+    Searches the weights ``q`` of :data:`FREE_WEIGHTS` (SWSc, DTLc, the body's
+    acceleration at each corner, the force; each the same at every corner) in the box
+    ``lower..upper`` (log scale); the law is the projection of their full-state LQR gain
+    ``K(q)`` on the finite-state structure (:func:`projected_gains`), which drops what
+    the car does not measure. :func:`missed_force_share` is the share of the LQR force's
+    variance on ``road`` that the law cannot give (eq. 16's ``|K2| / min(|K1|, |K3|,
+    |K4|)`` made a relative norm over every unmeasured direction; eq. 17, the
+    relative-velocity form, is part of the structure). ``objective``:
+
+    ``"cost"`` (default)
+        minimise the cost ``weights`` judges the law by (:func:`design_cost`: on the
+        discrete loop of ``road`` at ``dt``, with the sensors' ``noise``) over ``q``,
+        subject to the missed share ``<= epsilon`` (:data:`DEFAULT_EPSILON`, or the
+        start's share where that is more). Start: ``q`` = the judged weights (the
+        projected LQR of ``weights``), which counts as feasible, so the result never
+        costs more; then Nelder-Mead from it and from the best of ``starts`` seeded
+        uniform points (``max_iter`` each), the missed share and the RMS limits as
+        exterior penalties, the best feasible point evaluated kept.
+    ``"structure"``
+        the pure structural search: the ``q`` whose LQR gain the structure reproduces
+        best (least missed share). Seeded starts: the box's 16 corners and ``starts``
+        uniform points, then Nelder-Mead from the best two. It drives the acceleration
+        weight to its bound, where the law cancels the suspension and lifts the wheels.
+
+    With ``rms_limit``, only weights whose law keeps the SWSc and DTLc RMS of every
+    corner on ``road`` below it count (the continuous car of the metric;
+    ``details["within_limits"]`` says whether any did). Bounded and deterministic.
+
+    ``weights`` is the cost the law is judged by (default
+    :data:`~suspensim.controllers.body_lqr.DEFAULT_BODY_WEIGHTS`), on the discrete loop
+    of ``road`` at ``dt``, against full-state LQR for those weights.
+
+    Raises
+    ------
+    SuspensionError
+        Bad bounds, objective or epsilon, an unknown weight, too few accelerometers; no
+        weights in the box whose projected law stabilises the car.
+    """
+    _check_car(car, road)
+    dt = check_time_step(dt)
+    seed = check_int("seed", seed)
+    starts = check_int("starts", starts)
+    max_iter = check_int("max_iter", max_iter, minimum=1)
+    if objective not in OBJECTIVES:
+        raise SuspensionError(f"objective must be one of {', '.join(OBJECTIVES)}; got "
+                              f"{objective!r}", argument="objective")
+    if isinstance(epsilon, bool) or not (isinstance(epsilon, (int, float)) and 0 < epsilon <= 1):
+        raise SuspensionError(f"epsilon is a share of the force's variance, 0 < epsilon "
+                              f"<= 1; got {epsilon!r}", argument="epsilon")
+    chosen = _sensor_corners(car, accelerometers)
+    w, lqr_gain = _reference(car, weights)
+    bl, bu = _log_box(lower, upper)
+    if rms_limit is not None:
+        rms_limit = check_positive("rms_limit", rms_limit)
+
+    def gain_of(t):
+        q = 10.0 ** np.clip(t, bl, bu)
+        try:
+            return body_lqr_design(car, dict(zip(FREE_WEIGHTS, q))).gain
+        except SuspensionError:
+            return None
+
+    rng = np.random.default_rng(seed)
+    loop, scale = _structured_loop(car, w, road, dt, tracks, noise, chosen)
+    if objective == "cost":
+        judged = {**DEFAULT_BODY_WEIGHTS, **(weights or {})}
+        t0 = np.clip(np.log10([max(float(judged.get(n, DEFAULT_BODY_WEIGHTS[n])), 1e-300)
+                               for n in FREE_WEIGHTS]), bl, bu)
+        t, found = _cost_search(car, road, gain_of, bl, bu, t0, loop, scale, float(epsilon),
+                                rms_limit, rng, starts, max_iter)
+    else:
+        t, found = _structure_search(car, road, gain_of, bl, bu, rms_limit, rng, starts,
+                                     max_iter)
+    q = dict(zip(FREE_WEIGHTS, (float(v) for v in 10.0 ** t)))
     Kd, Kv, missed = projected_gains(car, body_lqr_design(car, q).gain, road)
-    loop = _Loop(car, w, road, dt, tracks, [], noise=noise, accelerometers=chosen)
     design = _design("fslqr", car, Kd, Kv, chosen, loop, w, lqr_gain,
-                     {"lqr_weights": q, "objective": missed, "within_limits": None if rms_limit is None else best[0] <= 0,
-                      "rms_limit": rms_limit, "starts": starts, "seed": seed})
+                     {"objective": objective, "lqr_weights": q, "missed_share": missed,
+                      **found, "rms_limit": rms_limit, "starts": starts, "seed": seed})
     if not math.isfinite(design.cost):
         raise SuspensionError(f"the finite-state projection of the best weights' LQR gain "
                               f"({q}) does not stabilise the {car.model} car at dt = {dt:g}",
@@ -742,17 +853,9 @@ def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None =
     max_iter = check_int("max_iter", max_iter, minimum=1)
     chosen = _sensor_corners(car, accelerometers)
     w, lqr_gain = _reference(car, weights)
-    nc, nb = len(car.corners), len(BODY_MOTIONS[car.model])
-    ny = nc + nb
-    # the optimiser works on Theta / scale: travel gains in 10 kN/m, the body's in N/N
-    scale = np.concatenate([np.full(nc, 1e4), np.ones(nb)])
-    basis = []
-    for i in range(nc):
-        for j in range(ny):
-            B = np.zeros((nc, ny))
-            B[i, j] = scale[j]
-            basis.append(B)
-    loop = _Loop(car, w, road, dt, tracks, basis, noise=noise, accelerometers=chosen)
+    nc = len(car.corners)
+    loop, scale = _structured_loop(car, w, road, dt, tracks, noise, chosen)
+    ny = len(scale)
 
     def phi_of(Kd, Kv):
         return (np.hstack([Kd, Kv]) / scale).ravel()
@@ -793,14 +896,14 @@ def body_h2_design(car: HalfCar | FullCar, weights: Mapping[str, float] | None =
     return design
 
 
-def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
-                      ) -> DiscreteLaw:
-    """The finite-state law of the whole car ``car`` for a quarter car's ``controller``.
+def body_finite_state_design(controller: Controller, car: HalfCar | FullCar, dt: float
+                             ) -> FiniteStateDesign:
+    """The finite-state design of the whole car ``car`` for a quarter car's ``controller``.
 
     The names ``fslqr`` and ``h2`` mean the finite-state law of whatever model is given:
     :class:`~suspensim.controllers.fslqr.FSLQR` becomes :func:`body_fslqr_design` on
-    ``car`` (its own weight search: the quarter car's weights were found for one
-    corner), judged by the controller's weights at every corner;
+    ``car`` (its own weight search, ``objective="cost"``: the quarter car's weights were
+    found for one corner), judged by the controller's weights at every corner;
     :class:`~suspensim.controllers.h2.H2FSLQR` becomes :func:`body_h2_design` with the
     controller's weights at every corner (SWSc, DTLc, the body's acceleration at each
     corner, the force; ``q4 = 0`` becomes the whole car's force weight, as
@@ -816,12 +919,18 @@ def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
     if isinstance(controller, FSLQR):
         q = tuple(float(v) for v in controller.design.weights)
         if isinstance(controller, H2FSLQR):
-            return _shared("h2", car, q, dt).law(dt)
+            return _shared("h2", car, q, dt)
         if type(controller) is FSLQR:
-            return _shared("fslqr", car, q, dt).law(dt)
+            return _shared("fslqr", car, q, dt)
     name = getattr(controller, "name", type(controller).__name__)
     raise SuspensionError(f"controller {name!r} has no finite-state law for a {car.model} "
                           "car; give fslqr or h2", argument="controller")
+
+
+def body_finite_state(controller: Controller, car: HalfCar | FullCar, dt: float
+                      ) -> DiscreteLaw:
+    """The law of :func:`body_finite_state_design` (same arguments, same errors)."""
+    return body_finite_state_design(controller, car, dt).law(dt)
 
 
 def _corner_weights(q) -> dict[str, float]:
