@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
+from conftest import cli_json
 
 from suspensim import QuarterCar, SuspensionError
 from suspensim.analysis import stationary_stats
@@ -299,3 +300,136 @@ def test_bad_input():
                        initial=(-1e6 * np.eye(2), np.zeros((2, 2))))
     assert math.isinf(design_cost(HalfCar(), (-1e6 * np.eye(2), np.zeros((2, 2))),
                                   road=ROAD, dt=DT))
+
+
+@pytest.mark.parametrize("car", [load_vehicle("examples/vehicles/half.toml"), OWN],
+                         ids=["half.toml", "own"])
+def test_cost_search_never_worse_than_the_projected_lqr_and_within_epsilon(car):
+    """(item 1) The default weight search: its law costs no more than the projection of
+    the judged weights' LQR gain (computed here on its own), its missed share (recomputed
+    from the weights it found) is within epsilon, and it costs less than the structural
+    search's law, which cancels the suspension."""
+    fs = body_fslqr_design(car, road=ROAD, dt=DT, starts=2, max_iter=60)
+    Kd, Kv, missed0 = projected_gains(car, body_lqr_design(car).gain, ROAD)
+    projected = design_cost(car, (Kd, Kv), road=ROAD, dt=DT)
+    assert fs.details["objective"] == "cost"
+    assert fs.details["start_cost"] == pytest.approx(projected, rel=1e-9)
+    assert fs.details["start_missed_share"] == pytest.approx(missed0, rel=1e-9)
+    assert fs.cost <= projected and fs.cost == pytest.approx(design_cost(car, fs, road=ROAD,
+                                                                         dt=DT), rel=1e-9)
+    found = body_lqr_design(car, fs.details["lqr_weights"]).gain
+    missed = missed_force_share(car, found, ROAD)
+    assert missed == pytest.approx(fs.details["missed_share"], rel=1e-9)
+    assert missed <= DEFAULT_EPSILON and fs.details["epsilon"] == DEFAULT_EPSILON
+    structure = body_fslqr_design(car, road=ROAD, dt=DT, starts=0, max_iter=40,
+                                  objective="structure")
+    assert structure.details["missed_share"] < missed
+    assert fs.cost < 0.75 * structure.cost and fs.spectral_radius < 1
+    assert fs.lqr_cost < fs.cost < fs.passive_cost
+
+
+def test_cost_search_is_deterministic_and_keeps_a_tight_epsilon():
+    """Seeded: the same weights twice. An epsilon below the start's missed share keeps
+    the start's share as the bound (the start stays feasible), and it holds."""
+    car = HalfCar()
+    first = body_fslqr_design(car, road=ROAD, dt=DT, starts=2, max_iter=30, epsilon=1e-6)
+    again = body_fslqr_design(car, road=ROAD, dt=DT, starts=2, max_iter=30, epsilon=1e-6)
+    assert first.details["lqr_weights"] == again.details["lqr_weights"]
+    assert first.cost == again.cost
+    start = first.details["start_missed_share"]
+    assert start > 1e-6 and first.details["missed_share_bound"] == start
+    assert first.details["missed_share"] <= start
+    assert first.cost <= first.details["start_cost"]
+
+
+@pytest.mark.slow
+def test_fslqr_on_full_toml_keeps_the_tyres_on_the_road(capsys):
+    """(item 1) ``analyze --vehicle full.toml --controller fslqr`` at class C, 100 km/h:
+    every corner's DTLc RMS below 3 x passive's (the truth measured: 0.47-0.53, passive
+    0.27-0.33, LQR of Table 2's weights 0.81-0.95), where the structural search's law
+    gave 0.93-1.12."""
+    fs, passive = (cli_json(["analyze", "--vehicle", "examples/vehicles/full.toml",
+                             "--controller", name, "--speed-kmh", "100"], capsys)
+                   for name in ("fslqr", "passive"))
+    for c in ("fl", "fr", "rl", "rr"):
+        assert fs["rms"][f"dtlc_{c}"] < 3 * passive["rms"][f"dtlc_{c}"]
+        assert fs["rms"][f"dtlc_{c}"] < 0.6
+    car = load_vehicle("examples/vehicles/full.toml")
+    structure = body_fslqr_design(car, dict(zip(("swsc", "dtlc", "acc_corners", "force"),
+                                                 (1.0, 9990.0, 2197.0, 1e-8))),
+                                  objective="structure", starts=0, max_iter=40)
+    old = stationary_rms(body_closed_loop(car, RandomRoad("C", 100.0), dt=1e-3,
+                                          law=structure.law(), noise=DEFAULT_NOISE))
+    assert min(old[f"dtlc_{c}"] for c in ("fl", "fr", "rl", "rr")) > 0.8
+    # the payload describes the whole car's law, not the quarter car's
+    assert fs["method"] == "fslqr" and fs["objective"] == "cost"
+    assert fs["missed_share"] <= fs["epsilon"] and fs["cost_vs_lqr"] < 1.1
+    assert "weights_source" not in fs and "gain" not in fs
+
+
+
+def test_bad_search_options():
+    """(item 1) one line each, naming the argument."""
+    for value in ("bogus", None):
+        with pytest.raises(SuspensionError, match=f"objective must be one of cost, "
+                                                  f"structure; got {value!r}") as e:
+            body_fslqr_design(HalfCar(), objective=value)
+        assert e.value.argument == "objective"
+    for value in (0.0, -0.1, 1.5, True, "0.1"):
+        with pytest.raises(SuspensionError, match=r"epsilon is a share of the force's "
+                                                  r"variance, 0 < epsilon <= 1; got ") as e:
+            body_fslqr_design(HalfCar(), epsilon=value)
+        assert e.value.argument == "epsilon"
+
+
+def test_body_description_is_the_whole_cars_law():
+    """(item 2) Every controller's description of the whole car: its keys, and numbers
+    equal to the design's (not the quarter car's gain and "paper Table 2")."""
+    from suspensim.bodysim import body_description, body_lqr_weights
+    from suspensim.controllers.body_fs import body_finite_state_design
+    from suspensim.controllers.body_skyhook import corner_skyhook_c_sky
+    from suspensim.summaries import body_analysis_summary
+
+    car, q = HalfCar(), QuarterCar()
+    assert body_description(make_controller("passive", q), car, DT) == {"controller": "passive"}
+    lqr = make_controller("lqr", q)
+    d = body_description(lqr, car, DT)
+    assert d == {"controller": "lqr", "method": "lqr", "measures": "state",
+                 "weights": body_lqr_design(car, body_lqr_weights(lqr.design.weights)).weights}
+    assert d["weights"]["dtlc_r"] == lqr.design.weights[1]
+    sky = make_controller("skyhook", q)
+    d = body_description(sky, car, DT)
+    expected = corner_skyhook_c_sky(car, weights=sky.design.weights, leak_hz=sky.leak_hz,
+                                    measures=sky.measures)
+    assert d["c_sky"] == dict(zip(("f", "r"), map(float, np.broadcast_to(expected, 2))))
+    assert d["leak_hz"] == sky.leak_hz and d["measures"] == sky.measures
+    for name in ("fslqr", "h2"):
+        controller = make_controller(name, q)
+        d = body_description(controller, car, DT)
+        design = body_finite_state_design(controller, car, DT)
+        assert d["method"] == name and d["measures"] == "sensors"
+        assert d["reads"] == ["travel_measured_f", "travel_measured_r", "acc_measured_f",
+                              "acc_measured_r"] == list(design.law().reads)
+        assert d["weights"] == design.weights and d["weights"]["dtlc_f"] == \
+            controller.design.weights[1]
+        assert d["gains"] == design.named_gains()
+        assert d["gains"]["travel"]["force_r"]["suspension_travel_f"] == design.travel_gain[1, 0]
+        assert d["cost"] == design.cost and d["lqr_cost"] == design.lqr_cost
+        assert d["cost_vs_lqr"] == pytest.approx(design.cost / design.lqr_cost, rel=1e-15)
+        assert d["cost_vs_passive"] == pytest.approx(design.cost / design.passive_cost,
+                                                     rel=1e-15)
+        assert d["spectral_radius"] == design.spectral_radius < 1
+        assert d["design_loop"] == {"road_class": "C", "speed_kmh": 100.0, "dt": DT,
+                                    "tracks": "independent"}
+        assert ("missed_share" in d) == (name == "fslqr")
+        if name == "fslqr":
+            assert d["objective"] == "cost" and d["epsilon"] == DEFAULT_EPSILON
+            assert d["lqr_weights"] == design.details["lqr_weights"]
+            assert d["missed_share"] == design.details["missed_share"] <= DEFAULT_EPSILON
+        payload = body_analysis_summary(name, controller, ROAD, car=car, dt=DT)
+        assert payload["cost"] == d["cost"] and payload["reads"] == d["reads"]
+        assert "weights_source" not in payload and "gain" not in payload
+    with pytest.raises(SuspensionError, match="controller 'pid' does not run on a half "
+                                              "car yet") as e:
+        body_description(make_controller("pid", q), car, DT)
+    assert e.value.argument == "controller"
