@@ -433,3 +433,17 @@ def test_body_description_is_the_whole_cars_law():
                                               "car yet") as e:
         body_description(make_controller("pid", q), car, DT)
     assert e.value.argument == "controller"
+
+
+def test_export_records_the_whole_cars_finite_state_design():
+    """(item 2) export json of a whole car's fslqr carries the design's description."""
+    from suspensim.bodysim import body_description
+    from suspensim.export import design_record
+
+    car = HalfCar()
+    controller = make_controller("fslqr", QuarterCar())
+    rec = design_record(controller, car=car, dt=DT, date="2024-01-01")
+    d = body_description(controller, car, DT)
+    assert rec["design"]["method"] == "fslqr" and rec["design"]["cost"] == d["cost"]
+    assert rec["design"]["reads"] == rec["law"]["measurements"] == d["reads"]
+    assert rec["design"]["missed_share"] == d["missed_share"]

@@ -15,7 +15,7 @@ from ._blas import one_blas_thread
 from ._checks import SuspensionError, UnstableDesignError, check_choice, check_time_step
 from ._version import __version__
 from .bodies import FullCar, HalfCar, state_space
-from .bodysim import BODY_CONTROLLERS, body_law, body_lqr_weights
+from .bodysim import BODY_CONTROLLERS, body_description, body_law, body_lqr_weights
 from .closedloop import closed_loop, vehicle_spectral_radius
 from .controllers.base import Controller
 from .controllers.body_skyhook import DEFAULT_ACCELEROMETERS
@@ -161,6 +161,10 @@ def _body_description(controller, car: HalfCar | FullCar, law: DiscreteLaw,
         out.update(c_sky=[-float(law.Cc[i, i]) if heave is None else -float(law.Dc[i, heave])
                           for i in range(law.n_forces)],
                    leak_hz=controller.leak_hz, measures=controller.measures)
+    elif isinstance(controller, FSLQR):
+        # the whole car's finite-state design (shared per car: not made again)
+        out.update({k: v for k, v in body_description(controller, car, law.dt).items()
+                    if k != "controller"})
     return out
 
 
