@@ -11,9 +11,11 @@ vehicle), and commands ``u = -K_d d - K_v p`` (eq. 22 for the vehicle). Noise-fr
 is the state feedback ``u = -K_fs x`` with ``K_fs = [K_d, K_v] C_y``
 (:func:`structure_rows`): no gain on the tyre deflections, the velocity gains in
 relative-velocity form and in the row space the body sees. Two designs:
-:func:`body_fslqr_design` (eq. 15-18 generalised: weights whose LQR gain the structure
-reproduces best, then its projection) and :func:`body_h2_design` (the structured gains
-that minimise the stationary cost on the discrete loop, exact gradients).
+:func:`body_fslqr_design` (eq. 15-18 generalised: the projection of the LQR gain of
+weights that cost least once projected, its missed share bounded; or, ``objective=
+"structure"``, of the weights whose gain the structure reproduces best) and
+:func:`body_h2_design` (the structured gains that minimise the stationary cost on the
+discrete loop, exact gradients).
 """
 
 from __future__ import annotations
@@ -203,9 +205,12 @@ class FiniteStateDesign:
     road, dt, tracks
         The design loop.
     details : dict
-        What the design found: "fslqr" its ``lqr_weights``, ``objective`` (the LQR force's
-        share that the structure misses), ``starts``; "h2" its ``iterations``,
-        ``converged``, ``gradient_norm``, ``start``.
+        What the design found: "fslqr" its ``objective`` ("cost" or "structure"),
+        ``lqr_weights``, ``missed_share`` (the LQR force's share that the structure
+        misses), ``within_limits``, ``starts``, ``seed``, and for "cost" ``epsilon``,
+        ``missed_share_bound``, ``start_cost``, ``start_missed_share``,
+        ``evaluations``; "h2" its ``iterations``, ``converged``, ``gradient_norm``,
+        ``start``.
     """
 
     method: str
