@@ -12,6 +12,7 @@ time (the default), the samples on request.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -535,7 +536,19 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
                                             outputs.index("acc"))
         hold = hold_wk(hold, H, J, Dclip)
         outputs += ("acc_weighted",)
-    states["filters"] = slice(ns, F.shape[1])
+        # the filter's states before the road's, so that the road stays the loop's last
+        # block (nothing else feeds it: its covariance by blocks, its start drawn first)
+        r0, nq = sr.start, F.shape[1] - ns
+        order = np.r_[np.arange(r0), np.arange(ns, ns + nq), np.arange(r0, ns)]
+        F, G, H = F[:, order][:, :, order], G[:, order], H[:, :, order]
+        inputs = np.arange(F.shape[1], K.shape[2])
+        K = K[:, :, np.r_[order, inputs]]
+        hold = dataclasses.replace(hold, P=hold.P[:, :, np.r_[order, inputs]])
+        states["filters"] = slice(r0, r0 + nq)
+        states["road"] = slice(r0 + nq, F.shape[1])
+        states["delay"] = slice(states["delay"].start + nq, F.shape[1])
+    else:
+        states["filters"] = slice(ns, ns)
     return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                       outputs=outputs, states=states,
                       hold=hold)
