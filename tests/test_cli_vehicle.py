@@ -171,3 +171,30 @@ def test_whole_car_commands_take_noise_lag_and_comfort(capsys):
     assert p["rms_instant"] == "continuous" and "acc_weighted" in p["rms"]
     assert p["comfort"]["aw"] > 0 and p["actuator"]["bandwidth_hz"] == 30.0
     assert set(p["exact_rms"]) == set(p["rms"])
+
+
+@pytest.mark.parametrize("name", ["fslqr", "h2"])
+def test_design_of_the_finite_state_law_of_a_whole_car_is_what_analyze_runs(name, capsys):
+    from suspensim.bodysim import body_description
+    from suspensim.controllers import make_controller
+    from suspensim.vehicle import PAPER_VEHICLE
+
+    out = cli_json(["design", name, "--vehicle", HALF, "--json"], capsys)
+    want = body_description(make_controller(name, PAPER_VEHICLE), load_vehicle(HALF), 1e-3)
+    assert out["model"] == "half" and out["method"] == name
+    assert out["reads"] == ["travel_measured_f", "travel_measured_r", "acc_measured_f",
+                            "acc_measured_r"]
+    assert out["cost"] == pytest.approx(want["cost"], rel=1e-12)
+    assert out["lqr_cost"] <= out["cost"] * 1.2 and out["cost"] < out["passive_cost"]
+    analyzed = cli_json(["analyze", "--controller", name, "--vehicle", HALF, "--json"], capsys)
+    assert analyzed["gains"] == out["gains"]
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["design", "fslqr", "--vehicle", HALF, "--seed", "3"], "--seed"),
+    (["design", "h2", "--vehicle", HALF, "--structure", "output"], "--structure"),
+    (["design", "h2", "--vehicle", HALF, "--speed-kmh", "60"], "--speed-kmh"),
+])
+def test_design_of_a_whole_car_refuses_the_quarter_cars_design_options(argv, flag, capsys):
+    code, out, err = run_cli(argv, capsys)
+    assert code == 2 and out == "" and flag in err and len(err.strip().splitlines()) == 1

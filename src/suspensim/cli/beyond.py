@@ -80,7 +80,16 @@ def design_h2(weights, structure, outputs, road_class, speed_kmh, min_damping, n
     Example:
       suspensim design h2 --json
       suspensim design h2 --structure output --outputs suspension_travel,sprung_velocity
+      suspensim design h2 --vehicle examples/vehicles/half.toml --json
     """
+    body = body_from_options(opts)
+    if body is not None:
+        from .design import body_design
+
+        body_design("h2", body, dt, as_json, weights=weights,
+                    quarter_only=("structure", "outputs", "road_class", "speed_kmh",
+                                  "min_damping", "no_noise"))
+        return
     car = vehicle_from_options(opts)
     d = h2_design(car, structure=structure, outputs=[s.strip() for s in outputs.split(",")],
                   weights=weights, road=RandomRoad(road_class, speed_kmh),

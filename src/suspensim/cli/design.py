@@ -34,6 +34,33 @@ def _pole_lines(records) -> list[str]:
     return lines
 
 
+def body_design(name: str, body, dt: float, as_json: bool, *, weights=None,
+                quarter_only: tuple[str, ...] = ()) -> None:
+    """``design fslqr|h2 --vehicle FILE``: the whole car's finite-state law as ``analyze``
+    and ``simulate`` run it (:func:`~suspensim.bodysim.body_description`), after refusing
+    the quarter car's design options given on the command line."""
+    from ..bodysim import body_description
+    from ..controllers import make_controller
+    from ..vehicle import PAPER_VEHICLE
+
+    ctx = click.get_current_context()
+    for param in quarter_only:
+        if ctx.get_parameter_source(param) is not click.core.ParameterSource.DEFAULT:
+            raise click.BadParameter(
+                f"applies to a quarter car's design; a {body.model} car's {name} is designed "
+                "on its own loop (docs/vehicle.md)",
+                param_hint=f"--{param.replace('_', '-')}")
+    ctrl = make_controller(name, PAPER_VEHICLE, weights=weights)
+    payload = {"model": body.model, "dt": dt, **body_description(ctrl, body, dt)}
+    text = (f"{name} of the {body.model} car ({payload['method']}), reading "
+            f"{', '.join(payload['reads'])} and its last forces\n"
+            f"cost {payload['cost']:.6g}: {payload['cost_vs_lqr']:.4g} x full-state LQR's, "
+            f"{payload['cost_vs_passive']:.4g} x passive's (at the samples, design loop "
+            f"class {payload['design_loop']['road_class']} at "
+            f"{payload['design_loop']['speed_kmh']:g} km/h)")
+    emit(payload, as_json, text)
+
+
 @cli.group()
 def design():
     """Design a controller and print its gain."""
@@ -91,7 +118,13 @@ def design_fslqr(lower, upper, seed, starts, as_json, **opts):
     \b
     Example:
       suspensim design fslqr --lower 1,1,1,0 --upper 1e4,1e4,1e4,1e4 --seed 0 --json
+      suspensim design fslqr --vehicle examples/vehicles/half.toml --json
     """
+    body = body_from_options(opts)
+    if body is not None:
+        body_design("fslqr", body, 1e-3, as_json,
+                    quarter_only=("lower", "upper", "seed", "starts"))
+        return
     car = vehicle_from_options(opts)
     d = fslqr_design(car, lower=lower, upper=upper, seed=seed, starts=starts)
     payload = fslqr_design_summary(d, car)
