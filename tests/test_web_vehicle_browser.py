@@ -64,10 +64,11 @@ def test_page_selects_the_full_car_and_shows_the_apis_numbers(browser, server): 
     with page.expect_response("**/api/frequency") as answered:
         page.click("#frequency")
     assert answered.value.status == 200
+    traced = answered.value.json()["magnitude"]
     page.wait_for_selector("#freq-body path.trace")
     page.select_option("#f-freq-signal", "pitch_acc")
     assert "pitch_acc" in page.inner_text("#freq-body")
-    assert page.locator("#freq-body path.trace").count() == 1
+    assert page.locator("#freq-body path.trace").count() == len(traced)
 
     # a bad per-corner value from the server goes beside its row's first corner
     page.fill("#f-vehicle-mu-1", "0")
