@@ -74,6 +74,15 @@ def body_gain(controller: Controller, car: HalfCar | FullCar) -> np.ndarray | No
                           f"give one of {', '.join(BODY_CONTROLLERS)}", argument="controller")
 
 
+def _skyhook_c_sky(controller: Skyhook, car: HalfCar | FullCar):
+    """A sky-hook's coefficient on ``car``: designed again for each corner when the
+    controller was designed for a quarter car, its own ``c_sky`` when it was given."""
+    if controller.design is None:
+        return controller.c_sky
+    return corner_skyhook_c_sky(car, weights=controller.design.weights,
+                                leak_hz=controller.leak_hz, measures=controller.measures)
+
+
 def body_law(controller: Controller, car: HalfCar | FullCar, dt: float) -> DiscreteLaw | None:
     """The law ``controller`` runs on the whole car ``car`` every ``dt`` s: the one
     dispatch from a controller to the whole car's law.
@@ -98,11 +107,7 @@ def body_law(controller: Controller, car: HalfCar | FullCar, dt: float) -> Discr
         gain = body_gain(controller, car)
         return None if gain is None else state_law(car, gain, dt)
     if isinstance(controller, Skyhook):
-        c_sky = controller.c_sky
-        if controller.design is not None:
-            c_sky = corner_skyhook_c_sky(car, weights=controller.design.weights,
-                                         leak_hz=controller.leak_hz,
-                                         measures=controller.measures)
+        c_sky = _skyhook_c_sky(controller, car)
         return body_skyhook_law(car, c_sky, dt, leak_hz=controller.leak_hz,
                                 measures=controller.measures)
     if isinstance(controller, FSLQR) and type(controller) in (FSLQR, H2FSLQR):
@@ -485,11 +490,7 @@ def body_description(controller: Controller, car: HalfCar | FullCar, dt: float) 
         return {**out, "method": "lqr", "measures": "state",
                 "weights": {k: float(v) for k, v in weights.items()}}
     if isinstance(controller, Skyhook):
-        c_sky = controller.c_sky
-        if controller.design is not None:
-            c_sky = corner_skyhook_c_sky(car, weights=controller.design.weights,
-                                         leak_hz=controller.leak_hz,
-                                         measures=controller.measures)
+        c_sky = _skyhook_c_sky(controller, car)
         c_sky = np.broadcast_to(np.asarray(c_sky, dtype=float), (len(car.corners),))
         return {**out, "c_sky": dict(zip(car.corners, map(float, c_sky))),
                 "leak_hz": float(controller.leak_hz), "measures": controller.measures}
