@@ -540,7 +540,7 @@ def _ring_of(ring0, b0, nl, width):
     return ring
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag):
     """Keep a delay line as a ring buffer instead of a chain of shift states.
 
