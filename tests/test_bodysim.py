@@ -267,10 +267,13 @@ def test_block_stationary_covariance_is_bartels_stewarts(car, name, tracks):
     F, G = loop.F[0], loop.G[0]
     S, road_part = stationary_covariance(F, G, loop.states["road"])
     assert road_part is not None  # the block solve, not the fallback
-    # Bartels and Stewart on the whole loop, refined once on its residual (alone it is
-    # off by 4e-4 of the scale here: the shift chain makes the whole solve ill-conditioned)
+    # Bartels and Stewart on the whole loop, refined twice on its residual (alone it is
+    # off by up to 4e-4 of the scale here: the shift chain makes the whole solve
+    # ill-conditioned; refined once its residual is still 1e-9 on the full car)
     whole = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-    whole = whole + scipy.linalg.solve_discrete_lyapunov(F, F @ whole @ F.T + G @ G.T - whole)
+    for _ in range(2):
+        whole = whole + scipy.linalg.solve_discrete_lyapunov(
+            F, F @ whole @ F.T + G @ G.T - whole)
     scale = np.sqrt(np.outer(np.diag(whole), np.diag(whole)))
     np.testing.assert_allclose(S / np.where(scale > 0, scale, 1.0),
                                whole / np.where(scale > 0, scale, 1.0), atol=1e-6)

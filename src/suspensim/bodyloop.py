@@ -207,6 +207,30 @@ def _warp(ss) -> np.ndarray | None:
     return fixed[:, 0] if fixed.shape[1] else None
 
 
+def _warp_basis(warp: np.ndarray, E_road: np.ndarray):
+    """The full car's plant states without its warp: ``x = V z + back r``.
+
+    ``l x = l E_road r`` holds at every step (``warp`` is ``l``, the warp no force moves;
+    ``E_road`` maps the road's state to the plant's road input),
+    so one coordinate of ``x`` follows from the others: the last of those with the
+    largest weight in ``l`` (on a car with the usual geometry, the right rear tyre's
+    deflection). ``z = x[keep]`` are the others, each a state of the car as it is, so
+    that the loop's rows stay as sparse as the car's equations (an orthonormal basis of
+    the warp's null space would make every output read every state). Entries of ``l``
+    below 1e-12 of its largest are rounding (the warp has no velocity part) and are
+    taken as zero.
+    """
+    nx = warp.shape[0]
+    l = np.where(np.abs(warp) > 1e-12 * np.abs(warp).max(), warp, 0.0)
+    drop = int(np.flatnonzero(np.abs(l) >= 0.5 * np.abs(l).max())[-1])
+    keep = np.delete(np.arange(nx), drop)
+    V = np.eye(nx)[:, keep]
+    V[drop] = -l[keep] / l[drop]
+    back = np.zeros((nx, E_road.shape[1]))
+    back[drop] = l @ E_road / l[drop]
+    return V, back, keep
+
+
 def _lowpassed_road(road: RandomRoad, speed: float, wavenumber: float, dt: float):
     """A road of eq. 24 and its first-order low-pass at ``wavenumber`` (cycles/m), sampled
     exactly: ``q[k+1] = Ad q[k] + Lq e[k]``, two unit normals, ``Lq Lq'`` the exact
@@ -397,7 +421,7 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     within it), ``"filters"``. ``z`` is the plant's state ``x``
     (:func:`~suspensim.bodies.state_space`), but for the full car the 14 directions of
     ``x`` other than the road warp, which the road's state gives exactly (``x = V z +
-    l l'E zr_wheels``), so that the loop has no pole at 1. ``d`` = [one unit normal per
+    back r``, :func:`_warp_basis`), so that the loop has no pole at 1. ``d`` = [one unit normal per
     track (two per road of a coherent pair), one per sensor for its noise].
 
     The plant is discretised exactly (zero-order hold of the force and of each wheel's
@@ -462,12 +486,11 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     Phi, Gu, Gw = _discretise(ss, dt, actuator.bandwidth_hz)
     # the full car's road warp: l'x - l'E zr_wheels is constant (l A = 0, l B = 0, so
     # l'x[k+1] - l'x[k] = dt l'E w[k] exactly) and 0 in the stationary state; the loop
-    # keeps the plant's other 14 directions z = V'x, with x = V z + l l'E Rw r
-    V, back = np.eye(nx), np.zeros((nx, nr))
+    # keeps 14 of the plant's states, z = x[keep], with x = V z + back r (_warp_basis)
+    V, back, keep = np.eye(nx), np.zeros((nx, nr)), np.arange(nx)
     warp = _warp(ss)
     if warp is not None:
-        V = scipy.linalg.null_space(warp[None, :])
-        back = np.outer(warp, warp @ ss.E @ Rw)
+        V, back, keep = _warp_basis(warp, ss.E @ Rw)
     nc = 0 if law is None else law.n_states
     nm = len(sensors)
     nn = nm if noise.active else 0
@@ -509,7 +532,7 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     Pp = np.vstack([X, Sa]) if lag else X
     moved = Phi @ Pp + Gu @ Ku + Gw @ W
     T = np.zeros((ns, ns + nd))
-    T[sp] = V.T @ moved[:nx]
+    T[sp] = moved[keep]
     T[sa] = moved[nx:] if lag else Ku
     T[sr, sr] = Fr
     T[sr, ns:ns + nt] = Gr
