@@ -292,3 +292,40 @@ def test_identical_tracks_start_stationary():
     # no roll but round-off: the held forces (N) and the body's rates share the start's
     # eigen-decomposition, whose round-off at the forces' scale leaks about 1e-7 into roll
     assert np.abs(r.signals["roll_acc"]).max() <= 1e-6 * np.abs(r.signals["acc"]).max()
+
+
+@pytest.mark.parametrize("car,name,options", [
+    (HalfCar(), "fslqr", {"comfort": True}),
+    (OTHER, "fslqr", {}),
+    (FullCar(), "lqr", {"instant": "samples"}),
+    (FullCar(), "h2", {"actuator": __import__("suspensim.actuator", fromlist=["Actuator"])
+                       .Actuator(bandwidth_hz=25.0)}),
+])
+def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options):
+    """The kernel runs a whole car's loop with its forces staged (computed once per step,
+    then read by the rows they move); the same loop over ``[xi; d]`` alone, every row
+    reading the law's every term, gives the same numbers to rounding."""
+    import dataclasses
+
+    from suspensim import bodysim
+    from suspensim.bodyloop import body_closed_loop
+
+    ctrl = make_controller(name, PAPER_VEHICLE)
+    run = dict(car=car, duration=0.4, samples=9, seed=11, record="series", **options)
+    staged = simulate(ctrl, RandomRoad("D", 80.0), **run)
+    loop = body_closed_loop(car, RandomRoad("D", 80.0), law=bodysim.body_law(ctrl, car, 1e-3))
+    assert loop.staged is not None and loop.staged.command.shape[1] == len(car.corners)
+    ns = loop.n_states
+    # the collapsed loop is the staged one with its forces substituted
+    K = loop.staged.command[0]
+    nd = loop.G.shape[2]
+    np.testing.assert_allclose(loop.F[0], loop.staged.F[0] + loop.staged.G[0][:, nd:] @ K[:, :ns],
+                               rtol=0, atol=1e-13 * np.abs(loop.F).max())
+    monkeypatch.setattr(bodysim, "body_closed_loop", lambda *a, **k: dataclasses.replace(
+        body_closed_loop(*a, **k), staged=None))
+    dense = simulate(ctrl, RandomRoad("D", 80.0), **run)
+    for k in staged.rms:
+        scale = np.abs(dense.signals[k]).max() + 1e-300
+        np.testing.assert_allclose(staged.signals[k], dense.signals[k], rtol=0,
+                                   atol=1e-11 * scale, err_msg=k)
+        np.testing.assert_allclose(staged.rms[k], dense.rms[k], rtol=1e-11, err_msg=k)

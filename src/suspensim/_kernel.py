@@ -565,7 +565,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
                zr0, road_std, x0, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
                k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq, peak, sum4, sumouter, finite,
-               heads, tap_state, tap_chain, tap_lag, ring0):
+               S, s_ptr, s_idx, heads, tap_state, tap_chain, tap_lag, ring0):
     """Cars b0 .. b0+width of the batch, side by side (see :func:`run_lanes`)."""
     ns = F.shape[1]
     ny = H.shape[1]
@@ -582,11 +582,15 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     else:
         Kl = Bl = Dl = Cl = np.zeros((1, 1, width))
     Pl = _lanes_of(P, b0, nl, width)
+    # the staged quantities (the forces): z = [xi; d; v], v = S [xi; d] before the rest
+    nv = S.shape[1]
+    Sl = _lanes_of(S, b0, nl, width)
+    v = z[z.shape[0] - nv:]
     nxt = np.empty((ns, width))
     y = np.empty((ny, width))
     s = np.empty((P.shape[1], width))
     so = np.zeros((pi.shape[0], width))
-    buf = np.zeros((BLOCK, G.shape[2], width))
+    buf = np.zeros((BLOCK, sources.shape[0], width))
     sq = np.zeros((ny, width))
     pk = np.zeros((ny, width))
     q4 = np.zeros(width)
@@ -601,6 +605,11 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
             _load(z, ns, buf, kk)
             if heads.shape[0] > 0:
                 _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag)
+            if nv > 0:
+                if width == LANES:
+                    _rows(Sl, s_ptr, s_idx, z, v)
+                else:
+                    _rows_narrow(Sl, s_ptr, s_idx, z, v)
             record = k >= warm
             # eight lanes take the register-blocked loop, a narrow group the plain one
             if width == LANES:
@@ -686,6 +695,8 @@ def _notice_compile() -> None:
 #: ring0) when a loop keeps every state as a state.
 _NO_DELAY = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
              np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 0, 0)))
+#: No staged quantities: the kernel's ``S`` when every row reads ``[xi; d]`` only.
+_NO_STAGE = np.zeros((0, 0, 0))
 
 
 def _slp_vectorised(kernel):
@@ -699,8 +710,9 @@ def _slp_vectorised(kernel):
     """
 
     @functools.wraps(kernel)
-    def call(*args, delay=None):
-        args = args + (_NO_DELAY if delay is None else tuple(delay))
+    def call(*args, delay=None, stage=None):
+        args = args + (_NO_STAGE if stage is None else stage,) + (
+            _NO_DELAY if delay is None else tuple(delay))
         if kernel.overloads:
             return kernel(*args)
         _notice_compile()
@@ -719,7 +731,7 @@ def _slp_vectorised(kernel):
 @njit(cache=True, nogil=True, parallel=True)
 def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-              sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0):
+              sumouter, finite, S, heads, tap_state, tap_chain, tap_lag, ring0):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     The loop's inputs are its own count, ``nd = G.shape[2]``: input j is drawn from
@@ -744,6 +756,13 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     steps, its upper triangle column by column; with ``sumouter`` of no columns they are skipped
     (the at-the-samples statistics alone).
 
+    ``stage`` (keyword of the Python wrapper: ``S`` (n, nv, ns+nd)) computes ``v = S [xi;
+    d]`` first in each step, and every other row reads ``[xi; d; v]``: ``G`` and ``J``
+    (and ``P``) then have ``nd + nv`` columns, of which the last ``nv`` are ``v``, not
+    drawn (``sources`` names the ``nd`` drawn inputs). A whole car's loop stages its
+    forces so (``bodyloop``): every row that the force moves reads the force once, not
+    the law's every term. Without it no quantity is staged.
+
     ``delay`` (keyword of the Python wrapper: heads, tap_state, tap_chain, tap_lag, ring0)
     runs delay lines as ring buffers (:func:`_taps`): chain ``t`` of head state
     ``heads[t]``, its history before step 0 in ``ring0`` (n, chains, R), ``R`` a power of
@@ -754,19 +773,20 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     n_ptr, n_idx = _pattern(H, J)
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     p_ptr, p_idx = _pattern(P, P[:, :, :0])
+    s_ptr, s_idx = _pattern(S, S[:, :, :0])
     pi, pj = _pairs(P.shape[1], sumouter.shape[1])
     for g in prange((F.shape[0] + LANES - 1) // LANES):
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, sources, random_road,
                    road_state, zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
                    m_idx, n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out,
-                   sumsq, peak, sum4, sumouter, finite, heads, tap_state, tap_chain, tap_lag,
-                   ring0)
+                   sumsq, peak, sum4, sumouter, finite, S, s_ptr, s_idx, heads, tap_state,
+                   tap_chain, tap_lag, ring0)
 
 
 @njit(cache=True, nogil=True)
 def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                 road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-               sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0):
+               sumouter, finite, S, heads, tap_state, tap_chain, tap_lag, ring0):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
     For a handful of cars, where padding to eight lanes would do up to eight times the
@@ -777,12 +797,14 @@ def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_sta
     n_ptr, n_idx = _pattern(H, J)
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     p_ptr, p_idx = _pattern(P, P[:, :, :0])
+    s_ptr, s_idx = _pattern(S, S[:, :, :0])
     pi, pj = _pairs(P.shape[1], sumouter.shape[1])
     for b in range(F.shape[0]):
         _run_group(F, G, H, J, seed, first, b, 1, streams, sources, random_road, road_state,
                    zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,
                    n_ptr, n_idx, k_ptr, k_idx, P, Co, p_ptr, p_idx, pi, pj, out, sumsq,
-                   peak, sum4, sumouter, finite, heads, tap_state, tap_chain, tap_lag, ring0)
+                   peak, sum4, sumouter, finite, S, s_ptr, s_idx, heads, tap_state, tap_chain,
+                   tap_lag, ring0)
 
 
 run_lanes = _slp_vectorised(_run_lanes)

@@ -505,15 +505,19 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     ns, nd = start, nt + nn
     sp, sr, sc, sa, sn = (states[k] for k in ("plant", "road", "controller", "actuator",
                                                "noise"))
-    # every row below is a function of [xi; d]
-    X = np.zeros((nx, ns + nd))
+    # every row below is a function of [xi; d; u]: the force u = Ku [xi; d] is staged,
+    # computed once per step and read by the rows it moves (_kernel's stage)
+    nz = ns + nd + nw
+    X = np.zeros((nx, nz))
     X[:, sp], X[:, sr] = V, back
-    Sa = np.zeros((nw, ns + nd))
+    Sa = np.zeros((nw, nz))
     Sa[:, sa] = np.eye(nw)
-    Zr = np.zeros((nw, ns + nd))
+    Zr = np.zeros((nw, nz))
     Zr[:, sr] = Rw
+    U = np.zeros((nw, nz))
+    U[:, ns + nd:] = np.eye(nw)
     # each wheel's road velocity over step k, from the road's state and inputs
-    W = np.zeros((nw, ns + nd))
+    W = np.zeros((nw, nz))
     W[:, sr] = (Rw @ Fr - Rw) / dt
     W[:, ns:ns + nt] = Rw @ Gr / dt
     # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
@@ -525,22 +529,23 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     Ku = np.zeros((nw, ns + nd))
     if law is not None:
         Mm = X if law.measures == "state" else Ys[[sensors.index(r) for r in law.reads]]
-        Ku = law.Dc @ Mm
+        Ku = law.Dc @ Mm[:, :ns + nd]
         Ku[:, sc] += law.Cc
     # the force on the car at the sample: the lag's state, or the command itself
-    Fu = Sa if lag else Ku
+    Fu = Sa if lag else U
     Pp = np.vstack([X, Sa]) if lag else X
-    moved = Phi @ Pp + Gu @ Ku + Gw @ W
-    T = np.zeros((ns, ns + nd))
+    moved = Phi @ Pp + Gu @ U + Gw @ W
+    T = np.zeros((ns, nz))
     T[sp] = moved[keep]
-    T[sa] = moved[nx:] if lag else Ku
+    T[sa] = moved[nx:] if lag else U
     T[sr, sr] = Fr
     T[sr, ns:ns + nt] = Gr
     if nn:
         # each sensor's low-pass, sampled exactly: n[k+1] = a n[k] + b e[k]
         a, b = noise.sampled(dt)
         T[sn, sn] = a * np.eye(nn)
-        T[sn, ns + nt:] = np.diag([b[0] if s.startswith("travel") else b[1] for s in sensors])
+        T[sn, ns + nt:ns + nd] = np.diag([b[0] if s.startswith("travel") else b[1]
+                                          for s in sensors])
     if nc:
         T[sc, sc] += law.Ac
         T[sc] += law.Bc @ Mm
@@ -550,7 +555,7 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     Do = np.array([ss.output(k)[1] for k in shown])
     HJ = np.vstack([Co @ X + Do @ Fu, Ys, Zr])
     outputs = tuple(shown) + sensors + corner_signals("road_height", car.model)
-    hold = _body_hold(ss, actuator, dt, Pp, Sa, Zr, Ku, W, states, ns, Co, Do, Cm, Dm)
+    hold = _body_hold(ss, actuator, dt, Pp, Sa, Zr, U, W, states, ns, Co, Do, Cm, Dm)
     F, G, H, J = (m[None] for m in (T[:, :ns], T[:, ns:], HJ[:, :ns], HJ[:, ns:]))
     K = Ku[None]
     if comfort:
@@ -564,17 +569,42 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
         r0, nq = sr.start, F.shape[1] - ns
         order = np.r_[np.arange(r0), np.arange(ns, ns + nq), np.arange(r0, ns)]
         F, G, H = F[:, order][:, :, order], G[:, order], H[:, :, order]
-        inputs = np.arange(F.shape[1], K.shape[2])
-        K = K[:, :, np.r_[order, inputs]]
-        hold = dataclasses.replace(hold, P=hold.P[:, :, np.r_[order, inputs]])
+        K = K[:, :, np.r_[order, np.arange(F.shape[1], K.shape[2])]]
+        hold = dataclasses.replace(
+            hold, P=hold.P[:, :, np.r_[order, np.arange(F.shape[1], hold.P.shape[2])]])
         states["filters"] = slice(r0, r0 + nq)
         states["road"] = slice(r0 + nq, F.shape[1])
         states["delay"] = slice(states["delay"].start + nq, F.shape[1])
     else:
         states["filters"] = slice(ns, ns)
-    return ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
-                      outputs=outputs, states=states,
-                      hold=hold)
+    staged = ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
+                        outputs=outputs, states=states, hold=hold)
+    return _collapsed(staged, nd)
+
+
+def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """``A + B K`` (batch axis first), the product on the rows of ``B`` that are not zero."""
+    out = np.array(A)
+    rows = np.flatnonzero(np.any(B != 0.0, axis=(0, 2)))
+    if rows.size:
+        out[:, rows] += B[:, rows] @ K
+    return out
+
+
+def _collapsed(staged: ClosedLoop, nd: int) -> ClosedLoop:
+    """The loop over ``[xi; d]`` of a loop whose last inputs are its staged forces ``u =
+    K [xi; d]`` (``command``): ``F = F0 + Gu Kx``, ``G = Gd + Gu Kd``, and so ``H``,
+    ``J`` and the Hold's ``P``; ``staged`` is kept as the loop's :attr:`staged`, which
+    the simulator runs (a row that no force moves is the same in both, bit for bit)."""
+    ns = staged.n_states
+    K = staged.command
+    F, G = _plus(staged.F, staged.G[:, :, nd:], K[:, :, :ns]), _plus(
+        staged.G[:, :, :nd], staged.G[:, :, nd:], K[:, :, ns:])
+    H, J = _plus(staged.H, staged.J[:, :, nd:], K[:, :, :ns]), _plus(
+        staged.J[:, :, :nd], staged.J[:, :, nd:], K[:, :, ns:])
+    P = staged.hold.P
+    hold = dataclasses.replace(staged.hold, P=_plus(P[:, :, :ns + nd], P[:, :, ns + nd:], K))
+    return dataclasses.replace(staged, F=F, G=G, H=H, J=J, hold=hold, staged=staged)
 
 
 def _body_hold(ss, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,
@@ -606,7 +636,9 @@ def _body_hold(ss, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns:
     else:
         M[:nx, cmd] = ss.B
         force = cmd
-    P = np.vstack([Pp, Zr, Ku, W, np.eye(Pp.shape[1])[sn]])
+    noise = np.zeros((sn.size, Pp.shape[1]))
+    noise[np.arange(sn.size), sn] = 1.0
+    P = np.vstack([Pp, Zr, Ku, W, noise])
     held_noise = np.eye(size)[npl + 3 * nw:]
     rows = [np.hstack([Co, np.zeros((len(Co), size - nx))]),
             np.hstack([Cm, np.zeros((len(Cm), size - nx))])]

@@ -214,6 +214,11 @@ class ClosedLoop:
     outputs: tuple[str, ...] = OUTPUTS
     states: Mapping[str, slice] = field(default_factory=dict)
     hold: Hold | None = None
+    #: The same loop with the law's forces staged (a whole car's): its last inputs are
+    #: the forces ``u = command [xi; d]``, computed first in each step, so that the rows
+    #: they move read them once instead of the law's every term (the simulator's kernel
+    #: runs it; everything else reads the loop over ``[xi; d]``). None: nothing staged.
+    staged: ClosedLoop | None = None
 
     @property
     def n_states(self) -> int:
