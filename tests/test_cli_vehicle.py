@@ -198,3 +198,98 @@ def test_design_of_the_finite_state_law_of_a_whole_car_is_what_analyze_runs(name
 def test_design_of_a_whole_car_refuses_the_quarter_cars_design_options(argv, flag, capsys):
     code, out, err = run_cli(argv, capsys)
     assert code == 2 and out == "" and flag in err and len(err.strip().splitlines()) == 1
+
+
+#: The full car's loop outputs in order, written out here rather than read from the code:
+#: SWSc and DTLc at every corner, the body's accelerations, the body at every corner, the
+#: forces, the travel sensors, the three accelerometers (FL, FR, RL) and the road heights.
+FULL_COLUMNS = tuple(
+    [f"{k}_{c}" for k in ("swsc", "dtlc") for c in ("fl", "fr", "rl", "rr")]
+    + ["acc", "pitch_acc", "roll_acc"]
+    + [f"{k}_{c}" for k in ("acc", "force", "travel_measured") for c in ("fl", "fr", "rl", "rr")]
+    + ["acc_measured_fl", "acc_measured_fr", "acc_measured_rl"]
+    + [f"road_height_{c}" for c in ("fl", "fr", "rl", "rr")])
+
+BUMP = ["simulate", "--controller", "lqr", "--vehicle", FULL, "--road", "bump",
+        "--speed-kmh", "60", "--duration", "1", "--samples", "2", "--seed", "5"]
+
+
+def _read_csv(path):
+    header = path.read_text().splitlines()[0].split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+def test_full_car_csv_on_a_one_side_bump_is_the_librarys_series(tmp_path, capsys):
+    from suspensim import Bump, simulate
+    from suspensim.bodies import BodyMassRanges
+    from suspensim.controllers import make_controller
+    from suspensim.vehicle import PAPER_VEHICLE
+
+    path = tmp_path / "full.csv"
+    code, out, err = run_cli(BUMP + ["--bump-side", "left", "--csv", str(path)], capsys)
+    assert code == 0, err
+    assert out.splitlines()[-1] == f"  wrote {path}"
+    header, table = _read_csv(path)
+    assert tuple(header) == ("vehicle", "time") + FULL_COLUMNS
+    # the command's run, called directly: the LQR designed on the whole car, Table 1's
+    # relative spread of the masses, the default noise and comfort
+    result = simulate(make_controller("lqr", PAPER_VEHICLE), Bump(speed_kmh=60, side="left"),
+                      car=load_vehicle(FULL), duration=1.0, samples=2, seed=5,
+                      ranges=BodyMassRanges(), record="series", noise=DEFAULT_NOISE)
+    steps = result.time.shape[0]
+    assert table.shape == (2 * steps, 2 + len(FULL_COLUMNS))
+    np.testing.assert_array_equal(table[:, 0], np.repeat([0, 1], steps))
+    np.testing.assert_allclose(table[:, 1], np.tile(result.time, 2), atol=5e-7)
+    for j, k in enumerate(FULL_COLUMNS):
+        # ten significant digits in the file
+        np.testing.assert_allclose(table[:, 2 + j], result.signals[k].ravel(), rtol=1e-9,
+                                   atol=1e-12 * np.abs(result.signals[k]).max(), err_msg=k)
+    # the file does not change the statistics: the same JSON with and without it
+    with_csv = cli_json(BUMP + ["--bump-side", "left", "--csv", str(tmp_path / "b.csv")],
+                        capsys)
+    assert with_csv == cli_json(BUMP + ["--bump-side", "left"], capsys)
+
+
+def test_a_left_side_bump_rolls_a_symmetric_full_car_both_sides_do_not(tmp_path, capsys):
+    car = load_vehicle(FULL)
+    # the example car is symmetric left to right: the same wheels, one track width
+    assert car.mu[0] == car.mu[1] and car.mu[2] == car.mu[3]
+    series = {}
+    for side in ("left", "both"):
+        path = tmp_path / f"{side}.csv"
+        code, _, err = run_cli(BUMP + ["--bump-side", side, "--csv", str(path)], capsys)
+        assert code == 0, err
+        header, table = _read_csv(path)
+        series[side] = {k: table[:, j] for j, k in enumerate(header)}
+    left, both = series["left"], series["both"]
+    # the road: the bump (50 mm) under the left wheels only, or under all four
+    assert left["road_height_fl"].max() == pytest.approx(0.05, rel=1e-3)
+    assert not left["road_height_fr"].any() and not left["road_height_rr"].any()
+    np.testing.assert_array_equal(both["road_height_fr"], both["road_height_fl"])
+    roll = np.abs(left["roll_acc"]).max()
+    assert roll > 0.1 * np.abs(left["pitch_acc"]).max() > 0
+    assert np.abs(both["roll_acc"]).max() < 1e-9 * roll
+
+
+@pytest.mark.parametrize("vehicle, panels", [(FULL, 5), (HALF, 5)])
+def test_whole_car_plot_is_a_png_of_its_panels(tmp_path, capsys, vehicle, panels):
+    path = tmp_path / "car.png"
+    code, out, err = run_cli(["simulate", "--controller", "passive", "--vehicle", vehicle,
+                              "--road", "bump", "--duration", "0.5", "--plot", str(path)],
+                             capsys)
+    assert code == 0, err
+    assert f"wrote {path}" in out
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    height = int.from_bytes(data[20:24], "big")
+    assert height == round(120 * (panels * 1.9 + 0.6))  # the panels at 1.9 in, 120 dpi
+
+
+def test_whole_car_files_are_refused_as_the_quarter_cars(tmp_path, capsys):
+    code, out, err = run_cli(BUMP + ["--csv", "/dev/full"], capsys)
+    assert code == 2 and out == ""
+    assert "cannot write '/dev/full'" in err and len(err.strip().splitlines()) == 1
+    path = tmp_path / "x.csv"
+    code, out, err = run_cli(BUMP + ["--csv", str(path), "--force-limit", "900"], capsys)
+    assert code == 2 and out == "" and not path.exists()
+    assert "--force-limit" in err and "not on a full car yet" in err

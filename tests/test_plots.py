@@ -12,6 +12,8 @@ from suspensim.plots import (
     plot_comparison,
     plot_signal,
     save_time_series_figure,
+    signal_label,
+    time_series_panels,
 )
 
 
@@ -91,3 +93,69 @@ def test_statistics_only_result_is_refused():
 def test_empty_comparison_is_refused():
     with pytest.raises(SuspensionError, match="at least one SimulationResult"):
         plot_comparison({}, "acc")
+
+
+@pytest.fixture(scope="module")
+def full_run():
+    from suspensim.bodies import FullCar
+
+    return simulate(make_controller("lqr", PAPER_VEHICLE), Bump(side="left"), car=FullCar(),
+                    duration=0.5, samples=2, seed=1, record="series")
+
+
+def test_plot_signal_draws_a_corner_of_a_whole_car(full_run):
+    ax = plot_signal(full_run, "swsc_rl", vehicle=1)
+    (line,) = ax.get_lines()
+    np.testing.assert_array_equal(line.get_ydata(), full_run.signals["swsc_rl"][1])
+    assert ax.get_ylabel() == "SWSc RL (-)"
+    assert plot_signal(full_run, "roll_acc").get_ylabel() == "roll acceleration (rad/s²)"
+    assert signal_label("travel_measured_fl") == "measured suspension travel FL (m)"
+
+
+def test_a_whole_car_refuses_the_quarter_cars_names_naming_its_own(full_run):
+    with pytest.raises(SuspensionError, match=r"signal must be one of swsc_fl, .*roll_acc.*"
+                                              r"got 'swsc'"):
+        plot_signal(full_run, "swsc")
+    with pytest.raises(SuspensionError, match="signal 'speed_fl' has no axis label"):
+        signal_label("speed_fl")
+
+
+def test_time_series_panels_of_each_model():
+    quarter = time_series_panels("quarter")
+    assert [lines for _, lines in quarter] == [(("swsc", ""),), (("dtlc", ""),),
+                                               (("acc", "heave"),), (("force", ""),)]
+    assert [label for label, _ in quarter] == [SIGNAL_LABELS[k] for k in
+                                               ("swsc", "dtlc", "acc", "force")]
+    full = dict(time_series_panels("full"))
+    assert list(full) == ["SWSc (-)", "DTLc (-)", "heave acceleration (m/s²)",
+                          "pitch, roll acceleration (rad/s²)", "actuator force u (N)"]
+    assert full["SWSc (-)"] == (("swsc_fl", "FL"), ("swsc_fr", "FR"), ("swsc_rl", "RL"),
+                                ("swsc_rr", "RR"))
+    assert full["pitch, roll acceleration (rad/s²)"] == (("pitch_acc", "pitch"),
+                                                         ("roll_acc", "roll"))
+    half = dict(time_series_panels("half"))
+    assert half["actuator force u (N)"] == (("force_f", "F"), ("force_r", "R"))
+    assert "pitch acceleration (rad/s²)" in half
+    with pytest.raises(SuspensionError, match="model must be one of quarter, half, full"):
+        time_series_panels("bus")
+
+
+def test_save_time_series_figure_of_a_full_car_draws_every_corner(full_run, tmp_path,
+                                                                 monkeypatch):
+    import suspensim.plots.series as series
+
+    drawn = []
+    real = series.plot_signal
+
+    def spy(result, signal, ax=None, vehicle=0, **kwargs):
+        drawn.append((signal, vehicle, kwargs.get("label")))
+        return real(result, signal, ax=ax, vehicle=vehicle, **kwargs)
+
+    monkeypatch.setattr(series, "plot_signal", spy)
+    path = save_time_series_figure(full_run, tmp_path / "full.png", vehicle=1)
+    expected = [(s, 1, None if len(lines) == 1 else name)
+                for _, lines in time_series_panels("full") for s, name in lines]
+    assert drawn == expected
+    data = path.read_bytes()
+    assert (int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")) == \
+        (960, 1212)  # 8 x (5 x 1.9 + 0.6) inches at 120 dpi

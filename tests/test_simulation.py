@@ -193,3 +193,24 @@ def test_work_and_memory_are_bounded_before_anything_is_allocated(options, argum
     assert refused.value.argument == argument
     assert "limit" in str(refused.value)
     assert time.perf_counter() - start < 1.0
+
+
+def test_a_whole_cars_series_count_its_outputs_in_the_memory_bound():
+    """A full car records about four times the quarter car's outputs: the bound counts
+    them, so that a batch whose series would pass 4 GiB is refused before it runs."""
+    from suspensim import Passive, RandomRoad, SuspensionError
+    from suspensim.bodies import FullCar, HalfCar
+    from suspensim.bodyloop import body_closed_loop
+    from suspensim.simulation import MAX_RESULT_BYTES, output_count, result_bytes
+
+    for car in (HalfCar(), FullCar()):
+        # what the loop records, comfort included, is within the bound
+        loop = body_closed_loop(car, RandomRoad("C", 100.0), dt=1e-3, comfort=True)
+        assert len(loop.outputs) <= output_count(car.model) <= len(loop.outputs) + 1
+    samples, steps = 2000, 10_000
+    assert result_bytes(samples, steps) < MAX_RESULT_BYTES < result_bytes(
+        samples, steps, model="full")
+    with pytest.raises(SuspensionError, match="GiB for its results") as refused:
+        simulate(Passive(), RandomRoad("C", 35.0), car=FullCar(), samples=samples,
+                 duration=10.0, record="series")
+    assert "statistics only (record='stats')" in str(refused.value)

@@ -42,12 +42,14 @@ from .sampling import NOISE_STREAM, ROAD_STREAM, sample_batch, stationary_states
 from .sensors import DEFAULT_NOISE, SensorNoise
 from .signals import (
     COMFORT_OUTPUTS,
+    CORNERS,
     DAMPER_OUTPUTS,
     INSTANTS,
     LIMIT_EVENTS,
     OUTPUTS,
     Instant,
     Status,
+    model_outputs,
 )
 from .vehicle import (
     DEFAULT_RANGES,
@@ -186,11 +188,16 @@ class SimulationResult:
         return pd.DataFrame(data)
 
     def _table_columns(self) -> tuple[str, ...]:
-        """The outputs a table of the series holds: every output, a damper's included."""
-        return OUTPUTS + tuple(k for k in DAMPER_OUTPUTS if k in self.signals)
+        """The outputs a table of the series holds, in the loop's order: every output, a
+        damper's included, a whole car's at every corner (``swsc_fl``, ..., ``acc``,
+        ``pitch_acc``, ``roll_acc``, ..., ``road_height_rr``). Not the Wk-weighted
+        ``acc_weighted``, the comfort filter's output: the columns do not depend on
+        ``comfort``."""
+        return tuple(k for k in self.signals if k != "acc_weighted")
 
     def to_csv(self, path) -> None:
-        """Write the time series as CSV: vehicle, time, then every output."""
+        """Write the time series as CSV: vehicle, time, then every output
+        (:meth:`_table_columns`: a whole car's by signal name)."""
         if self.signals is None:
             raise SuspensionError("this result kept statistics only; simulate with "
                                   "record='series' to write time series")
@@ -210,7 +217,7 @@ class SimulationResult:
         return plot_signal(self, signal, ax=ax, **kwargs)
 
 
-def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record):
+def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record, model):
     duration = check_positive("duration", duration)
     dt = check_time_step(dt)
     samples = check_int("samples", samples, minimum=1)
@@ -225,7 +232,7 @@ def _check_settings(duration, dt, samples, seed, warmup, chunk_size, record):
             argument="duration",
         )
     warm = int(round(warmup / dt))
-    _check_size(samples, steps, warm, record)
+    _check_size(samples, steps, warm, record, model)
     return duration, dt, samples, seed, warmup, chunk_size, steps, warm
 
 
@@ -236,16 +243,19 @@ MAX_RESULT_BYTES = 4 * 2**30
 MAX_CAR_STEPS = 10**12
 
 
-def result_bytes(samples: int, steps: int, warm: int = 0, record: str = "series") -> int:
-    """Bytes a simulation of ``samples`` cars over ``warm + steps`` steps allocates for its
-    results and inputs: the estimate that :data:`MAX_RESULT_BYTES` bounds.
+def result_bytes(samples: int, steps: int, warm: int = 0, record: str = "series", *,
+                 model: str = "quarter") -> int:
+    """Bytes a simulation of ``samples`` cars of ``model`` over ``warm + steps`` steps
+    allocates for its results and inputs: the estimate that :data:`MAX_RESULT_BYTES` bounds.
 
     Examples
     --------
     >>> result_bytes(1, 1000) > result_bytes(1, 1000, record="stats")
     True
+    >>> result_bytes(1, 1000, model="full") > result_bytes(1, 1000)
+    True
     """
-    outputs = len(COMFORT_OUTPUTS)
+    outputs = output_count(model)
     # per car: RMS, mean square, peak of each output, and a handful of per-car numbers;
     # the series; a deterministic road's input over the whole run
     need = 8 * (samples * (3 * outputs + 8) + (warm + steps))
@@ -254,10 +264,20 @@ def result_bytes(samples: int, steps: int, warm: int = 0, record: str = "series"
     return need
 
 
-def _check_size(samples: int, steps: int, warm: int, record: str) -> None:
+def output_count(model: str = "quarter") -> int:
+    """The most outputs a closed loop of ``model`` records, a bound to what it holds: the
+    quarter car's with comfort; a whole car's plant outputs (an accelerometer at every
+    corner), the road height at every corner and comfort's ``acc_weighted``."""
+    if model == "quarter":
+        return len(COMFORT_OUTPUTS)
+    return len(model_outputs(model)) + len(CORNERS[model]) + 1
+
+
+def _check_size(samples: int, steps: int, warm: int, record: str,
+                model: str = "quarter") -> None:
     """Refuse, before any allocation, a run whose results cannot fit or will not finish."""
-    outputs = len(COMFORT_OUTPUTS)
-    need = result_bytes(samples, steps, warm, record)
+    outputs = output_count(model)
+    need = result_bytes(samples, steps, warm, record, model=model)
     if need > MAX_RESULT_BYTES:
         what = "samples" if samples * outputs * 8 * 3 > MAX_RESULT_BYTES else "duration"
         hint = ", or statistics only (record='stats')" if record == "series" else ""
@@ -400,7 +420,8 @@ def simulate(
     (2, 1000)
     """
     duration, dt, samples, seed, warmup, chunk_size, steps, warm = _check_settings(
-        duration, dt, samples, seed, warmup, chunk_size, record
+        duration, dt, samples, seed, warmup, chunk_size, record,
+        car.model if isinstance(car, (HalfCar, FullCar)) else "quarter",
     )
     check_choice("instant", instant, INSTANTS)
     continuous = instant == "continuous"

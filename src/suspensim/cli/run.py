@@ -324,6 +324,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
       suspensim simulate --controller lqr --damper semi-active --road-class H --bump-stops
       suspensim simulate --controller lqr --vehicle full.toml --speed-kmh 100 --samples 8
       suspensim simulate --controller lqr --vehicle full.toml --road bump --bump-side left
+      suspensim simulate --controller lqr --vehicle full.toml --road bump --csv full.csv
     """
     body = body_from_options(opts)
     if body is not None:
@@ -391,12 +392,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
     finally:
         if bar is not None:
             bar.close()
-    if csv_path:
-        write_output(csv_path, result.to_csv)
-    if plot_path:
-        from ..plots import save_time_series_figure
-
-        write_output(plot_path, lambda tmp: save_time_series_figure(result, tmp), image=True)
+    _write_series(result, csv_path, plot_path)
     payload = simulation_summary(controller, ctrl, result, road=road_obj, samples=samples,
                                  seed=seed, duration=duration, dt=dt, actuator=actuator,
                                  comfort=comfort)
@@ -432,21 +428,18 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
                      f"crest factor {c['crest_factor']:.3g} ({', '.join(c['category'])})")
     if payload["diverged"]:
         lines.append(f"  {payload['diverged']} car(s) diverged")
-    for path in (csv_path, plot_path):
-        if path:
-            lines.append(f"  wrote {path}")
+    lines += _wrote(csv_path, plot_path)
     emit(payload, as_json, "\n".join(lines))
 
 
 def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, duration, warmup,
                    start, dt, samples, seed, no_uncertainty, allow_unstable, force_limit,
                    actuator_bandwidth, csv_path, plot_path, tracks, as_json, noise, comfort):
-    """``simulate`` of a half or full car: statistics only, no force limit."""
-    refused = [(force_limit, "--force-limit"), (csv_path, "--csv"), (plot_path, "--plot")]
-    for value, flag in refused:
-        if value is not None:
-            raise click.BadParameter(f"not on a {car.model} car yet (statistics, an "
-                                     "actuator without a force limit)", param_hint=flag)
+    """``simulate`` of a half or full car: no force limit; the series by signal name in
+    ``--csv`` and ``--plot``, as the quarter car's."""
+    if force_limit is not None:
+        raise click.BadParameter(f"not on a {car.model} car yet (an actuator without a "
+                                 "force limit)", param_hint="--force-limit")
     if road == "profile":
         raise click.BadParameter(f"a {car.model} car runs on a random road or a bump so far",
                                  param_hint="--road")
@@ -460,9 +453,10 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, durati
     duration = {"bump": 3.0, "random": 10.0}[road] if duration is None else duration
     result = simulate(ctrl, road_obj, car=car, duration=duration, dt=dt, samples=samples,
                       seed=seed, ranges=None if no_uncertainty else BodyMassRanges(),
-                      warmup=warmup, record="stats", allow_unstable=allow_unstable,
-                      start=start, tracks=tracks, noise=noise, comfort=comfort,
-                      actuator=_actuator(bandwidth=actuator_bandwidth))
+                      warmup=warmup, record="series" if (csv_path or plot_path) else "stats",
+                      allow_unstable=allow_unstable, start=start, tracks=tracks, noise=noise,
+                      comfort=comfort, actuator=_actuator(bandwidth=actuator_bandwidth))
+    _write_series(result, csv_path, plot_path)
     payload = body_simulation_summary(name, ctrl, result, road=road_obj, samples=samples,
                                       seed=seed, duration=duration, dt=dt)
     exact = payload.get("exact_rms")
@@ -476,4 +470,19 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, durati
         lines.append(line)
     lines.append(f"  SWSc and DTLc below 1 at every corner: "
                  f"{'yes' if payload['within_limits'] else 'NO'}")
+    lines += _wrote(csv_path, plot_path)
     emit(payload, as_json, "\n".join(lines))
+
+
+def _write_series(result, csv_path, plot_path):
+    """The ``--csv`` and ``--plot`` files of a result with series, any model."""
+    if csv_path:
+        write_output(csv_path, result.to_csv)
+    if plot_path:
+        from ..plots import save_time_series_figure
+
+        write_output(plot_path, lambda tmp: save_time_series_figure(result, tmp), image=True)
+
+
+def _wrote(*paths):
+    return [f"  wrote {path}" for path in paths if path]

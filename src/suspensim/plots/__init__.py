@@ -15,6 +15,8 @@ from .series import (
     plot_comparison,
     plot_signal,
     save_time_series_figure,
+    signal_label,
+    time_series_panels,
 )
 from .studies import boxplot_figure, plot_boxes, plot_vs_speed, speed_figure, write_study_figures
 
@@ -25,6 +27,8 @@ __all__ = [
     "plot_signal",
     "plot_comparison",
     "save_time_series_figure",
+    "signal_label",
+    "time_series_panels",
     "plot_frequency_responses",
     "save_frequency_figure",
     "PAPER_CAPTIONS",

@@ -10,11 +10,21 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .._checks import SuspensionError, check_choice
-from ..signals import METRICS, OUTPUTS
+from ..bodies import model_of
+from ..signals import (
+    BODY_ACCELERATION,
+    BODY_MOTIONS,
+    CORNERS,
+    METRICS,
+    OUTPUTS,
+    corner_signal,
+)
 
 __all__ = [
     "SIGNAL_LABELS",
     "CONTROLLER_STYLES",
+    "signal_label",
+    "time_series_panels",
     "new_figure",
     "plot_signal",
     "plot_comparison",
@@ -30,6 +40,12 @@ SIGNAL_LABELS: dict[str, str] = {
     "travel_measured": "measured suspension travel (m)",
     "acc_measured": "measured body acceleration (m/s²)",
     "road_height": "road height zr (m)",
+    "acc_weighted": "Wk-weighted acceleration a_w (m/s²)",
+    "damper_force": "damper force (N)",
+    "damper_power": "damper power (W)",
+    "damping_command": "damping command (N s/m)",
+    "pitch_acc": "pitch acceleration (rad/s²)",
+    "roll_acc": "roll acceleration (rad/s²)",
 }
 
 #: One look per controller family, so that every figure draws a controller alike.
@@ -40,7 +56,57 @@ CONTROLLER_STYLES: dict[str, dict] = {
     "pid": {"color": "tab:green", "linewidth": 1.0, "zorder": 2},
 }
 
-#: The outputs of :func:`save_time_series_figure`, top to bottom.
+
+
+def signal_label(signal: str) -> str:
+    """The axis label of ``signal`` with its unit, a corner's named (``swsc_fl``:
+    "SWSc FL (-)").
+
+    Raises
+    ------
+    SuspensionError
+        For a name that is no signal with a label.
+    """
+    if signal in SIGNAL_LABELS:
+        return SIGNAL_LABELS[signal]
+    base, _, corner = signal.rpartition("_")
+    if base in SIGNAL_LABELS and any(corner in c for c in CORNERS.values()):
+        text, _, unit = SIGNAL_LABELS[base].rpartition(" (")
+        return f"{text} {corner.upper()} ({unit}"
+    raise SuspensionError(f"signal {signal!r} has no axis label; give one of "
+                          f"{', '.join(SIGNAL_LABELS)}, at a corner or not", argument="signal")
+
+
+def time_series_panels(model: str) -> tuple[tuple[str, tuple[tuple[str, str], ...]], ...]:
+    """The panels of :func:`save_time_series_figure` for ``model``, top to bottom: each
+    its axis label and its signals with their legend entries.
+
+    The metrics in order (:data:`~suspensim.signals.METRICS`), each at every corner (a
+    line per corner); the body's acceleration as heave at the centre of gravity, then its
+    rotations, pitch and roll, in rad/s² on a panel of their own. The quarter car's are
+    its four metrics, a line each.
+
+    >>> [label for label, _ in time_series_panels("quarter")] == [
+    ...     SIGNAL_LABELS[k] for k in METRICS]
+    True
+    >>> time_series_panels("half")[3]
+    ('pitch acceleration (rad/s²)', (('pitch_acc', 'pitch'),))
+    """
+    check_choice("model", model, tuple(CORNERS))
+    panels = []
+    for metric in METRICS:
+        if metric == "acc":
+            heave = "heave acceleration (m/s²)" if model != "quarter" else None
+            panels.append((heave or SIGNAL_LABELS["acc"], (("acc", "heave"),)))
+            turns = BODY_MOTIONS[model][1:]
+            if turns:
+                panels.append((f"{', '.join(turns)} acceleration (rad/s²)",
+                               tuple((BODY_ACCELERATION[m], m) for m in turns)))
+        else:
+            panels.append((SIGNAL_LABELS[metric],
+                           tuple((corner_signal(metric, c), c.upper())
+                                 for c in CORNERS[model])))
+    return tuple(panels)
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 8.0,
@@ -58,7 +124,10 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 8.0,
 
 
 def _series(result, signal: str, vehicle: int) -> np.ndarray:
-    check_choice("signal", signal, OUTPUTS)
+    # a result's own signals (a whole car's by corner); the quarter car's outputs when
+    # it kept none, so that the message says what a series would hold
+    check_choice("signal", signal, OUTPUTS if result.signals is None else
+                 tuple(k for k in result.signals if _labelled(k)))
     if result.signals is None:
         raise SuspensionError("this result kept statistics only; simulate with "
                               "record='series' to plot time series")
@@ -78,7 +147,9 @@ def plot_signal(result, signal: str = "acc", ax: Axes | None = None, vehicle: in
     result : SimulationResult
         Simulated with ``record="series"``.
     signal : str
-        One of :data:`~suspensim.signals.OUTPUTS`.
+        One of the result's signals: :data:`~suspensim.signals.OUTPUTS` (and a damper's)
+        for a quarter car, the names by corner for a whole car (``swsc_fl``,
+        ``pitch_acc``, ...).
     ax : Axes, optional
         Where to draw; default a new figure's axes.
     vehicle : int
@@ -103,7 +174,7 @@ def plot_signal(result, signal: str = "acc", ax: Axes | None = None, vehicle: in
              **kwargs}
     ax.plot(result.time, y, **style)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel(SIGNAL_LABELS[signal])
+    ax.set_ylabel(signal_label(signal))
     ax.grid(True, alpha=0.3)
     return ax
 
@@ -145,7 +216,11 @@ def plot_comparison(results: Mapping[str, object], signal: str, ax: Axes | None 
 
 
 def save_time_series_figure(result, path, *, vehicle: int = 0, dpi: int = 120) -> Path:
-    """Write a PNG of SWSc, DTLc, acceleration and force against time for one car.
+    """Write an image of what an engineer reads of one car against time.
+
+    The panels of :func:`time_series_panels`: for a quarter car SWSc, DTLc, acceleration
+    and force; for a half or a full car SWSc and DTLc at every corner, the body's heave,
+    its pitch (and roll) acceleration and the force at every corner.
 
     Parameters
     ----------
@@ -162,24 +237,50 @@ def save_time_series_figure(result, path, *, vehicle: int = 0, dpi: int = 120) -
         ``path``.
     """
     path = Path(path)
-    fig, axes = new_figure(len(METRICS), 1, row_height=1.9)
-    for ax, signal in zip(axes[:, 0], METRICS):
-        plot_signal(result, signal, ax=ax, vehicle=vehicle)
+    car = result.settings.get("car")
+    model = "quarter" if car is None else model_of(car)
+    panels = time_series_panels(model)
+    fig, axes = new_figure(len(panels), 1, row_height=1.9)
+    for ax, (label, lines) in zip(axes[:, 0], panels):
+        for j, (signal, name) in enumerate(lines):
+            # several lines on a panel: one colour each, named in the legend
+            own = {} if len(lines) == 1 else {"label": name, "color": f"C{j}"}
+            plot_signal(result, signal, ax=ax, vehicle=vehicle, **own)
+        ax.set_ylabel(label)
+        if len(lines) > 1:
+            ax.legend(loc="upper right", fontsize="small", ncols=len(lines))
         ax.label_outer()
     road = result.settings.get("road")
-    where = "" if road is None else f" on {_describe_road(road)}"
-    fig.suptitle(f"{result.controller}{where}: car {vehicle + result.first_vehicle} "
-                 f"(ms = {result.ms[vehicle]:.1f} kg, mu = {result.mu[vehicle]:.1f} kg)",
-                 fontsize="medium")
+    where = "" if road is None else f" on {_describe_road(road, model)}"
+    if model == "quarter":
+        masses = f"ms = {result.ms[vehicle]:.1f} kg, mu = {result.mu[vehicle]:.1f} kg"
+        what = ""
+    else:
+        masses = f"ms = {result.ms[vehicle]:.1f} kg"
+        what = f" ({model} car)"
+    fig.suptitle(f"{result.controller}{what}{where}: car {vehicle + result.first_vehicle} "
+                 f"({masses})", fontsize="medium")
     fig.savefig(path, dpi=dpi)
     return path
 
 
-def _describe_road(road) -> str:
+def _labelled(signal: str) -> bool:
+    try:
+        signal_label(signal)
+    except SuspensionError:
+        return False
+    return True
+
+
+def _describe_road(road, model: str = "quarter") -> str:
     kind = getattr(road, "kind", "")
     if kind == "random":
         return f"a class {road.road_class} road at {road.speed_kmh:g} km/h"
     if kind == "bump":
-        return (f"a {1000 * road.height:g} mm x {road.length:g} m bump at "
+        # a quarter car's wheel and a half car's track meet a bump on any side
+        side = ""
+        if model == "full":
+            side = " under both sides" if road.side == "both" else f" under the {road.side} side"
+        return (f"a {1000 * road.height:g} mm x {road.length:g} m bump{side} at "
                 f"{road.speed_kmh:g} km/h")
     return f"a measured profile at {road.speed_kmh:g} km/h"
