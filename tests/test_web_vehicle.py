@@ -139,8 +139,17 @@ def test_simulate_is_the_cli(client, capsys, tmp_path):
                                str(_toml(tmp_path / "car.toml", HALF)), "--speed-kmh", "100",
                                "--samples", "3", "--duration", "1", "--seed", "7",
                                "--dt", "0.002"])
+    web = r.json()
+    # the CLI's JSON, plus car 0's series (the default, as the quarter car's)
+    assert web.pop("series_stride") == 1
+    time_axis, series = web.pop("time"), web.pop("series")
+    _close(web, cli)
+    assert len(time_axis) == 500 and time_axis[1] == pytest.approx(2e-3, rel=1e-12)
+    assert list(series)[:4] == ["swsc_f", "swsc_r", "dtlc_f", "dtlc_r"]
+    assert "pitch_acc" in series and "road_height_r" in series
+    r = client.post("/api/simulate", json={**body, "series": False})
+    assert r.status_code == 200, r.text
     _close(r.json(), cli)
-    assert "series" not in r.json() and "time" not in r.json()
 
 
 def test_compare_runs_every_controller_on_the_same_whole_cars(client, capsys, tmp_path):
@@ -155,7 +164,9 @@ def test_compare_runs_every_controller_on_the_same_whole_cars(client, capsys, tm
         cli = cli_json_of(capsys, ["simulate", "--controller", name, "--vehicle", path,
                                    "--speed-kmh", "100", "--samples", "2", "--duration", "1",
                                    "--seed", "3", "--dt", "0.002"])
-        _close(out["results"][name], cli)
+        web = dict(out["results"][name])
+        assert {web.pop(k) is not None for k in ("time", "series", "series_stride")} == {True}
+        _close(web, cli)
     table = out["improvement_over_passive"]["lqr"]
     rms, base = out["results"]["lqr"]["rms"], out["results"]["passive"]["rms"]
     assert set(table) == {"swsc_f", "swsc_r", "dtlc_f", "dtlc_r", "acc", "pitch_acc",
@@ -177,8 +188,10 @@ def test_a_job_compares_whole_cars_too(client):
             break
         time.sleep(0.1)
     assert status["status"] == "done", status
-    assert status["done"] == status["total"] == 2
-    assert "pitch_acc" in status["result"]["results"]["passive"]["rms"]
+    # the two cars, and car 0 again for its series
+    assert status["done"] == status["total"] == 3
+    result = status["result"]["results"]["passive"]
+    assert "pitch_acc" in result["rms"] and "pitch_acc" in result["series"]
 
 
 def _refused(client, url, body):
@@ -231,7 +244,6 @@ def test_a_controller_not_on_a_whole_car_is_refused_naming_the_ones_that_are(cli
     ({"force_limit": 3000.0}, ("force_limit",)),
     ({"road": "bump"}, ("road",)),
     ({"rate_limit": 1e5}, ("rate_limit",)),
-    ({"series": True}, ("series",)),
     ({"damper": {"kind": "semi-active"}}, ("damper", "kind")),
     ({"speed_kmh": 5.0}, ("speed_kmh",)),
 ])
@@ -338,3 +350,97 @@ def test_a_whole_car_costs_its_loop_in_the_work_cap(client):
     assert rest < work / 10
     loc, msg = _refused(client, "/api/simulate", {**one, "samples": 4})
     assert loc == ("samples",) and "car-steps" in msg
+
+
+def _library_series(controller, vehicle, *, samples, record_samples, **options):
+    """Car 0's series as the library records it, with the web's defaults (noise, comfort,
+    Table 1's relative spread of the masses, a stationary start)."""
+    from suspensim import simulate
+    from suspensim.bodies import BodyMassRanges, body_from_table
+
+    car = body_from_table(dict(vehicle), where="vehicle")
+    result = simulate(make_controller(controller, PAPER_VEHICLE), RandomRoad("C", 100.0),
+                      car=car, samples=record_samples, ranges=BodyMassRanges(),
+                      noise=DEFAULT_NOISE, comfort=True, record="series", **options)
+    return result
+
+
+@pytest.mark.parametrize("samples", [1, 3])
+def test_a_full_cars_series_are_the_librarys(client, samples):
+    """One car: the batch's own series; a batch: car 0 run again, the same as car 0 of
+    the batch recorded whole (its masses, road and noise depend on the seed and index)."""
+    body = {"controller": "lqr", "vehicle": FULL, "speed_kmh": 100.0, "samples": samples,
+            "duration": 0.6, "seed": 11, "dt": 2e-3, "tracks": "coherent"}
+    r = client.post("/api/simulate", json=body)
+    assert r.status_code == 200, r.text
+    web = r.json()
+    options = dict(duration=0.6, seed=11, dt=2e-3, tracks="coherent")
+    alone = _library_series("lqr", FULL, samples=samples, record_samples=1, **options)
+    batch = _library_series("lqr", FULL, samples=samples, record_samples=samples, **options)
+    assert list(web["series"]) == list(alone.signals)
+    assert "roll_acc" in web["series"] and "acc_weighted" in web["series"]
+    np.testing.assert_array_equal(web["time"], alone.time)
+    for k, v in web["series"].items():
+        np.testing.assert_allclose(v, alone.signals[k][0], rtol=1e-12, atol=0, err_msg=k)
+        np.testing.assert_allclose(v, batch.signals[k][0], rtol=1e-12,
+                                   atol=1e-12 * np.abs(batch.signals[k][0]).max(), err_msg=k)
+    # the statistics are still of the whole batch
+    assert web["samples"] == samples
+    assert web["rms"]["roll_acc"] == pytest.approx(batch.mean_rms()["roll_acc"], rel=1e-12)
+
+
+def test_a_whole_cars_series_are_decimated_to_the_bound():
+    from suspensim.web.engine import simulate_one
+    from suspensim.web.models import SimulateRequest
+
+    req = SimulateRequest(controller="passive", vehicle={"model": "half"}, speed_kmh=100.0,
+                          duration=1.0, samples=1, seed=2)
+    out = simulate_one(req, max_series_points=300)
+    full = simulate_one(req)
+    assert out["series_stride"] == 4 and full["series_stride"] == 1
+    assert len(out["time"]) == 250 and out["time"] == full["time"][::4]
+    assert out["series"]["pitch_acc"] == full["series"]["pitch_acc"][::4]
+
+
+def test_a_whole_car_compare_returns_every_controllers_series(client):
+    body = {"controllers": [{"controller": "lqr"}], "vehicle": HALF, "speed_kmh": 100.0,
+            "samples": 2, "duration": 0.4, "seed": 3, "dt": 2e-3}
+    out = client.post("/api/compare", json=body).json()
+    for name in ("lqr", "passive"):
+        lib = _library_series(name, HALF, samples=2, record_samples=1, duration=0.4, seed=3,
+                              dt=2e-3)
+        got = out["results"][name]["series"]
+        for k in ("swsc_f", "acc", "pitch_acc", "force_r"):
+            np.testing.assert_allclose(got[k], lib.signals[k][0], rtol=1e-12, atol=0)
+    passive = out["results"]["passive"]["series"]
+    assert not any(passive["force_f"]) and not any(passive["force_r"])
+
+
+def test_a_whole_cars_series_are_counted_in_the_work_and_the_memory():
+    from suspensim.web.engine import bytes_of, cars_of, work_of
+    from suspensim.web.models import SimulateRequest
+
+    base = dict(controller="passive", vehicle={"model": "full"}, speed_kmh=100.0,
+                duration=2.0, samples=4, start="rest")
+    with_series, without = SimulateRequest(**base), SimulateRequest(**base, series=False)
+    # car 0 again for its series: a fifth car
+    assert cars_of(with_series) == 5 and cars_of(without) == 4
+    assert work_of(with_series) == pytest.approx(5 / 4 * work_of(without), rel=1e-6)
+    # its series recorded (about 32 outputs x 2000 steps x 8 bytes) and returned
+    extra = bytes_of(with_series, max_series_points=20_000) - bytes_of(
+        without, max_series_points=20_000)
+    assert 32 * 2000 * 8 < extra < 32 * 2000 * (8 + 96 + 8)
+
+
+def test_config_gives_each_time_plots_signals_with_their_units(client):
+    models = client.get("/api/config").json()["models"]
+    full = models["full"]["series"]
+    assert list(full) == ["swsc", "dtlc", "acc", "force"]
+    assert [s["name"] for s in full["swsc"]] == ["swsc_fl", "swsc_fr", "swsc_rl", "swsc_rr"]
+    assert [s["name"] for s in full["acc"]] == ["acc", "pitch_acc", "roll_acc", "acc_fl",
+                                                "acc_fr", "acc_rl", "acc_rr"]
+    units = {s["name"]: s["unit"] for group in full.values() for s in group}
+    assert (units["swsc_fl"], units["roll_acc"], units["acc_rr"], units["force_fl"]) == \
+        ("1", "rad/s^2", "m/s^2", "N")
+    assert [s["name"] for s in models["half"]["series"]["force"]] == ["force_f", "force_r"]
+    assert "series" not in models["quarter"]

@@ -110,3 +110,63 @@ def test_page_runs_a_half_car_job_and_shows_the_apis_means(browser, server):  # 
     assert cells[("lqr", "body.improvement.pitch_acc")] == \
         expected["improvement_over_passive"]["lqr"]["pitch_acc"]
     assert not problems, problems
+
+
+def test_page_draws_a_full_cars_series_by_signal_as_the_api_returns_them(  # noqa: F811
+        browser, server, tmp_path):
+    import csv
+
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 900}, accept_downloads=True)
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.select_option("#f-model", "full")
+    page.check("#c-lqr")
+    for name in ("fslqr", "pid"):
+        if page.is_enabled(f"#c-{name}"):
+            page.uncheck(f"#c-{name}")
+    page.fill("#f-duration", "0.4")
+    page.fill("#f-samples", "1")
+    page.fill("#f-speed_kmh", "100")
+    page.fill("#f-dt", "0.002")
+    # the choices of each plot: the metric's signals at every corner, the body's motions
+    assert page.eval_on_selector_all("#f-series-acc option", "os => os.map(o => o.value)")[:3] \
+        == ["acc", "pitch_acc", "roll_acc"]
+    assert page.input_value("#f-series-swsc") == "swsc_fl"
+    with page.expect_response("**/api/jobs") as posted:
+        page.click("#run")
+    assert posted.value.status == 202
+    page.wait_for_selector("#chart-acc path.trace", timeout=120_000)
+    expected = api.post("/api/compare", json={
+        "controllers": [{"controller": "passive"}, {"controller": "lqr"}],
+        "vehicle": {"model": "full"}, "speed_kmh": 100.0, "duration": 0.4, "samples": 1,
+        "dt": 0.002, "seed": 0}).json()
+    shown = page.evaluate("state.result")
+    for name in ("passive", "lqr"):
+        for k in ("swsc_fl", "roll_acc", "force_rr"):
+            assert shown["results"][name]["series"][k] == \
+                expected["results"][name]["series"][k], (name, k)
+    # one trace per controller, the chosen signal in the title
+    assert page.locator("#chart-swsc path.trace").count() == 2
+    assert "swsc_fl" in page.inner_text("#chart-swsc")
+    page.select_option("#f-series-acc", "roll_acc")
+    page.wait_for_selector("#chart-acc:has-text('roll_acc')")
+    assert "rad/s²" in page.inner_text("#chart-acc")
+    assert page.locator("#chart-acc path.trace").count() == 2
+
+    with page.expect_download() as dl:
+        page.click("#download-csv")
+    path = tmp_path / "full.csv"
+    dl.value.save_as(path)
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 * 200
+    lqr = [r for r in rows if r["controller"] == "lqr"]
+    assert float(lqr[100]["roll_acc"]) == expected["results"]["lqr"]["series"]["roll_acc"][100]
+
+    # another model: the plots of this car are not left to be read as that one's
+    page.select_option("#f-model", "half")
+    assert page.locator("#chart-acc path.trace").count() == 0
+    assert page.is_disabled("#download-csv")
+    assert not problems, problems

@@ -14,7 +14,7 @@ from ..dampers import BumpStops, SemiActiveDamper
 from ..metrics import improvement
 from ..roads import Bump, RandomRoad
 from ..signals import COMFORT_OUTPUTS, DAMPER_OUTPUTS, OUTPUTS, PERFORMANCE
-from ..simulation import result_bytes, simulate
+from ..simulation import output_count, result_bytes, simulate
 from ..summaries import (
     analysis_summary,
     frequency_responses,
@@ -25,6 +25,7 @@ from ..summaries import (
 )
 from ..vehicle import PAPER_VEHICLE, ParameterRanges, QuarterCar, RelativeRanges, mass_ranges
 from . import wholecar
+from .series import series_payload
 from .settings import actuator_of, noise_of
 from .errors import FIELD_OF, RequestError, field_of, fields_of, refusal
 from .models import (
@@ -199,8 +200,8 @@ def _specs(req: CompareRequest) -> tuple[list[ControllerSpec], bool]:
 def cars_of(req: CompareRequest | SimulateRequest) -> int:
     """Cars a request simulates: samples per run, plus the first car's time series."""
     runs = len(_specs(req)[0]) if isinstance(req, CompareRequest) else 1
-    # a whole car's run has no time series yet: no car runs again for it
-    extra = 1 if req.series and req.samples > 1 and req.vehicle is None else 0
+    # car 0 runs again for its series, a whole car's as a quarter car's
+    extra = 1 if req.series and req.samples > 1 else 0
     return runs * (req.samples + extra)
 
 
@@ -228,17 +229,20 @@ def bytes_of(req: CompareRequest | SimulateRequest, *, max_series_points: int) -
     :func:`~suspensim.simulation.result_bytes` counts them, with the time axis) at a time,
     the runs one after another, plus every run's returned time series."""
     runs = len(_specs(req)[0]) if isinstance(req, CompareRequest) else 1
+    steps = int(round(duration_of(req) / req.dt))
+    returned = 0
     car = wholecar.body_of(req)
     if car is not None:
-        return wholecar.bytes_of(req, car, runs, SMALL_REQUEST_BYTES)
-    steps = int(round(duration_of(req) / req.dt))
+        if req.series:
+            returned = (runs * (output_count(car.model) + 1) * min(steps, max_series_points)
+                        * _BYTES_PER_RETURNED_POINT)
+        return wholecar.bytes_of(req, car, runs, SMALL_REQUEST_BYTES) + returned
     warm = int(round(req.warmup / req.dt))
     whole = req.series and req.samples == 1
     one_run = result_bytes(req.samples, steps, warm, "series" if whole else "stats") + 8 * steps
     if req.series and not whole:
         # the batch's statistics are kept while car 0 runs again for its time series
         one_run += result_bytes(1, steps, warm, "series") + 8 * steps
-    returned = 0
     if req.series:
         signals = len(COMFORT_OUTPUTS if req.comfort else OUTPUTS) + 1  # and time
         signals += len(DAMPER_OUTPUTS) if req.damper.kind == "semi-active" else 0
@@ -339,12 +343,7 @@ def _run(spec: ControllerSpec, req: Scenario, car: QuarterCar, ctrl, *,
     if req.series:
         # car 0 of the batch: its masses, road and noise depend on (seed, 0) only
         first = result if whole else simulate(ctrl, road, samples=1, record="series", **options)
-        stride = max(1, math.ceil(first.time.shape[0] / max_series_points))
-        # copies, not views: a view would keep the whole series of every controller
-        # alive until the response is built (a request's memory would grow with them)
-        payload["time"] = first.time[::stride].copy()
-        payload["series"] = {k: v[0, ::stride].copy() for k, v in first.signals.items()}
-        payload["series_stride"] = stride
+        payload.update(series_payload(first, max_series_points))
     return payload
 
 
@@ -358,7 +357,8 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
     """
     car = wholecar.body_of(req)
     if car is not None:
-        return wholecar.compare_controllers(req, car, progress=progress)
+        return wholecar.compare_controllers(req, car, max_series_points=max_series_points,
+                                            progress=progress)
     wholecar.refuse_tracks(req)
     with fields_of(CompareRequest):
         car = vehicle_of(req)
@@ -380,10 +380,10 @@ def compare_controllers(req: CompareRequest, *, max_series_points: int = 20_000,
 
 def simulate_one(req: SimulateRequest, *, max_series_points: int = 20_000) -> dict:
     """``suspensim simulate --json`` plus the first car's time series; with a ``vehicle``,
-    ``simulate --vehicle FILE --json`` (no time series yet)."""
+    ``simulate --vehicle FILE --json`` plus its first car's series by signal name."""
     car = wholecar.body_of(req)
     if car is not None:
-        return wholecar.simulate_one(req, car)
+        return wholecar.simulate_one(req, car, max_series_points=max_series_points)
     wholecar.refuse_tracks(req)
     with fields_of(SimulateRequest):
         car = vehicle_of(req)

@@ -446,7 +446,8 @@ class BodyAnalyzeResponse(_Response):
 
 
 class BodySimulationPayload(_Response):
-    """``simulate`` of a half or a full car (``summaries.body_simulation_summary``)."""
+    """``simulate`` of a half or a full car (``summaries.body_simulation_summary``), with
+    ``series``: car 0's time series by signal name (``swsc_fl``, ``roll_acc``, ...)."""
 
     controller: str
     model: str
@@ -456,6 +457,18 @@ class BodySimulationPayload(_Response):
     rms_instant: str
     within_limits: bool
     diverged: int
+    time: list[float] | None = None
+    series: dict[str, list[Number]] | None = None
+    series_stride: int | None = None
+
+    @model_serializer(mode="wrap")
+    def _as_the_cli_gives_it(self, handler):
+        # without series, the CLI's JSON itself: no keys for what was not asked for
+        data = handler(self)
+        for key in ("time", "series", "series_stride"):
+            if data.get(key) is None:
+                data.pop(key, None)
+        return data
 
 
 class BodyCompareResponse(_Response):

@@ -12,13 +12,22 @@ from ..controllers import make_controller
 from ..frequency import frequency_grid
 from ..metrics import improvement
 from ..roads import RandomRoad
-from ..signals import ACCELEROMETERS, CORNERS, model_outputs, model_states
-from ..simulation import simulate
+from ..signals import (
+    ACCELEROMETERS,
+    CORNERS,
+    METRICS,
+    metric_signals,
+    model_outputs,
+    model_states,
+    signal,
+)
+from ..simulation import result_bytes, simulate
 # the outputs that a whole car's analyze reports the improvement of, for compare's table
 from ..summaries import _body_performance
 from ..summaries import body_analysis_summary, body_frequency_summary, body_simulation_summary
 from ..vehicle import PAPER_VEHICLE
 from .errors import RequestError, fields_of
+from .series import series_payload
 from .settings import actuator_of, noise_of
 from .models import (
     AnalyzeRequest,
@@ -54,7 +63,7 @@ _QUARTER_FIELDS = tuple(VehicleFields.model_fields)
 #: A whole car's loop runs without these so far: each is refused when a request gives it
 #: other than this value (a value left at its default is the quarter car's, not asked for).
 _NOT_YET = {"force_limit": None, "rate_limit": None,
-            "bump_stops": False, "series": False, "lift_off": False,
+            "bump_stops": False, "lift_off": False,
             "profile": None, "track": None, "offset": None, "repeat": False}
 #: The body's fields of the page and their units (those of the vehicle file, docs/vehicle.md).
 _UNITS = {"ms": "kg", "iy": "kg m^2", "ix": "kg m^2", "a": "m", "b": "m", "track": "m",
@@ -133,6 +142,10 @@ def model_fields() -> dict[str, dict]:
                                "description": described[n]} for n in _CORNER_FIELDS],
             "outputs": [k for k in model_outputs(model) if not k.startswith("road_height")],
             "states": list(model_states(model)),
+            # what each of the page's four time plots can show: the metric's signals
+            "series": {m: [{"name": k, "unit": signal(k).unit,
+                            "description": signal(k).description}
+                           for k in metric_signals((m,), model)] for m in METRICS},
         }
     return out
 
@@ -146,7 +159,7 @@ def refuse_not_yet(req: Scenario, car) -> None:
     for name, off in _NOT_YET.items():
         if name in given and getattr(req, name) != off:
             raise RequestError(f"{name}: not on a {car.model} car yet (a random road, an "
-                               "actuator without limits, statistics only)", (name,))
+                               "actuator without limits)", (name,))
     if req.road != "random":
         raise RequestError(f"road: a {car.model} car runs on a random road only so far; got "
                            f"{req.road!r}", ("road",))
@@ -194,10 +207,18 @@ def _car_cost(req, n: int, steps: int) -> float:
     return steps * max(1.0, n / 40) + n**2 / 2 + stationary
 
 
+def _reruns(req) -> bool:
+    """Whether car 0 runs again for its time series: a batch of more than one car keeps
+    statistics only (the series of every car would cost memory for nothing)."""
+    return req.series and req.samples > 1
+
+
 def work_of(req, car: HalfCar | FullCar, runs: int) -> int:
-    """Work of a whole-car simulation in quarter-car steps (the work cap's unit)."""
+    """Work of a whole-car simulation in quarter-car steps (the work cap's unit), car 0's
+    second run for its series included."""
     steps = round(((10.0 if req.duration is None else req.duration) + req.warmup) / req.dt)
-    return int(runs * req.samples * _car_cost(req, loop_states(req, car), steps))
+    cars = req.samples + (1 if _reruns(req) else 0)
+    return int(runs * cars * _car_cost(req, loop_states(req, car), steps))
 
 
 #: Bytes of one chunk's loop matrices and stationary covariances, at most: the chunk's
@@ -212,9 +233,15 @@ def _chunk(req, car) -> int:
 
 def bytes_of(req, car: HalfCar | FullCar, runs: int, small: int) -> int:
     """Memory a whole-car simulation needs at its peak: a chunk's loop matrices and
-    stationary covariances (three n x n matrices per car), and every car's statistics."""
+    stationary covariances (three n x n matrices per car), every car's statistics and,
+    with ``series``, the full series of car 0 (the caller adds the returned copies)."""
     n = loop_states(req, car)
-    return small + _chunk(req, car) * 3 * 8 * n * n + runs * req.samples * 1024
+    recorded = 0
+    if req.series:
+        steps = round((10.0 if req.duration is None else req.duration) / req.dt)
+        recorded = result_bytes(1, steps, round(req.warmup / req.dt), "series",
+                                model=car.model) + 8 * steps
+    return small + _chunk(req, car) * 3 * 8 * n * n + runs * req.samples * 1024 + recorded
 
 
 def analyze(req: AnalyzeRequest, car: HalfCar | FullCar) -> dict:
@@ -249,30 +276,43 @@ def frequency(req: FrequencyRequest, car: HalfCar | FullCar) -> dict:
                                                   tracks=req.tracks, dt=req.dt))
 
 
-def _run(name: str, ctrl, req: Scenario, car, progress) -> dict:
+def _run(name: str, ctrl, req: Scenario, car, progress, max_series_points: int) -> dict:
+    """``simulate --vehicle FILE --json`` and, with ``series``, the series of car 0 by
+    signal name: of the batch itself when it is one car, else of car 0 run again (the
+    same car, road and noise: they depend on the seed and the car's index only)."""
     road = RandomRoad(req.road_class, req.speed_kmh)
     duration = 10.0 if req.duration is None else req.duration
     noise, actuator = noise_of(req), actuator_of(req)
+    options = dict(car=car, duration=duration, dt=req.dt, noise=noise, actuator=actuator,
+                   comfort=req.comfort, seed=req.seed,
+                   ranges=None if req.no_uncertainty else BodyMassRanges(),
+                   warmup=req.warmup, allow_unstable=req.allow_unstable, start=req.start,
+                   tracks=req.tracks, chunk_size=_chunk(req, car), progress=progress)
+    whole = req.series and not _reruns(req)
     with fields_of(type(req)):
-        result = simulate(ctrl, road, car=car, duration=duration, dt=req.dt,
-                          noise=noise, actuator=actuator, comfort=req.comfort,
-                          samples=req.samples, seed=req.seed,
-                          ranges=None if req.no_uncertainty else BodyMassRanges(),
-                          warmup=req.warmup, record="stats", allow_unstable=req.allow_unstable,
-                          start=req.start, tracks=req.tracks, chunk_size=_chunk(req, car),
-                          progress=progress)
-        return body_simulation_summary(name, ctrl, result, road=road, samples=req.samples,
-                                       seed=req.seed, duration=duration, dt=req.dt)
+        result = simulate(ctrl, road, samples=req.samples,
+                          record="series" if whole else "stats", **options)
+        payload = body_simulation_summary(name, ctrl, result, road=road, samples=req.samples,
+                                          seed=req.seed, duration=duration, dt=req.dt)
+        if req.series:
+            first = result if whole else simulate(ctrl, road, samples=1, record="series",
+                                                  **options)
+            payload.update(series_payload(first, max_series_points))
+    return payload
 
 
-def simulate_one(req: SimulateRequest, car: HalfCar | FullCar) -> dict:
-    """``suspensim simulate --vehicle FILE --json`` (statistics, no time series yet)."""
+def simulate_one(req: SimulateRequest, car: HalfCar | FullCar, *,
+                 max_series_points: int = 20_000) -> dict:
+    """``suspensim simulate --vehicle FILE --json``, with ``series`` (the default) plus
+    ``time``, ``series`` (car 0's, every signal by name, decimated to
+    ``max_series_points``) and ``series_stride``, as the quarter car's."""
     refuse_not_yet(req, car)
     ctrl = _controller(req, car)
-    return to_jsonable(_run(req.controller, ctrl, req, car, None))
+    return to_jsonable(_run(req.controller, ctrl, req, car, None, max_series_points))
 
 
 def compare_controllers(req: CompareRequest, car: HalfCar | FullCar, *,
+                        max_series_points: int = 20_000,
                         progress: Callable[[int], None] | None = None) -> dict:
     """Every controller of ``req`` on the same whole cars and roads (same seed), with the
     improvement over passive of every output that ``analyze`` reports it for."""
@@ -287,7 +327,7 @@ def compare_controllers(req: CompareRequest, car: HalfCar | FullCar, *,
     if added:
         specs.append(ControllerSpec(controller="passive"))
     ctrls = [_controller(s, car, ("controllers", i)) for i, s in enumerate(specs)]
-    results = {s.controller: _run(s.controller, c, req, car, progress)
+    results = {s.controller: _run(s.controller, c, req, car, progress, max_series_points)
                for s, c in zip(specs, ctrls)}
     base = results["passive"]
     keys = _body_performance(base["rms"])

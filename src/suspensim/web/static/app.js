@@ -376,6 +376,26 @@ function buildVehicleModels(cfg) {
 
 function currentModel() { return $("f-model").value; }
 
+// A list above each time plot of a whole car: the metric's signals (every corner's, the
+// body's heave, pitch and roll), from /api/config; the first is shown at the start.
+function buildSeriesChoices(cfg, model) {
+  const grid = $("series-signals");
+  grid.replaceChildren();
+  if (model === "quarter") return;
+  for (const m of METRICS) {
+    const id = `f-series-${m.key}`;
+    const lab = Object.assign(document.createElement("label"), { htmlFor: id, textContent: `${m.label} plot` });
+    const select = Object.assign(document.createElement("select"), { id });
+    for (const s of cfg.models[model].series[m.key]) {
+      select.appendChild(Object.assign(document.createElement("option"), { value: s.name, textContent: s.name, title: s.description }));
+    }
+    select.addEventListener("change", () => drawSeries(state.result));
+    const unit = Object.assign(document.createElement("span"), { className: "unit" });
+    const err = Object.assign(document.createElement("div"), { className: "error", id: `err-${id}` });
+    grid.append(lab, select, unit, err);
+  }
+}
+
 function buildWholeCar(cfg) {
   const model = currentModel(), whole = model !== "quarter";
   document.querySelectorAll(".quarter-only").forEach((n) => { n.hidden = whole; });
@@ -383,6 +403,10 @@ function buildWholeCar(cfg) {
   document.querySelectorAll(".full-only").forEach((n) => { n.hidden = model !== "full"; });
   // results of another car would be read as this one's
   for (const id of ["body-box", "body-frequency-box", "exact-box", "frequency-box"]) $(id).hidden = true;
+  for (const m of METRICS) $(`chart-${m.key}`).replaceChildren();
+  state.result = null;
+  $("download-csv").disabled = true; $("download-json").disabled = true;
+  buildSeriesChoices(cfg, model);
   $("vehicle-hint").textContent = whole ? `(the example ${model} car: examples/vehicles/${model}.toml)` : "(paper Table 1, nominal)";
   // the controllers that do not run on a whole car yet are greyed out, not sent
   for (const name of cfg.controllers) {
@@ -448,7 +472,6 @@ function asWholeCar(req) {
   const out = { ...req, ...car };
   for (const k of FIELDS["vehicle-fields"].map(([n]) => n).concat(["ms_range", "mu_range", "force_limit",
     "actuator_bandwidth", "rate_limit", "damper", "bump_stops", "lift_off", "comfort", "profile", "track", "repeat"])) delete out[k];
-  out.series = false;
   if (out.controllers) out.controllers = out.controllers.filter((c) => state.config.body_controllers.includes(c.controller));
   return out;
 }
@@ -494,8 +517,10 @@ function renderBodyCompare(result, req) {
   state.result = result;
   $("summary").textContent = `${Object.keys(rows).join(", ")} on ${req.samples} sampled ${req.vehicle.model} car(s), mean RMS by signal.`;
   renderBodyTable(rows, `(mean over ${req.samples} car(s), ISO 8608 class ${req.road_class} at ${req.speed_kmh} km/h, ${req.tracks} tracks)`);
+  $("summary").textContent += " Plots: first sampled car, the signals chosen above them.";
+  drawSeries(result);
   $("download-json").disabled = false;
-  $("download-csv").disabled = true;  // no time series of a whole car yet
+  $("download-csv").disabled = !Object.values(result.results).some((r) => r.series);
 }
 
 async function bodyFrequencyResponse(req) {
@@ -821,14 +846,7 @@ function render(result, req) {
     `${req.samples} car(s), seed ${req.seed}${req.no_uncertainty ? ", nominal masses" : ""}${req.road === "random" ? ` · cars start ${first.start === "stationary" ? "stationary" : "at rest"}` : ""} · sensor noise ${req.no_noise ? "off" : "on"} · plots: first sampled car` +
     (act.length ? ` · actuator: ${act.join(", ")}` : "") +
     (result.passive_baseline_added ? " · passive added as the baseline" : "");
-  METRICS.forEach((m) => {
-    SuspPlot.lineChart($(`chart-${m.key}`), {
-      width: chartWidth($(`chart-${m.key}`)), title: m.title, xLabel: "time (s)", yLabel: m.axis,
-      series: names.filter((n) => result.results[n].series).map((n, i) => ({
-        name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
-        x: result.results[n].time, y: result.results[n].series[m.key] })),
-    });
-  });
+  drawSeries(result);
   const rms = $("rms-table");
   rms.replaceChildren();
   headerRow(rms, ["controller"].concat(METRICS.map((m) => `${m.label} RMS<br><span class="unit">${m.unit}</span>`),
@@ -919,9 +937,41 @@ function download(name, type, text) {
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
 
-// Long format: one row per controller and time step, the CLI's columns after `controller`.
+// The signal each of the four time plots shows: the quarter car's metric itself, or the
+// one of a whole car's signals (swsc_fl, pitch_acc, ...) chosen above the plots.
+function seriesSignal(m) {
+  const select = $(`f-series-${m.key}`);
+  return currentModel() === "quarter" || !select || !select.value ? m.key : select.value;
+}
+
+function unitText(unit) {
+  return unit === "1" ? "–" : unit.replace("^2", "²");
+}
+
+// The four time plots of the first sampled car, one trace per controller, of the
+// signals seriesSignal picks (the same drawing for every model).
+function drawSeries(result) {
+  if (!result) return;
+  const names = Object.keys(result.results);
+  const whole = currentModel() !== "quarter";
+  METRICS.forEach((m) => {
+    const k = seriesSignal(m), box = $(`chart-${m.key}`);
+    const about = whole ? state.config.models[currentModel()].series[m.key].find((s) => s.name === k) : null;
+    SuspPlot.lineChart(box, {
+      width: chartWidth(box), title: about ? `${k}: ${about.description}` : m.title, xLabel: "time (s)",
+      yLabel: about ? `${k} (${unitText(about.unit)})` : m.axis,
+      series: names.filter((n) => result.results[n].series && k in result.results[n].series).map((n, i) => ({
+        name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
+        x: result.results[n].time, y: result.results[n].series[k] })),
+    });
+  });
+}
+
+// Long format: one row per controller and time step, the CLI's columns after `controller`
+// (a whole car's: every series the server returned, by signal name, in its order).
 function toCsv(result) {
-  const outputs = state.config.outputs;
+  const first = Object.values(result.results).find((r) => r.series);
+  const outputs = state.request && state.request.vehicle ? Object.keys(first ? first.series : {}) : state.config.outputs;
   const lines = [["controller", "time"].concat(outputs).join(",")];
   for (const [n, r] of Object.entries(result.results)) {
     if (!r.series) continue;
