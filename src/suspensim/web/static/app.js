@@ -958,7 +958,7 @@ function drawSeries(result) {
     const k = seriesSignal(m), box = $(`chart-${m.key}`);
     const about = whole ? state.config.models[currentModel()].series[m.key].find((s) => s.name === k) : null;
     SuspPlot.lineChart(box, {
-      width: chartWidth(box), title: about ? `${k}: ${about.description}` : m.title, xLabel: "time (s)",
+      width: chartWidth(box), title: about ? `${m.label}: ${k}` : m.title, xLabel: "time (s)",
       yLabel: about ? `${k} (${unitText(about.unit)})` : m.axis,
       series: names.filter((n) => result.results[n].series && k in result.results[n].series).map((n, i) => ({
         name: n, color: controllerColor(n, state.config.controllers.indexOf(n) >= 0 ? state.config.controllers.indexOf(n) : i),
