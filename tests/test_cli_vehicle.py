@@ -74,7 +74,11 @@ def test_simulate_full_car_bump_on_one_side_rolls_on_both_does_not(capsys):
     assert one["road"] == "bump" and one["bump_side"] == "left" and both["bump_side"] == "both"
     assert "exact_rms" not in one and "road_class" not in one
     assert one["rms"]["roll_acc"] > 0.1 * one["rms"]["pitch_acc"] > 0
-    assert both["rms"]["roll_acc"] < 1e-9 * both["rms"]["pitch_acc"]
+    assert both["rms_at_samples"]["roll_acc"] < 1e-9 * both["rms_at_samples"]["pitch_acc"]
+    # over all time, the round-off of the step integral of the summed s s' (the square
+    # root of a cancellation: 2e-6 of pitch with numpy 2.4 / scipy 1.17, as the
+    # identical-tracks test above allows)
+    assert both["rms"]["roll_acc"] < 1e-5 * both["rms"]["pitch_acc"]
     assert one["peak"]["swsc_fr"] < 0.5 * one["peak"]["swsc_fl"]
     code, out, err = run_cli(base + ["--bump-side", "middle"], capsys)
     assert code == 2 and "--bump-side" in err and "middle" in err
