@@ -1,4 +1,5 @@
-"""The default rerun gives, to the last digit, the pinned results.json.
+"""The default rerun gives the pinned results.json: every number to 1e-9 (it was to the last
+digit until a NumPy/SciPy release moved the last bits), everything else exactly.
 
 The pin was made from the code before the reorganisation of issue 10 (which changed no
 number) and made again, on purpose, when issue 11 changed what the defaults compute:
@@ -28,6 +29,14 @@ def _assert_identical(ours, before, path="results"):
         assert len(ours) == len(before), path
         for i, (a, b) in enumerate(zip(ours, before)):
             _assert_identical(a, b, f"{path}[{i}]")
+    elif isinstance(before, float):
+        # to the last digits that NumPy's and SciPy's releases leave alone: a new release
+        # moves the last bit of an LQR gain (-36635.777781836056 for ...04 with numpy
+        # 2.4.6 / scipy 1.17.1), which no change of ours does by less than 1e-9
+        # k3 + k4 is the cancellation of two gains of about 470 N s/m: to 1e-9 of them
+        small = 1e-6 if path.endswith("k3_plus_k4") else 1e-300
+        assert ours == pytest.approx(before, rel=1e-9, abs=small), \
+            f"{path}: {ours!r} != {before!r}"
     else:
         assert ours == before, f"{path}: {ours!r} != {before!r}"
 

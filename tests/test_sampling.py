@@ -136,7 +136,8 @@ def test_simulated_start_is_drawn_from_the_stationary_state():
 
 
 def test_rest_start_reproduces_the_numbers_before_the_stationary_start():
-    """``start="rest"`` gives the signals of the release before it, bit for bit: the
+    """``start="rest"`` gives the signals of the release before it (bit for bit then, to
+    1e-9 since NumPy/SciPy releases moved their last bits): the
     passive car with sensor noise (no law reads it), recorded by that release (commit
     5a0d47e), and FSLQR with ideal sensors and the Wk filter, recorded again when the
     sensors came to be read just before the force steps (issue 11), which moves it."""
@@ -152,7 +153,11 @@ def test_rest_start_reproduces_the_numbers_before_the_stationary_start():
         for key, cars in signals.items():
             got = runs[run].signals[key]
             for i, values in enumerate(cars):
-                assert [float(got[i, j]).hex() for j in (1, 999, 1999)] == values, (run, key, i)
+                # to 1e-9, not bit for bit: a NumPy/SciPy release moves the last bits
+                # (numpy 2.4.6 / scipy 1.17.1: 2e-12 after FSLQR's design)
+                np.testing.assert_allclose([got[i, j] for j in (1, 999, 1999)],
+                                           [float.fromhex(v) for v in values], rtol=1e-9,
+                                           atol=0, err_msg=str((run, key, i)))
 
 
 def test_stationary_draws_have_the_covariance_and_depend_on_the_car_only():

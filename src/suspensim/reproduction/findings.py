@@ -418,7 +418,8 @@ def fslqr_weights(run: ReproductionRun, tabs: ReproductionTables) -> Finding:
         f"K3 + K4 = {paper_k['k3_plus_k4']:.2f} N s/m and f(X) = "
         f"{paper_k['objective']:.3f}; our optimum (fslqr_design, seed 0) has weights "
         f"({', '.join(f'{q:.4g}' for q in opt['weights'])}), K3 + K4 = "
-        f"{opt['k3_plus_k4']:.2g} N s/m and f(X) = {opt['objective']:.3f}. "
+        f"{_residual(opt['k3_plus_k4'], opt['gain'][2])} N s/m and f(X) = "
+        f"{opt['objective']:.3f}. "
         "With it, improvements over passive: " + "; ".join(
             f"{c}: " + ", ".join(f"{METRIC_NAMES[k]} {fmt_percent(v)}"
                                  for k, v in gain_mc[c].items()) for c in TABLE_CLASSES)
@@ -457,3 +458,10 @@ def findings(run: ReproductionRun, tabs: ReproductionTables | None = None) -> li
     """
     tabs = tables(run) if tabs is None else tabs
     return [finding(run, tabs) for finding in FINDINGS]
+
+
+def _residual(value: float, scale: float) -> str:
+    """``value``, a sum that is zero but for rounding (K3 + K4 of an optimum), as ``0 (to
+    rounding)`` when it is below 1e-9 of ``scale`` (its last digits are the libraries'
+    rounding, which their releases move), else its value."""
+    return "0 (to rounding)" if abs(value) < 1e-9 * abs(scale) else f"{value:.2g}"
