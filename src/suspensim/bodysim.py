@@ -42,6 +42,11 @@ BODY_CONTROLLERS = ("passive", "lqr", "fslqr", "h2", "skyhook")
 
 #: Chunks of up to this many cars run one car at a time (as ``simulation.NARROW``).
 _NARROW = 4
+#: A chunk's cars are built and run in blocks of at most this many: each car's dense loop
+#: holds its wheelbase delay line (a few hundred states, 1 MB with its staged twin), and
+#: a chunk of 256 of them spends a third of its building time touching new memory
+#: (measured: 0.81 s against 0.51 s in blocks of 64 for 250 full cars).
+_BLOCK = 64
 
 
 def body_lqr_weights(weights) -> dict[str, float]:
@@ -389,8 +394,9 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
     rho = np.empty(samples)
     cars = []
     streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
-    for lo in range(0, samples, chunk_size):
-        hi = min(lo + chunk_size, samples)
+    block = min(chunk_size, _BLOCK)
+    for lo in range(0, samples, block):
+        hi = min(lo + block, samples)
         indices = range(first_vehicle + lo, first_vehicle + hi)
         chunk = body_cars(car, ranges, seed, indices)
         cars += chunk
