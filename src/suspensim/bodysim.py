@@ -394,67 +394,71 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
     rho = np.empty(samples)
     cars = []
     streams = np.array([ROAD_STREAM, NOISE_STREAM], dtype=np.uint64)
-    block = min(chunk_size, _BLOCK)
-    for lo in range(0, samples, block):
-        hi = min(lo + block, samples)
-        indices = range(first_vehicle + lo, first_vehicle + hi)
-        chunk = body_cars(car, ranges, seed, indices)
-        cars += chunk
-        loops = [body_closed_loop(c, road, dt=dt, law=law, noise=noise, actuator=actuator,
-                                  comfort=comfort, tracks=tracks) for c in chunk]
-        hold = _stack_holds([lp.hold for lp in loops])
-        outputs, n_out = loops[0].outputs, loops[0].H.shape[1]
-        noisy = loops[0].states["noise"]
-        nd = loops[0].G.shape[2]
-        # the road's inputs (normals from slot 0, the road stream; or a bump's velocity),
-        # then the sensors' normals from slot 1 (the noise stream)
-        sources = np.zeros(nd, dtype=np.int64)
-        if road_sources is not None:
-            sources[:len(road_sources)] = road_sources
-        sources[nd - (noisy.stop - noisy.start):] = 1
-        if rms is None:
-            rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
-            signals = np.empty((samples, n_out, steps)) if series else None
-            exact = np.full((samples, n_out), np.nan) if stationary else None
-        with one_blas_thread():
-            # the road block is triangular below the car (its poles phi and 0): the car's
-            rho[lo:hi] = [lp.spectral_radius()[0] for lp in loops]
-        if not allow_unstable:
-            for lp, r in zip(loops, rho[lo:hi]):
-                require_stable(lp, name, np.array([r]), simulating=True)
-        x0 = np.empty((0, 0))
-        if stationary:
-            S = _stationary(loops, chunk, rho[lo:hi])
-            for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
-                if r < 1.0:
-                    cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
-                    exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
-            x0 = stationary_draws(S, seed, indices, road=loops[0].states["road"])
-        F, G, H, J, P, S, delay = kernel_matrices(loops)
-        out = signals[lo:hi] if series else np.empty((0, 0, 0))
-        sq = np.empty((hi - lo, n_out))
-        ring = None if delay is None else delay.kernel_args(x0, hi - lo)
-        if delay is not None and x0.shape[0]:
-            x0 = x0[:, delay.keep]
-        m = hold.size
-        outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
-        fourth = outputs.index("acc_weighted") if comfort else -1
-        kernel = run_narrow if hi - lo <= _NARROW else run_lanes
-        kernel(F, G, H, J, words, first_vehicle + lo, streams, sources, True, -1, 0.0, 0.0,
-               x0, w, warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
-               np.zeros((0, 1, 1)), -1, fourth, P, hold.clip_input, out, sq,
-               peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi], delay=ring, stage=S)
-        rms_samples[lo:hi] = np.sqrt(sq / steps)
-        if continuous:
-            with np.errstate(invalid="ignore"):
-                mean_square = inter_sample_mean_square(hold, outer) / steps
-            # a diverged car's sums are not numbers either way
-            rms[lo:hi] = np.where(finite[lo:hi, None],
-                                  np.sqrt(np.clip(mean_square, 0.0, None)), rms_samples[lo:hi])
-        else:
-            rms[lo:hi] = rms_samples[lo:hi]
-        if progress is not None:
-            progress(hi - lo)
+    # every car's linear algebra on one BLAS thread: beside the kernel's threads a
+    # threaded OpenBLAS made a full car's stationary start 4 times slower on 2 cores
+    # (eigh, the output covariances), and the loops' building with it
+    with one_blas_thread():
+        block = min(chunk_size, _BLOCK)
+        for lo in range(0, samples, block):
+            hi = min(lo + block, samples)
+            indices = range(first_vehicle + lo, first_vehicle + hi)
+            chunk = body_cars(car, ranges, seed, indices)
+            cars += chunk
+            loops = [body_closed_loop(c, road, dt=dt, law=law, noise=noise, actuator=actuator,
+                                      comfort=comfort, tracks=tracks) for c in chunk]
+            hold = _stack_holds([lp.hold for lp in loops])
+            outputs, n_out = loops[0].outputs, loops[0].H.shape[1]
+            noisy = loops[0].states["noise"]
+            nd = loops[0].G.shape[2]
+            # the road's inputs (normals from slot 0, the road stream; or a bump's velocity),
+            # then the sensors' normals from slot 1 (the noise stream)
+            sources = np.zeros(nd, dtype=np.int64)
+            if road_sources is not None:
+                sources[:len(road_sources)] = road_sources
+            sources[nd - (noisy.stop - noisy.start):] = 1
+            if rms is None:
+                rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
+                signals = np.empty((samples, n_out, steps)) if series else None
+                exact = np.full((samples, n_out), np.nan) if stationary else None
+            with one_blas_thread():
+                # the road block is triangular below the car (its poles phi and 0): the car's
+                rho[lo:hi] = [lp.spectral_radius()[0] for lp in loops]
+            if not allow_unstable:
+                for lp, r in zip(loops, rho[lo:hi]):
+                    require_stable(lp, name, np.array([r]), simulating=True)
+            x0 = np.empty((0, 0))
+            if stationary:
+                S = _stationary(loops, chunk, rho[lo:hi])
+                for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
+                    if r < 1.0:
+                        cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
+                        exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
+                x0 = stationary_draws(S, seed, indices, road=loops[0].states["road"])
+            F, G, H, J, P, S, delay = kernel_matrices(loops)
+            out = signals[lo:hi] if series else np.empty((0, 0, 0))
+            sq = np.empty((hi - lo, n_out))
+            ring = None if delay is None else delay.kernel_args(x0, hi - lo)
+            if delay is not None and x0.shape[0]:
+                x0 = x0[:, delay.keep]
+            m = hold.size
+            outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
+            fourth = outputs.index("acc_weighted") if comfort else -1
+            kernel = run_narrow if hi - lo <= _NARROW else run_lanes
+            kernel(F, G, H, J, words, first_vehicle + lo, streams, sources, True, -1, 0.0, 0.0,
+                   x0, w, warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
+                   np.zeros((0, 1, 1)), -1, fourth, P, hold.clip_input, out, sq,
+                   peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi], delay=ring, stage=S)
+            rms_samples[lo:hi] = np.sqrt(sq / steps)
+            if continuous:
+                with np.errstate(invalid="ignore"):
+                    mean_square = inter_sample_mean_square(hold, outer) / steps
+                # a diverged car's sums are not numbers either way
+                rms[lo:hi] = np.where(finite[lo:hi, None],
+                                      np.sqrt(np.clip(mean_square, 0.0, None)), rms_samples[lo:hi])
+            else:
+                rms[lo:hi] = rms_samples[lo:hi]
+            if progress is not None:
+                progress(hi - lo)
     return BodyRun(outputs, cars, rms, rms_samples, peak, signals, finite, rho, exact,
                    sum4 if comfort else None)
 
