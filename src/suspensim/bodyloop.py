@@ -696,8 +696,9 @@ def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_
 
     With ``F = [[A, B], [0, R]]`` and ``G = [Gz; Gr]``: ``Srr = R Srr R' + Gr Gr'`` (the
     road's own, the same for every car: give it as ``road_part``), then ``Szr = A Szr R'
-    + B Srr R' + Gz Gr'``, a Stein equation solved row by row in the Schur basis of
-    ``A`` (``A = U T U*``; each row is a triangular solve with ``I - T_ii R``), then
+    + B Srr R' + Gz Gr'``, a Stein equation solved column by column by forward
+    substitution (``R`` is lower triangular; most of its columns are the delay line's
+    links, whose own pole is 0: one product with ``A`` each), then
     ``Szz`` from the car's small Lyapunov equation. A few milliseconds for the full car's
     212 states where Bartels and Stewart on the whole loop take tens. Returns ``(S,
     Srr)``; falls back to the whole loop's solve when the blocks are not so.
@@ -710,15 +711,22 @@ def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_
         return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
     Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
         R, Gr @ Gr.T)
-    T, U = scipy.linalg.schur(A, output="complex")
-    Q = U.conj().T @ (B @ Srr @ R.T + Gz @ Gr.T)
-    Y = np.zeros(Q.shape, dtype=complex)
-    eye = np.eye(R.shape[0])
-    for i in range(r0 - 1, -1, -1):
-        rhs = Q[i] + (T[i, i + 1:] @ Y[i + 1:]) @ R.T
-        # Y_i (I - T_ii R') = rhs: the transpose is lower triangular
-        Y[i] = scipy.linalg.solve_triangular(eye - T[i, i] * R, rhs, lower=True)
-    Szr = (U @ Y).real
+    Q = B @ Srr @ R.T + Gz @ Gr.T
+    # column by column (R is lower triangular): (I - R_jj A) Szr_j = A sum_{k<j} Szr_k
+    # R_jk + Q_j; a delay link's R_jj is 0 and its row one or two taps, so most columns
+    # are one product with A, and the few distinct R_jj (the roads' poles) one LU each
+    Szr = np.zeros(Q.shape)
+    eye, lus = np.eye(r0), {}
+    for j in range(R.shape[0]):
+        taps = np.flatnonzero(R[j, :j])
+        rhs = Q[:, j] + A @ (Szr[:, taps] @ R[j, taps]) if taps.size else Q[:, j].copy()
+        pole = R[j, j]
+        if pole == 0.0:
+            Szr[:, j] = rhs
+        else:
+            if pole not in lus:
+                lus[pole] = scipy.linalg.lu_factor(eye - pole * A)
+            Szr[:, j] = scipy.linalg.lu_solve(lus[pole], rhs)
     cross = A @ Szr @ B.T
     Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
                                                + Gz @ Gz.T)
