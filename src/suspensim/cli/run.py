@@ -10,7 +10,7 @@ from ..controllers import CONTROLLER_NAMES, SEMI_ACTIVE_NAMES, make_controller
 from ..dampers import BumpStops, SemiActiveDamper
 from ..roads import BUMP_SIDES, ROAD_CLASSES, WAVINESS_RANGE, Bump, RandomRoad
 from ..sensors import DEFAULT_NOISE
-from ..signals import METRICS
+from ..signals import INSTANTS, METRICS
 from ..simulation import STARTS, simulate
 from ..summaries import (
     analysis_summary,
@@ -285,6 +285,10 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
               help="Each car starts in its loop's stationary state on a random road (no "
                    "warm-up bias), or at rest.")
 @click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step, s.")
+@click.option("--instant", type=click.Choice(INSTANTS), default="continuous",
+              show_default=True,
+              help="What a half or full car's (--vehicle) RMS is: over all time, or at the "
+                   "samples alone (rms_at_samples is given either way).")
 @click.option("--samples", type=int, default=1, show_default=True,
               help="Number of sampled cars.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Monte Carlo seed.")
@@ -307,7 +311,8 @@ def analyze(controller, weights, gains, road_class, speed_kmh, dt, actuator_band
 @vehicle_options
 def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile_path, track,
                  offset, repeat, speed_kmh, bump_height,
-                 bump_length, bump_side, duration, warmup, start, dt, samples, seed, no_uncertainty,
+                 bump_length, bump_side, duration, warmup, start, dt, instant, samples, seed,
+                 no_uncertainty,
                  allow_unstable, force_limit, actuator_bandwidth, damper, c_min, c_max,
                  damper_bandwidth, bump_stops, bump_clearance, rebound_clearance,
                  bump_stop_stiffness, no_lift_off, rate_limit, comfort, csv_path,
@@ -339,12 +344,18 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
         _simulate_body(controller, _body_controller(controller, weights, gains), body,
                        road=road, road_class=road_class, speed_kmh=speed_kmh,
                        bump=(bump_height, bump_length, bump_side),
-                       duration=duration, warmup=warmup, start=start, dt=dt, samples=samples,
-                       seed=seed, no_uncertainty=no_uncertainty, allow_unstable=allow_unstable,
+                       duration=duration, warmup=warmup, start=start, dt=dt, instant=instant,
+                       samples=samples, seed=seed, no_uncertainty=no_uncertainty,
+                       allow_unstable=allow_unstable,
                        force_limit=force_limit, actuator_bandwidth=actuator_bandwidth,
                        csv_path=csv_path, plot_path=plot_path, tracks=tracks, as_json=as_json,
                        noise=_noise(opts), comfort=comfort)
         return
+    if instant != "continuous":
+        raise click.BadParameter(f"{instant!r} is for a half or full car (--vehicle FILE); a "
+                                 "quarter car's RMS is over all time ('continuous') and its "
+                                 "rms_at_samples the RMS at the samples",
+                                 param_hint="--instant")
     car = vehicle_from_options(opts, ranges=True)
     ranges = None if no_uncertainty else ranges_from_options(opts, car)
     ctrl = make_controller(controller, car, weights=weights, gains=gains)
@@ -433,7 +444,7 @@ def simulate_cmd(controller, weights, gains, road, road_class, waviness, profile
 
 
 def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, duration, warmup,
-                   start, dt, samples, seed, no_uncertainty, allow_unstable, force_limit,
+                   start, dt, instant, samples, seed, no_uncertainty, allow_unstable, force_limit,
                    actuator_bandwidth, csv_path, plot_path, tracks, as_json, noise, comfort):
     """``simulate`` of a half or full car: no force limit; the series by signal name in
     ``--csv`` and ``--plot``, as the quarter car's."""
@@ -455,13 +466,15 @@ def _simulate_body(name, ctrl, car, *, road, road_class, speed_kmh, bump, durati
                       seed=seed, ranges=None if no_uncertainty else BodyMassRanges(),
                       warmup=warmup, record="series" if (csv_path or plot_path) else "stats",
                       allow_unstable=allow_unstable, start=start, tracks=tracks, noise=noise,
-                      comfort=comfort, actuator=_actuator(bandwidth=actuator_bandwidth))
+                      comfort=comfort, actuator=_actuator(bandwidth=actuator_bandwidth),
+                      instant=instant)
     _write_series(result, csv_path, plot_path)
     payload = body_simulation_summary(name, ctrl, result, road=road_obj, samples=samples,
                                       seed=seed, duration=duration, dt=dt)
     exact = payload.get("exact_rms")
     lines = [f"{name} on the {car.model} car, {where} at {speed_kmh:g} km/h "
-             f"({tracks} tracks), {samples} car(s), {duration:g} s: RMS over all time"]
+             f"({tracks} tracks), {samples} car(s), {duration:g} s: RMS "
+             f"{'over all time' if instant == 'continuous' else 'at the samples'}"]
     width = max(len(k) for k in payload["rms"])
     for k in payload["rms"]:
         line = f"  {k:{width}s} RMS {payload['rms'][k]:.6g}   peak {payload['peak'][k]:.6g}"

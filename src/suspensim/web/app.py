@@ -172,6 +172,18 @@ def _field_limits(*models) -> dict[str, dict]:
     return limits
 
 
+def _message(error: dict) -> str:
+    """Pydantic's message of a field's error; a choice's (``Literal``) names the field and
+    the value given as well, which pydantic's own words leave out: ``instant: Input should
+    be 'continuous' or 'samples'; got 'sometimes'``."""
+    if error["type"] != "literal_error":
+        return error["msg"]
+    field = next((p for p in reversed(error["loc"]) if isinstance(p, str)), "")
+    given = repr(error.get("input"))
+    given = given if len(given) <= 60 else given[:57] + "..."
+    return f"{field}: {error['msg']}; got {given}"
+
+
 def _error(message: str, loc: tuple = ()) -> JSONResponse:
     return JSONResponse(status_code=422,
                         content={"detail": [{"loc": ["body", *loc], "msg": message,
@@ -255,7 +267,7 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError):
         # FastAPI's own shape without the offending input, which may not be JSON (NaN)
-        detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]}
+        detail = [{"loc": list(e["loc"]), "msg": _message(e), "type": e["type"]}
                   for e in exc.errors()]
         return JSONResponse(status_code=422, content={"detail": detail})
 
@@ -293,6 +305,8 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
             if isinstance(req, (CompareRequest, SimulateRequest)):
                 wholecar.refuse_not_yet(req, car)
             wholecar.check_delay(req, car, config.max_delay_steps)
+        elif isinstance(req, (CompareRequest, SimulateRequest)):
+            wholecar.refuse_tracks(req)
         return car
 
     async def check_work(req: CompareRequest | SimulateRequest) -> None:

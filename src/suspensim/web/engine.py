@@ -140,7 +140,8 @@ def road_of(req: Scenario):
                                "/api/profiles", ("profile",))
         return req._profile_road
     if req.road == "bump":
-        return Bump(height=req.bump_height, length=req.bump_length, speed_kmh=req.speed_kmh)
+        return Bump(height=req.bump_height, length=req.bump_length, speed_kmh=req.speed_kmh,
+                    side=req.bump_side)
     return RandomRoad(req.road_class, req.speed_kmh)
 
 

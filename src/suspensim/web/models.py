@@ -16,8 +16,9 @@ from ..controllers import (
     SEMI_ACTIVE_NAMES,
 )
 from ..dampers import BumpStops, SemiActiveDamper
-from ..roads import ROAD_CLASSES
+from ..roads import BUMP_SIDES, ROAD_CLASSES
 from ..sensors import DEFAULT_NOISE
+from ..signals import INSTANTS
 from ..vehicle import PAPER_VEHICLE
 
 __all__ = [
@@ -256,6 +257,9 @@ class Scenario(VehicleFields, NoiseFields, WholeCarFields):
     speed_kmh: float = Field(35.0, gt=0.0, le=300.0, description="Speed, km/h.")
     bump_height: float = Field(0.05, ge=-1.0, le=1.0, description="Bump height A_b, m.")
     bump_length: float = Field(6.0, gt=0.0, le=1000.0, description="Bump length L, m.")
+    bump_side: Literal[BUMP_SIDES] = Field(  # type: ignore[valid-type]
+        "both", description="Under which track of a full car the bump lies (a quarter "
+        "car's wheel and a half car's track meet it on any side).")
     duration: float | None = Field(
         None, gt=0.0, le=3600.0,
         description="Simulated time, s (default 3 for the bump, 10 for the random road).")
@@ -264,6 +268,10 @@ class Scenario(VehicleFields, NoiseFields, WholeCarFields):
         "stationary", description="Each car starts in its loop's stationary state on a "
         "random road (no warm-up bias), or at rest.")
     dt: float = Field(1e-3, ge=1e-5, le=0.1, description="Time step, s.")
+    instant: Literal[INSTANTS] = Field(  # type: ignore[valid-type]
+        "continuous", description="What a half or full car's rms is: over all time "
+        "(continuous, the plant moving between samples) or at the samples alone; "
+        "rms_at_samples is returned either way. The quarter car's rms is over all time.")
     samples: int = Field(1, ge=1, le=100_000, description="Number of sampled cars.")
     seed: int = Field(0, ge=0, le=2**32 - 1, description="Monte Carlo seed.")
     no_uncertainty: bool = Field(False, description="Every car at the nominal masses.")

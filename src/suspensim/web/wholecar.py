@@ -11,7 +11,7 @@ from ..bodysim import BODY_CONTROLLERS
 from ..controllers import make_controller
 from ..frequency import frequency_grid
 from ..metrics import improvement
-from ..roads import RandomRoad
+from ..roads import Bump, RandomRoad
 from ..signals import (
     ACCELEROMETERS,
     CORNERS,
@@ -41,6 +41,8 @@ from .models import (
 )
 
 __all__ = [
+    "BODY_ROADS",
+    "NOT_YET",
     "body_of",
     "refuse_tracks",
     "check_delay",
@@ -60,9 +62,11 @@ DEFAULT_FREQUENCY_SPEED_KMH = 100.0
 #: What the quarter car's fields are in a request that gives a whole car: refused, as the
 #: CLI refuses --ms with a whole-car file (the car's parameters are its vehicle's).
 _QUARTER_FIELDS = tuple(VehicleFields.model_fields)
+#: The roads a whole car runs on (the CLI's ``--road`` of ``--vehicle FILE``).
+BODY_ROADS = ("random", "bump")
 #: A whole car's loop runs without these so far: each is refused when a request gives it
 #: other than this value (a value left at its default is the quarter car's, not asked for).
-_NOT_YET = {"force_limit": None, "rate_limit": None,
+NOT_YET = {"force_limit": None, "rate_limit": None,
             "bump_stops": False, "lift_off": False,
             "profile": None, "track": None, "offset": None, "repeat": False}
 #: The body's fields of the page and their units (those of the vehicle file, docs/vehicle.md).
@@ -100,7 +104,13 @@ def body_of(req) -> HalfCar | FullCar | None:
 
 def refuse_tracks(req) -> None:
     """A quarter car has one track and no wheelbase: refuse ``tracks`` (and a frequency
-    response's ``speed_kmh``) when the request gives them without a vehicle."""
+    response's ``speed_kmh``) when the request gives them without a vehicle; and
+    ``instant`` "samples" (the quarter car's ``rms`` is over all time here, its
+    ``rms_at_samples`` the samples')."""
+    if getattr(req, "instant", "continuous") != "continuous":
+        raise RequestError(f"instant: {req.instant!r} is for a half or full car (vehicle); "
+                           "a quarter car's rms is over all time ('continuous') and its "
+                           "rms_at_samples the RMS at the samples", ("instant",))
     if "tracks" in req.model_fields_set:
         raise RequestError("tracks: a quarter car has one track; tracks is for a half or "
                            "full car (vehicle)", ("tracks",))
@@ -156,13 +166,14 @@ def _listed(value):
 
 def refuse_not_yet(req: Scenario, car) -> None:
     given = req.model_fields_set
-    for name, off in _NOT_YET.items():
+    for name, off in NOT_YET.items():
         if name in given and getattr(req, name) != off:
-            raise RequestError(f"{name}: not on a {car.model} car yet (a random road, an "
-                               "actuator without limits)", (name,))
-    if req.road != "random":
-        raise RequestError(f"road: a {car.model} car runs on a random road only so far; got "
-                           f"{req.road!r}", ("road",))
+            raise RequestError(f"{name}: not on a {car.model} car yet (a random road or a "
+                               "bump, an actuator without limits)", (name,))
+    if req.road not in BODY_ROADS:
+        raise RequestError(f"road: a {car.model} car runs on road "
+                           f"{' or '.join(map(repr, BODY_ROADS))} so far; got {req.road!r}",
+                           ("road",))
     if req.damper.kind != "passive":
         raise RequestError(f"damper: not on a {car.model} car yet (its dampers are the "
                            "vehicle's cs)", ("damper", "kind"))
@@ -203,8 +214,26 @@ def loop_states(req, car: HalfCar | FullCar) -> int:
 # quarter-car steps: n^3 / 30), building the loop costs about n^2 / 2, and each time
 # step about n / 40 (the delay line's shifts), never less than one.
 def _car_cost(req, n: int, steps: int) -> float:
-    stationary = n**3 / 30 if req.start == "stationary" else 0.0
+    # a deterministic road starts at rest: no Lyapunov equation
+    stationary = n**3 / 30 if req.start == "stationary" and req.road == "random" else 0.0
     return steps * max(1.0, n / 40) + n**2 / 2 + stationary
+
+
+def _duration(req) -> float:
+    """The CLI's default: 3 s over the bump, 10 s on the random road."""
+    if req.duration is not None:
+        return req.duration
+    return 3.0 if req.road == "bump" else 10.0
+
+
+def _road(req):
+    """As ``--road``, ``--road-class``, ``--bump-height``, ``--bump-length`` and
+    ``--bump-side`` of ``simulate --vehicle FILE``."""
+    with fields_of(type(req)):
+        if req.road == "bump":
+            return Bump(height=req.bump_height, length=req.bump_length,
+                        speed_kmh=req.speed_kmh, side=req.bump_side)
+        return RandomRoad(req.road_class, req.speed_kmh)
 
 
 def _reruns(req) -> bool:
@@ -216,7 +245,7 @@ def _reruns(req) -> bool:
 def work_of(req, car: HalfCar | FullCar, runs: int) -> int:
     """Work of a whole-car simulation in quarter-car steps (the work cap's unit), car 0's
     second run for its series included."""
-    steps = round(((10.0 if req.duration is None else req.duration) + req.warmup) / req.dt)
+    steps = round((_duration(req) + req.warmup) / req.dt)
     cars = req.samples + (1 if _reruns(req) else 0)
     return int(runs * cars * _car_cost(req, loop_states(req, car), steps))
 
@@ -238,7 +267,7 @@ def bytes_of(req, car: HalfCar | FullCar, runs: int, small: int) -> int:
     n = loop_states(req, car)
     recorded = 0
     if req.series:
-        steps = round((10.0 if req.duration is None else req.duration) / req.dt)
+        steps = round(_duration(req) / req.dt)
         recorded = result_bytes(1, steps, round(req.warmup / req.dt), "series",
                                 model=car.model) + 8 * steps
     return small + _chunk(req, car) * 3 * 8 * n * n + runs * req.samples * 1024 + recorded
@@ -280,11 +309,11 @@ def _run(name: str, ctrl, req: Scenario, car, progress, max_series_points: int) 
     """``simulate --vehicle FILE --json`` and, with ``series``, the series of car 0 by
     signal name: of the batch itself when it is one car, else of car 0 run again (the
     same car, road and noise: they depend on the seed and the car's index only)."""
-    road = RandomRoad(req.road_class, req.speed_kmh)
-    duration = 10.0 if req.duration is None else req.duration
+    road = _road(req)
+    duration = _duration(req)
     noise, actuator = noise_of(req), actuator_of(req)
     options = dict(car=car, duration=duration, dt=req.dt, noise=noise, actuator=actuator,
-                   comfort=req.comfort, seed=req.seed,
+                   comfort=req.comfort, seed=req.seed, instant=req.instant,
                    ranges=None if req.no_uncertainty else BodyMassRanges(),
                    warmup=req.warmup, allow_unstable=req.allow_unstable, start=req.start,
                    tracks=req.tracks, chunk_size=_chunk(req, car), progress=progress)
