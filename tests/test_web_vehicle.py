@@ -242,7 +242,7 @@ def test_a_controller_not_on_a_whole_car_is_refused_naming_the_ones_that_are(cli
     ({"ms": 300.0}, ("ms",)),
     ({"mu_range": [100.0, 120.0]}, ("mu_range",)),
     ({"force_limit": 3000.0}, ("force_limit",)),
-    ({"road": "bump"}, ("road",)),
+    ({"road": "profile"}, ("road",)),
     ({"rate_limit": 1e5}, ("rate_limit",)),
     ({"damper": {"kind": "semi-active"}}, ("damper", "kind")),
     ({"speed_kmh": 5.0}, ("speed_kmh",)),
@@ -444,3 +444,161 @@ def test_config_gives_each_time_plots_signals_with_their_units(client):
         ("1", "rad/s^2", "m/s^2", "N")
     assert [s["name"] for s in models["half"]["series"]["force"]] == ["force_f", "force_r"]
     assert "series" not in models["quarter"]
+
+
+# ---- a bump road and the RMS instant ----------------------------------------------------
+
+def _cli_simulate(capsys, tmp_path, vehicle, controller, args):
+    return cli_json_of(capsys, ["simulate", "--controller", controller, "--vehicle",
+                                str(_toml(tmp_path / "car.toml", vehicle)), *args])
+
+
+@pytest.mark.parametrize("vehicle, road, instant", [
+    (FULL, {"road": "bump", "bump_side": "left", "bump_height": 0.04, "bump_length": 3.0},
+     "samples"),
+    (FULL, {"road": "bump", "bump_side": "right"}, "continuous"),
+    (HALF, {"road": "bump"}, "samples"),
+    (FULL, {"road": "random", "road_class": "D"}, "samples"),
+], ids=["full-left-samples", "full-right", "half-bump-samples", "full-random-samples"])
+def test_simulate_on_a_bump_and_at_an_instant_is_the_cli(client, capsys, tmp_path, vehicle,
+                                                          road, instant):
+    body = {"controller": "lqr", "vehicle": vehicle, "speed_kmh": 100.0, "samples": 2,
+            "duration": 0.8, "seed": 5, "dt": 2e-3, "instant": instant, "series": False,
+            **road}
+    r = client.post("/api/simulate", json=body)
+    assert r.status_code == 200, r.text
+    flags = {"road": "--road", "bump_side": "--bump-side", "bump_height": "--bump-height",
+             "bump_length": "--bump-length", "road_class": "--road-class"}
+    args = ["--speed-kmh", "100", "--samples", "2", "--duration", "0.8", "--seed", "5",
+            "--dt", "0.002", "--instant", instant]
+    for k, v in road.items():
+        args += [flags[k], str(v)]
+    cli = _cli_simulate(capsys, tmp_path, vehicle, "lqr", args)
+    _close(r.json(), cli)
+    assert cli["rms_instant"] == instant and cli["road"] == road["road"]
+    if road["road"] == "bump":
+        assert cli["bump_side"] == road.get("bump_side", "both")
+
+
+def test_compare_on_a_one_side_bump_is_the_cli_for_every_controller(client, capsys,
+                                                                     tmp_path):
+    body = {"controllers": [{"controller": "fslqr"}, {"controller": "lqr"}],
+            "vehicle": FULL, "road": "bump", "bump_side": "left", "speed_kmh": 60.0,
+            "samples": 1, "duration": 1.0, "seed": 2, "dt": 2e-3, "instant": "samples"}
+    r = client.post("/api/compare", json=body)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    for name in ("fslqr", "lqr", "passive"):
+        cli = _cli_simulate(capsys, tmp_path, FULL, name, [
+            "--road", "bump", "--bump-side", "left", "--speed-kmh", "60", "--samples", "1",
+            "--duration", "1", "--seed", "2", "--dt", "0.002", "--instant", "samples"])
+        web = dict(out["results"][name])
+        assert len(web.pop("time")) == 500 and web.pop("series_stride") == 1
+        series = web.pop("series")
+        _close(web, cli)
+        # the recorded series is what the RMS at the samples was taken of
+        for k in ("roll_acc", "swsc_fl"):
+            assert np.sqrt(np.mean(np.square(series[k]))) == pytest.approx(cli["rms"][k],
+                                                                           rel=1e-9)
+    # 3 s default on a bump, as the CLI's
+    r = client.post("/api/simulate", json={"controller": "passive", "vehicle": FULL,
+                                           "road": "bump", "dt": 2e-3, "speed_kmh": 100.0,
+                                           "series": False})
+    assert r.status_code == 200 and r.json()["duration"] == 3.0
+
+
+def test_the_instant_samples_is_the_continuous_runs_rms_at_the_samples(client):
+    """The same cars, roads and noise: the RMS at the samples of one run is the other's
+    ``rms_at_samples``; over all time it differs where the held force steps (the body's
+    accelerations), by a few per cent at 2 ms."""
+    body = {"controller": "lqr", "vehicle": {"model": "full"}, "speed_kmh": 100.0,
+            "samples": 2, "duration": 1.0, "seed": 9, "dt": 2e-3, "series": False}
+    over = client.post("/api/simulate", json=body).json()
+    at = client.post("/api/simulate", json={**body, "instant": "samples"}).json()
+    assert over["rms_instant"] == "continuous" and at["rms_instant"] == "samples"
+    for k, v in at["rms"].items():
+        assert v == pytest.approx(over["rms_at_samples"][k], rel=1e-12), k
+        assert at["rms_at_samples"][k] == pytest.approx(v, rel=1e-12), k
+    assert abs(at["rms"]["acc"] / over["rms"]["acc"] - 1) > 1e-3
+    # the exact RMS beside it is at the same instant: the Monte Carlo within its error
+    for k in ("acc", "swsc_fl", "roll_acc"):
+        assert abs(at["relative_error"][k]) < 0.5, k
+
+
+def test_a_symmetric_full_car_mirrors_a_one_side_bump_and_does_not_roll_on_both(client):
+    """An independent check of the side: the example car is symmetric left-right, so a
+    bump under the right track gives the left one's numbers with the corners mirrored and
+    the roll reversed (the same RMS); under both tracks it does not roll."""
+    body = {"controller": "passive", "vehicle": {"model": "full"}, "road": "bump",
+            "speed_kmh": 50.0, "duration": 1.5, "dt": 2e-3, "no_noise": True,
+            "no_uncertainty": True}
+    left = client.post("/api/simulate", json={**body, "bump_side": "left"}).json()
+    right = client.post("/api/simulate", json={**body, "bump_side": "right"}).json()
+    both = client.post("/api/simulate", json={**body, "bump_side": "both"}).json()
+    mirror = {"fl": "fr", "fr": "fl", "rl": "rr", "rr": "rl"}
+    for k in ("swsc_fl", "swsc_rr", "dtlc_fr", "acc_rl"):
+        m = k[:-2] + mirror[k[-2:]]
+        np.testing.assert_allclose(right["series"][m], left["series"][k], rtol=0,
+                                   atol=1e-9 * np.max(np.abs(left["series"][k])), err_msg=k)
+    np.testing.assert_allclose(right["series"]["roll_acc"], np.negative(left["series"]["roll_acc"]),
+                               rtol=0, atol=1e-9 * np.max(np.abs(left["series"]["roll_acc"])))
+    assert left["rms"]["roll_acc"] > 0.2 * left["rms"]["pitch_acc"]
+    assert both["rms"]["roll_acc"] < 1e-9 * left["rms"]["roll_acc"]
+
+
+@pytest.mark.parametrize("extra, loc, words", [
+    ({"instant": "sometimes"}, ("instant",),
+     ["instant", "'continuous' or 'samples'", "got 'sometimes'"]),
+    ({"road": "bump", "bump_side": "middle"}, ("bump_side",),
+     ["bump_side", "'left', 'right' or 'both'", "got 'middle'"]),
+    ({"road": "bump", "bump_side": 1}, ("bump_side",), ["bump_side", "got 1"]),
+    ({"road": "profile"}, ("road",), ["road", "'random' or 'bump'", "got 'profile'"]),
+])
+def test_a_bad_bump_side_instant_or_road_is_refused_at_its_field(client, extra, loc, words):
+    for url, ctrl in (("/api/simulate", {"controller": "passive"}),
+                      ("/api/compare", {"controllers": [{"controller": "passive"}]}),
+                      ("/api/jobs", {"controllers": [{"controller": "passive"}]})):
+        where, msg = _refused(client, url, {**ctrl, "vehicle": {"model": "full"}, **extra})
+        assert where == loc, (url, where, msg)
+        assert all(w in msg for w in words), (url, msg)
+
+
+def test_a_quarter_car_refuses_the_instant_samples_as_the_cli_does(client, capsys):
+    from conftest import run_cli
+
+    for url, ctrl in (("/api/simulate", {"controller": "passive"}),
+                      ("/api/jobs", {"controllers": [{"controller": "passive"}]})):
+        loc, msg = _refused(client, url, {**ctrl, "instant": "samples"})
+        assert loc == ("instant",) and "'samples'" in msg and "half or full car" in msg
+    code, _, err = run_cli(["simulate", "--controller", "passive", "--instant", "samples"],
+                           capsys)
+    assert code == 2 and "--instant" in err and "half or full car" in err
+    # the default, given, is the quarter car's own
+    r = client.post("/api/simulate", json={"controller": "passive", "instant": "continuous",
+                                           "duration": 0.2, "series": False})
+    assert r.status_code == 200 and r.json()["rms_instant"] == "continuous"
+
+
+def test_config_gives_the_whole_cars_roads_and_choices_from_the_core(client):
+    from suspensim.roads import BUMP_SIDES
+    from suspensim.signals import INSTANTS
+    from suspensim.web.wholecar import NOT_YET
+
+    cfg = client.get("/api/config").json()
+    assert cfg["body_roads"] == ["random", "bump"]
+    assert cfg["body_not_yet"] == list(NOT_YET)
+    assert cfg["bump_sides"] == list(BUMP_SIDES) and cfg["instants"] == list(INSTANTS)
+    assert cfg["defaults"]["bump_side"] == "both"
+    assert cfg["defaults"]["instant"] == "continuous"
+
+
+def test_a_whole_car_on_a_bump_costs_no_stationary_start():
+    from suspensim.web.engine import work_of
+    from suspensim.web.models import SimulateRequest
+
+    one = {"controller": "passive", "vehicle": {"model": "full"}, "speed_kmh": 35.0,
+           "duration": 0.1, "road": "bump"}
+    assert work_of(SimulateRequest(**one)) == work_of(SimulateRequest(**one, start="rest"))
+    # its default duration is the bump's 3 s, as the CLI's
+    assert work_of(SimulateRequest(**{**one, "duration": None})) == \
+        work_of(SimulateRequest(**{**one, "duration": 3.0}))

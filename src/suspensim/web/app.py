@@ -20,11 +20,11 @@ from starlette.routing import Match
 
 from .._version import __version__
 from .._checks import SuspensionError, check_int
-from ..signals import OUTPUTS
+from ..signals import INSTANTS, OUTPUTS
 from ..controllers import CONTROLLER_NAMES, DEFAULT_LOWER, DEFAULT_UPPER, SEMI_ACTIVE_NAMES
 from ..bodyloop import TRACKS
 from ..bodysim import BODY_CONTROLLERS
-from ..roads import ROAD_CLASSES
+from ..roads import BUMP_SIDES, ROAD_CLASSES
 from . import engine, wholecar
 from .budget import ServerBusy, WorkBudget
 from .guards import LOOPBACK_HOSTS, RequestGuard, host_name
@@ -384,7 +384,12 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
             # a half or full car (the request's "vehicle"): its fields, corners, outputs
             "models": wholecar.model_fields(),
             "body_controllers": list(BODY_CONTROLLERS),
+            # what a whole car runs on, and what it does not take yet (the page's hint)
+            "body_roads": list(wholecar.BODY_ROADS),
+            "body_not_yet": list(wholecar.NOT_YET),
             "tracks": list(TRACKS),
+            "bump_sides": list(BUMP_SIDES),
+            "instants": list(INSTANTS),
         }
 
     small = engine.SMALL_REQUEST_BYTES

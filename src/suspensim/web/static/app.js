@@ -94,6 +94,12 @@ function buildForm(cfg) {
     $("f-road_class").appendChild(opt);
   }
   $("f-road_class").value = d.road_class;
+  const words = { continuous: "over all time (continuous)", samples: "at the samples",
+                  left: "left track", right: "right track", both: "both tracks" };
+  for (const [id, choices, chosen] of [["f-bump_side", cfg.bump_sides, d.bump_side], ["f-instant", cfg.instants, d.instant]]) {
+    for (const c of choices) $(id).appendChild(Object.assign(document.createElement("option"), { value: c, textContent: words[c] || c }));
+    $(id).value = chosen;
+  }
   const list = $("controller-list"), params = $("controller-params");
   // one box per family, its fields built from the family's parameter description (the
   // same one the CLI and the API check against)
@@ -159,6 +165,8 @@ function updateRoad() {
   document.querySelectorAll(".bump-only").forEach((n) => { n.hidden = !bump; });
   document.querySelectorAll(".random-only").forEach((n) => { n.hidden = road !== "random"; });
   document.querySelectorAll(".profile-only").forEach((n) => { n.hidden = road !== "profile"; });
+  // a quarter car's wheel and a half car's track meet a bump on any side
+  $("bump-side-row").hidden = !(bump && currentModel() === "full");
   if (state.durationEdited) return;
   if (road !== "profile") { $("f-duration").value = state.config.defaults.duration[road]; return; }
   // the API's default: the whole profile at the speed (in whole steps), or 10 s repeated
@@ -289,6 +297,7 @@ function buildRequest() {
     if (!state.profile) { showError($("f-profile"), "choose a profile file"); ok = false; }
     else Object.assign(req, { profile: state.profile.id, track: $("f-track").value, repeat: $("f-repeat").checked });
   }
+  if (req.road === "bump") req.bump_side = $("f-bump_side").value;
   const roadFields = ["speed_kmh"].concat(req.road === "bump" ? ["bump_height", "bump_length"] : []);
   for (const name of roadFields.concat(["duration", "warmup", "dt", "samples", "seed"])) {
     const v = value(name);
@@ -402,7 +411,7 @@ function buildWholeCar(cfg) {
   document.querySelectorAll(".body-only").forEach((n) => { n.hidden = !whole; });
   document.querySelectorAll(".full-only").forEach((n) => { n.hidden = model !== "full"; });
   // results of another car would be read as this one's
-  for (const id of ["body-box", "body-frequency-box", "exact-box", "frequency-box"]) $(id).hidden = true;
+  for (const id of ["body-box", "body-frequency-box", "exact-box", "frequency-box", "quarter-tables"]) $(id).hidden = true;
   for (const m of METRICS) $(`chart-${m.key}`).replaceChildren();
   state.result = null;
   $("download-csv").disabled = true; $("download-json").disabled = true;
@@ -414,7 +423,11 @@ function buildWholeCar(cfg) {
     tick.disabled = off;
     tick.parentElement.title = off ? `${name} does not run on a ${model} car yet` : "";
   }
-  if (whole && $("f-road").value !== "random") { $("f-road").value = "random"; updateRoad(); }
+  $("body-hint").replaceChildren(...(whole ? bodyHint(cfg) : []));
+  // the roads that a whole car does not run on yet are greyed out
+  for (const opt of $("f-road").options) opt.disabled = whole && !cfg.body_roads.includes(opt.value);
+  if (whole && !cfg.body_roads.includes($("f-road").value)) $("f-road").value = "random";
+  updateRoad();
   const grid = $("body-fields"), table = $("corner-table");
   grid.replaceChildren(); table.replaceChildren();
   if (!whole) return;
@@ -447,6 +460,16 @@ function buildWholeCar(cfg) {
   }
 }
 
+// What a whole car runs, from /api/config (the server's lists, so that it cannot go stale).
+function bodyHint(cfg) {
+  const code = (t) => Object.assign(document.createElement("code"), { textContent: t });
+  const list = (items) => items.flatMap((t, i) => (i ? [", ", code(t)] : [code(t)]));
+  return ["A whole car runs ", ...list(cfg.body_controllers), " (each designed on the whole car, its weights at every corner) on the road ",
+    ...list(cfg.body_roads), ", with sensor noise and an ideal or lagged actuator; not yet: ", ...list(cfg.body_not_yet),
+    ". Results are keyed by signal name (", code("acc"), " at the CG, ", code("pitch_acc"), ", ", code("roll_acc"), ", ", code("swsc_fl"), ", …); ",
+    "the exact statistics are of the random road."];
+}
+
 // The request's "vehicle" and "tracks" of the whole car on the page, or null if a field is invalid.
 function wholeCarRequest() {
   const model = currentModel(), desc = state.config.models[model];
@@ -469,20 +492,23 @@ function wholeCarRequest() {
 function asWholeCar(req) {
   const car = wholeCarRequest();
   if (car === null) return null;
-  const out = { ...req, ...car };
+  const out = { ...req, ...car, instant: $("f-instant").value };
   for (const k of FIELDS["vehicle-fields"].map(([n]) => n).concat(["ms_range", "mu_range", "force_limit",
     "actuator_bandwidth", "rate_limit", "damper", "bump_stops", "lift_off", "comfort", "profile", "track", "repeat"])) delete out[k];
   if (out.controllers) out.controllers = out.controllers.filter((c) => state.config.body_controllers.includes(c.controller));
   return out;
 }
 
-// One table, a row per signal: each controller's RMS and its improvement over passive.
+// One table, a row per signal: each controller's RMS (the API's, keyed by signal name),
+// its improvement over passive where there is one, and its peak where a run gave one.
 function renderBodyTable(rows, where) {
   const names = Object.keys(rows);
   const signals = state.config.models[currentModel()].outputs.filter((k) => names.some((n) => k in rows[n].rms));
+  const peaks = names.some((n) => rows[n].peak);
   const t = $("body-table");
   t.replaceChildren();
-  headerRow(t, ["signal"].concat(...names.map((n) => [`${n} RMS`, `${n} vs passive<br><span class=unit>%</span>`])));
+  headerRow(t, ["signal"].concat(...names.map((n) => [`${n} RMS`, `${n} vs passive<br><span class=unit>%</span>`]
+    .concat(peaks ? [`${n} peak`] : []))));
   const body = t.createTBody();
   for (const k of signals) {
     const tr = body.insertRow();
@@ -491,10 +517,39 @@ function renderBodyTable(rows, where) {
       tr.appendChild(cell(rows[n].rms[k], n, `body.rms.${k}`));
       const better = (rows[n].improvement || {})[k];
       tr.appendChild(cell(better === undefined ? null : better, n, `body.improvement.${k}`, 2));
+      if (peaks) tr.appendChild(cell(rows[n].peak ? rows[n].peak[k] : null, n, `body.peak.${k}`));
     }
   }
   $("body-where").textContent = where;
   $("body-box").hidden = false;
+}
+
+// A row per controller of a whole-car run: its limits, divergence and ISO 2631-1 comfort.
+function renderBodyRuns(result) {
+  const t = $("body-runs-table");
+  t.replaceChildren();
+  headerRow(t, ["controller", "limits<br><span class=unit>SWSc, DTLc &lt; 1</span>", "diverged<br><span class=unit>cars</span>",
+    "a<sub>w</sub><br><span class=unit>m/s²</span>", "VDV<br><span class=unit>m/s<sup>1.75</sup></span>",
+    "crest factor<br><span class=unit>–</span>", "comfort (Annex C)<br><span class=unit></span>"]);
+  const body = t.createTBody();
+  for (const [n, r] of Object.entries(result.results)) {
+    const tr = body.insertRow();
+    tr.appendChild(Object.assign(document.createElement("th"), { textContent: n }));
+    const lim = Object.assign(document.createElement("td"), { textContent: r.within_limits ? "yes" : "NO", className: r.within_limits ? "ok" : "bad" });
+    lim.dataset.controller = n; lim.dataset.key = "within_limits";
+    tr.appendChild(lim);
+    tr.appendChild(cell(r.diverged, n, "diverged"));
+    const c = r.comfort;
+    if (!c) {
+      tr.appendChild(Object.assign(document.createElement("td"), { textContent: "needs dt ≤ 2.5 ms", colSpan: 4 }));
+      continue;
+    }
+    tr.appendChild(cell(c.aw, n, "comfort.aw"));
+    tr.appendChild(cell(c.vdv, n, "comfort.vdv"));
+    tr.appendChild(cell(c.crest_factor, n, "comfort.crest_factor"));
+    tr.appendChild(Object.assign(document.createElement("td"), { textContent: c.category.join(", ") || "—", className: "text" }));
+  }
+  $("body-runs-box").hidden = false;
 }
 
 async function bodyExactStatistics(req) {
@@ -507,16 +562,27 @@ async function bodyExactStatistics(req) {
     rows[spec.controller] = { rms: r.data.rms, improvement: r.data.improvement_over_passive };
   }
   state.exact = rows;
+  $("body-runs-box").hidden = true;
   renderBodyTable(rows, `(exact stationary RMS of the ${req.vehicle.model} car, ISO 8608 class ${req.road_class} ` +
     `at ${req.speed_kmh} km/h, ${req.tracks} tracks, dt = ${req.dt} s)`);
 }
 
 function renderBodyCompare(result, req) {
   const rows = {};
-  for (const [n, r] of Object.entries(result.results)) rows[n] = { rms: r.rms, improvement: result.improvement_over_passive[n] };
+  for (const [n, r] of Object.entries(result.results)) {
+    rows[n] = { rms: r.rms, peak: r.peak, improvement: result.improvement_over_passive[n] };
+  }
   state.result = result;
-  $("summary").textContent = `${Object.keys(rows).join(", ")} on ${req.samples} sampled ${req.vehicle.model} car(s), mean RMS by signal.`;
-  renderBodyTable(rows, `(mean over ${req.samples} car(s), ISO 8608 class ${req.road_class} at ${req.speed_kmh} km/h, ${req.tracks} tracks)`);
+  const first = Object.values(result.results)[0];
+  const road = first.road === "bump"
+    ? `a bump A_b = ${first.bump_height} m, L = ${first.bump_length} m under ${first.bump_side === "both" ? "both tracks" : `the ${first.bump_side} track`}`
+    : `ISO 8608 class ${first.road_class}`;
+  const instant = first.rms_instant === "samples" ? "RMS at the samples" : "RMS over all time";
+  $("summary").textContent = `${Object.keys(rows).join(", ")} on ${req.samples} sampled ${req.vehicle.model} car(s), ` +
+    `${road} at ${first.speed_kmh} km/h, ${first.duration} s at dt = ${first.dt} s: mean ${instant} by signal.`;
+  renderBodyTable(rows, `(mean over ${req.samples} car(s) of the ${instant}, peaks at the samples; ${road} at ` +
+    `${first.speed_kmh} km/h, ${first.tracks} tracks)`);
+  renderBodyRuns(result);
   $("summary").textContent += " Plots: first sampled car, the signals chosen above them.";
   drawSeries(result);
   $("download-json").disabled = false;
@@ -847,6 +913,7 @@ function render(result, req) {
     (act.length ? ` · actuator: ${act.join(", ")}` : "") +
     (result.passive_baseline_added ? " · passive added as the baseline" : "");
   drawSeries(result);
+  $("quarter-tables").hidden = false;
   const rms = $("rms-table");
   rms.replaceChildren();
   headerRow(rms, ["controller"].concat(METRICS.map((m) => `${m.label} RMS<br><span class="unit">${m.unit}</span>`),
