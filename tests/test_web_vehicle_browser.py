@@ -86,7 +86,9 @@ def test_page_runs_a_half_car_job_and_shows_the_apis_means(browser, server):  # 
     page.wait_for_selector("body[data-ready=true]")
     page.select_option("#f-model", "half")
     assert page.inner_text("#corner-table thead").split() == ["F", "R"]
-    assert page.input_value("#f-road") == "random"
+    # the road chosen for the quarter car (the page's bump) is kept: it runs on a whole car
+    assert page.input_value("#f-road") == "bump"
+    page.select_option("#f-road", "random")
     page.check("#c-lqr")
     page.fill("#f-duration", "0.5")
     page.fill("#f-samples", "2")
@@ -122,6 +124,7 @@ def test_page_draws_a_full_cars_series_by_signal_as_the_api_returns_them(  # noq
     page.goto(url + "/")
     page.wait_for_selector("body[data-ready=true]")
     page.select_option("#f-model", "full")
+    page.select_option("#f-road", "random")
     page.check("#c-lqr")
     for name in ("fslqr", "pid"):
         if page.is_enabled(f"#c-{name}"):
@@ -169,4 +172,67 @@ def test_page_draws_a_full_cars_series_by_signal_as_the_api_returns_them(  # noq
     page.select_option("#f-model", "half")
     assert page.locator("#chart-acc path.trace").count() == 0
     assert page.is_disabled("#download-csv")
+    assert not problems, problems
+
+
+def test_page_runs_a_full_car_over_a_one_side_bump_and_shows_its_roll(  # noqa: F811
+        browser, server):
+    url, api = server
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    problems = _watch(page, url)
+    page.goto(url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    config = api.get("/api/config").json()
+    page.select_option("#f-model", "full")
+    # the hint is the server's: every controller and road that runs on a whole car
+    hint = page.inner_text("#body-hint")
+    assert all(name in hint for name in config["body_controllers"]), hint
+    assert all(road in hint for road in config["body_roads"]), hint
+    assert page.is_disabled("#f-road option[value=profile]")
+    # no quarter-car tables with empty headings on a whole car
+    assert page.locator("#quarter-tables").is_hidden()
+    page.select_option("#f-road", "bump")
+    assert page.input_value("#f-duration") == "3"
+    assert page.locator("#f-bump_side").is_visible()
+    page.select_option("#f-bump_side", "left")
+    page.select_option("#f-instant", "samples")
+    for name in config["controllers"]:
+        if page.is_enabled(f"#c-{name}") and name != "passive":
+            page.uncheck(f"#c-{name}")
+    page.check("#c-passive")
+    page.fill("#f-duration", "1.5")
+    page.fill("#f-speed_kmh", "50")
+    page.fill("#f-dt", "0.002")
+    with page.expect_response("**/api/jobs") as posted:
+        page.click("#run")
+    assert posted.value.status == 202
+    sent = posted.value.request.post_data_json
+    assert (sent["road"], sent["bump_side"], sent["instant"]) == ("bump", "left", "samples")
+    page.wait_for_selector("#body-runs-table tbody tr", timeout=120_000)
+    expected = api.post("/api/compare", json={
+        "controllers": [{"controller": "passive"}], "vehicle": {"model": "full"},
+        "road": "bump", "bump_side": "left", "instant": "samples", "speed_kmh": 50.0,
+        "duration": 1.5, "samples": 1, "dt": 0.002, "seed": 0}).json()
+    want = expected["results"]["passive"]
+    cells = {(c, k): float(v) for c, k, v in _cells(page, "#body-table") if v}
+    # the roll of a bump under one track: the API's RMS at the samples and peak
+    assert cells[("passive", "body.rms.roll_acc")] == want["rms"]["roll_acc"]
+    assert cells[("passive", "body.peak.roll_acc")] == want["peak"]["roll_acc"]
+    assert want["rms"]["roll_acc"] > 0.2 * want["rms"]["pitch_acc"]
+    runs = {(c, k): v for c, k, v in _cells(page, "#body-runs-table")}
+    assert float(runs[("passive", "comfort.aw")]) == want["comfort"]["aw"]
+    assert float(runs[("passive", "diverged")]) == want["diverged"] == 0
+    summary = page.inner_text("#summary")
+    assert "left track" in summary and "at the samples" in summary, summary
+    assert page.locator("#quarter-tables").is_hidden()
+    # and in the plot: the roll acceleration of the first car, the API's series
+    page.select_option("#f-series-acc", "roll_acc")
+    page.wait_for_selector("#chart-acc:has-text('roll_acc')")
+    assert page.locator("#chart-acc path.trace").count() == 1
+    assert page.evaluate("state.result")["results"]["passive"]["series"]["roll_acc"] == \
+        want["series"]["roll_acc"]
+    # the side is a full car's only: a half car's track meets the bump on any side
+    page.select_option("#f-model", "half")
+    assert page.input_value("#f-road") == "bump"
+    assert page.locator("#f-bump_side").is_hidden()
     assert not problems, problems
