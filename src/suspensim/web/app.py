@@ -20,11 +20,11 @@ from starlette.routing import Match
 
 from .._version import __version__
 from .._checks import SuspensionError, check_int
-from ..signals import OUTPUTS
+from ..signals import INSTANTS, OUTPUTS
 from ..controllers import CONTROLLER_NAMES, DEFAULT_LOWER, DEFAULT_UPPER, SEMI_ACTIVE_NAMES
 from ..bodyloop import TRACKS
 from ..bodysim import BODY_CONTROLLERS
-from ..roads import ROAD_CLASSES
+from ..roads import BUMP_SIDES, ROAD_CLASSES
 from . import engine, wholecar
 from .budget import ServerBusy, WorkBudget
 from .guards import LOOPBACK_HOSTS, RequestGuard, host_name
@@ -172,6 +172,18 @@ def _field_limits(*models) -> dict[str, dict]:
     return limits
 
 
+def _message(error: dict) -> str:
+    """Pydantic's message of a field's error; a choice's (``Literal``) names the field and
+    the value given as well, which pydantic's own words leave out: ``instant: Input should
+    be 'continuous' or 'samples'; got 'sometimes'``."""
+    if error["type"] != "literal_error":
+        return error["msg"]
+    field = next((p for p in reversed(error["loc"]) if isinstance(p, str)), "")
+    given = repr(error.get("input"))
+    given = given if len(given) <= 60 else given[:57] + "..."
+    return f"{field}: {error['msg']}; got {given}"
+
+
 def _error(message: str, loc: tuple = ()) -> JSONResponse:
     return JSONResponse(status_code=422,
                         content={"detail": [{"loc": ["body", *loc], "msg": message,
@@ -255,7 +267,7 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError):
         # FastAPI's own shape without the offending input, which may not be JSON (NaN)
-        detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]}
+        detail = [{"loc": list(e["loc"]), "msg": _message(e), "type": e["type"]}
                   for e in exc.errors()]
         return JSONResponse(status_code=422, content={"detail": detail})
 
@@ -293,6 +305,8 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
             if isinstance(req, (CompareRequest, SimulateRequest)):
                 wholecar.refuse_not_yet(req, car)
             wholecar.check_delay(req, car, config.max_delay_steps)
+        elif isinstance(req, (CompareRequest, SimulateRequest)):
+            wholecar.refuse_tracks(req)
         return car
 
     async def check_work(req: CompareRequest | SimulateRequest) -> None:
@@ -370,7 +384,12 @@ def create_app(config: WebConfig | None = None) -> FastAPI:
             # a half or full car (the request's "vehicle"): its fields, corners, outputs
             "models": wholecar.model_fields(),
             "body_controllers": list(BODY_CONTROLLERS),
+            # what a whole car runs on, and what it does not take yet (the page's hint)
+            "body_roads": list(wholecar.BODY_ROADS),
+            "body_not_yet": list(wholecar.NOT_YET),
             "tracks": list(TRACKS),
+            "bump_sides": list(BUMP_SIDES),
+            "instants": list(INSTANTS),
         }
 
     small = engine.SMALL_REQUEST_BYTES
