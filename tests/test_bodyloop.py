@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from suspensim import QuarterCar, SuspensionError
+from suspensim.actuator import Actuator
 from suspensim.analysis import stationary_stats
 from suspensim.bodies import FullCar, HalfCar
 from suspensim.bodyloop import (WheelbaseDelay, body_closed_loop, continuous_response,
@@ -12,7 +13,8 @@ from suspensim.bodyloop import (WheelbaseDelay, body_closed_loop, continuous_res
 from suspensim.controllers import FullStateLQR, make_controller
 from suspensim.controllers.body_lqr import body_lqr_design
 from suspensim.roads import RandomRoad
-from suspensim.sensors import NO_NOISE
+from suspensim.sensors import NO_NOISE, SensorNoise
+from suspensim.vehicle import PAPER_VEHICLE
 
 FULL_WEIGHTS = {"swsc": 2.0, "dtlc": 1.0, "acc_corners": 5.0, "force": 1e-6}
 
@@ -154,3 +156,37 @@ def test_bad_lqr_weights_and_loops():
         body_closed_loop(QuarterCar(), RandomRoad())
     with pytest.raises(SuspensionError, match=r"Incompatible dimensions of gain"):
         body_closed_loop(HalfCar(), RandomRoad(), gain=np.zeros((4, 15)))
+
+
+@pytest.mark.parametrize("options", [{}, {"comfort": True},
+                                     {"actuator": Actuator(bandwidth_hz=20.0)}])
+def test_a_batch_of_cars_has_each_cars_own_loop(options):
+    """``body_closed_loops`` builds a Monte Carlo's cars at once; each car's rows are the
+    ones ``body_closed_loop`` gives it alone (to rounding: the batch's products)."""
+    from suspensim import bodysim
+    from suspensim.bodyloop import body_closed_loops
+
+    car = FullCar()
+    law = bodysim.body_law(make_controller("fslqr", PAPER_VEHICLE), car, 1e-3)
+    cars = bodysim.body_cars(car, bodysim.body_ranges(None), 5, range(6))
+    road = RandomRoad("C", 90.0)
+    batch = body_closed_loops(cars, road, law=law, noise=SensorNoise(), **options)
+    for b, c in enumerate(cars):
+        one = body_closed_loop(c, road, law=law, noise=SensorNoise(), **options)
+        pairs = [(batch.F, one.F), (batch.G, one.G), (batch.H, one.H), (batch.J, one.J),
+                 (batch.hold.P, one.hold.P), (batch.hold.M, one.hold.M),
+                 (batch.hold.C, one.hold.C), (batch.staged.F, one.staged.F),
+                 (batch.staged.G, one.staged.G), (batch.command, one.command)]
+        for x, y in pairs:
+            np.testing.assert_allclose(x[b], y[0], rtol=0, atol=1e-13 * np.abs(y).max())
+        assert batch.states == one.states and batch.outputs == one.outputs
+
+
+def test_a_batch_of_cars_shares_one_geometry():
+    from suspensim.bodyloop import body_closed_loops
+
+    with pytest.raises(SuspensionError, match="share a model, a wheelbase and a track") as e:
+        body_closed_loops([FullCar(), FullCar(a=1.0)], RandomRoad("C", 90.0))
+    assert e.value.argument == "cars"
+    with pytest.raises(SuspensionError, match="at least one car"):
+        body_closed_loops([], RandomRoad("C", 90.0))

@@ -149,7 +149,7 @@ def _kernel_both_ways(loop, n, steps, x0, kernel):
 @pytest.mark.parametrize("tracks", ["independent", "coherent"])
 def test_delay_lines_as_ring_buffers_are_the_dense_loop_bit_for_bit(kernel_name, tracks):
     from suspensim import _kernel
-    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodyloop import body_closed_loop, body_closed_loops
     from suspensim.bodysim import body_gain, compact_delay, compacted
 
     car = OTHER
@@ -258,7 +258,7 @@ def test_half_car_on_a_bump_against_the_continuous_car(car):
 def test_block_stationary_covariance_is_bartels_stewarts(car, name, tracks):
     import scipy.linalg
 
-    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodyloop import body_closed_loop, body_closed_loops
     from suspensim.bodyloop import block_stationary_covariance as stationary_covariance
     from suspensim.bodysim import body_gain
 
@@ -308,7 +308,7 @@ def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options
     import dataclasses
 
     from suspensim import bodysim
-    from suspensim.bodyloop import body_closed_loop
+    from suspensim.bodyloop import body_closed_loop, body_closed_loops
 
     ctrl = make_controller(name, PAPER_VEHICLE)
     run = dict(car=car, duration=0.4, samples=9, seed=11, record="series", **options)
@@ -321,8 +321,8 @@ def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options
     nd = loop.G.shape[2]
     np.testing.assert_allclose(loop.F[0], loop.staged.F[0] + loop.staged.G[0][:, nd:] @ K[:, :ns],
                                rtol=0, atol=1e-13 * np.abs(loop.F).max())
-    monkeypatch.setattr(bodysim, "body_closed_loop", lambda *a, **k: dataclasses.replace(
-        body_closed_loop(*a, **k), staged=None))
+    monkeypatch.setattr(bodysim, "body_closed_loops", lambda *a, **k: dataclasses.replace(
+        body_closed_loops(*a, **k), staged=None))
     dense = simulate(ctrl, RandomRoad("D", 80.0), **run)
     for k in staged.rms:
         scale = np.abs(dense.signals[k]).max() + 1e-300

@@ -184,51 +184,80 @@ def _discretise(ss, dt: float, bandwidth_hz: float | None = None):
     ``[x; Fa]``, ``Fa' = 2 pi bandwidth_hz (u - Fa)`` the force that acts: it moves within
     a step, so plant and lag are discretised together (as the quarter car's).
     """
-    nx, nc = ss.B.shape
-    n = nx + (0 if bandwidth_hz is None else nc)
-    M = np.zeros((n + 2 * nc, n + 2 * nc))
-    M[:nx, :nx], M[:nx, n + nc:] = ss.A, ss.E
+    return tuple(m[0] for m in _discretise_all(ss.A[None], ss.B[None], ss.E[None], dt,
+                                               bandwidth_hz))
+
+
+def _discretise_all(A, B, E, dt: float, bandwidth_hz: float | None = None):
+    """:func:`_discretise` of each car of a batch (``A``, ``B``, ``E`` (n, ., .))."""
+    n, nx, nc = B.shape
+    m = nx + (0 if bandwidth_hz is None else nc)
+    M = np.zeros((n, m + 2 * nc, m + 2 * nc))
+    M[:, :nx, :nx], M[:, :nx, m + nc:] = A, E
     if bandwidth_hz is None:
-        M[:nx, n:n + nc] = ss.B
+        M[:, :nx, m:m + nc] = B
     else:
         omega = 2.0 * math.pi * bandwidth_hz
-        M[:nx, nx:n] = ss.B
-        M[nx:n, nx:n] = -omega * np.eye(nc)
-        M[nx:n, n:n + nc] = omega * np.eye(nc)
+        M[:, :nx, nx:m] = B
+        M[:, nx:m, nx:m] = -omega * np.eye(nc)
+        M[:, nx:m, m:m + nc] = omega * np.eye(nc)
     with one_blas_thread():
         X = scipy.linalg.expm(M * dt)
-    return X[:n, :n], X[:n, n:n + nc], X[:n, n + nc:]
+    return X[:, :m, :m], X[:, :m, m:m + nc], X[:, :m, m + nc:]
 
 
 def _warp(ss) -> np.ndarray | None:
     """The unit row ``l`` with ``l A = 0`` and ``l B = 0`` (the full car's road warp of
     travel plus tyre deflection), None when there is none (the half car)."""
-    fixed = scipy.linalg.null_space(np.hstack([ss.A, ss.B]).T)
-    return fixed[:, 0] if fixed.shape[1] else None
+    warps = _warps(ss.A[None], ss.B[None])
+    return None if warps is None else warps[0]
 
 
-def _warp_basis(warp: np.ndarray, E_road: np.ndarray):
-    """The full car's plant states without its warp: ``x = V z + back r``.
+def _warps(A, B) -> np.ndarray | None:
+    """:func:`_warp` of each car of a batch, (n, nx); None when the cars have none.
 
-    ``l x = l E_road r`` holds at every step (``warp`` is ``l``, the warp no force moves;
-    ``E_road`` maps the road's state to the plant's road input),
-    so one coordinate of ``x`` follows from the others: the last of those with the
-    largest weight in ``l`` (on a car with the usual geometry, the right rear tyre's
-    deflection). ``z = x[keep]`` are the others, each a state of the car as it is, so
-    that the loop's rows stay as sparse as the car's equations (an orthonormal basis of
-    the warp's null space would make every output read every state). Entries of ``l``
-    below 1e-12 of its largest are rounding (the warp has no velocity part) and are
-    taken as zero.
+    The left singular vector of ``[A B]`` whose singular value is below ``eps`` times
+    its size and its largest (``scipy.linalg.null_space``'s rank test), car by car.
     """
-    nx = warp.shape[0]
-    l = np.where(np.abs(warp) > 1e-12 * np.abs(warp).max(), warp, 0.0)
-    drop = int(np.flatnonzero(np.abs(l) >= 0.5 * np.abs(l).max())[-1])
+    AB = np.concatenate([A, B], axis=2)
+    U, sv, _ = np.linalg.svd(AB)
+    tol = sv[:, :1] * np.finfo(float).eps * max(AB.shape[1:])
+    fixed = (sv <= tol).sum(axis=1) + (AB.shape[1] - sv.shape[1])
+    if not fixed.any():
+        return None
+    if not np.all(fixed == 1):
+        raise SuspensionError("the cars of one loop have different warps (a car with "
+                              "more than one motion that no force moves)", argument="car")
+    return U[:, :, -1]
+
+
+def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
+    """The full car's plant states without its warp, per car: ``x = V z + back r``.
+
+    ``l x = l E_road r`` holds at every step (``warps`` are each car's ``l``, the warp no
+    force moves; ``E_road`` maps the road's state to the plant's road input, per car), so
+    one coordinate of ``x`` follows from the others: the last of those with the largest
+    weight in ``l`` (on a car with the usual geometry, the right rear tyre's deflection),
+    the same for every car of the batch. ``z = x[keep]`` are the others, each a state of
+    the car as it is, so that the loop's rows stay as sparse as the car's equations (an
+    orthonormal basis of the warp's null space would make every output read every
+    state). Entries of ``l`` below 1e-12 of its largest are rounding (the warp has no
+    velocity part) and are taken as zero.
+    """
+    n, nx = warps.shape
+    big = np.abs(warps).max(axis=1, keepdims=True)
+    l = np.where(np.abs(warps) > 1e-12 * big, warps, 0.0)
+    drops = {int(np.flatnonzero(np.abs(row) >= 0.5 * np.abs(row).max())[-1]) for row in l}
+    if len(drops) != 1:
+        raise SuspensionError("the cars of one loop have different warps", argument="car")
+    drop = drops.pop()
     keep = np.delete(np.arange(nx), drop)
-    V = np.eye(nx)[:, keep]
-    V[drop] = -l[keep] / l[drop]
-    back = np.zeros((nx, E_road.shape[1]))
-    back[drop] = l @ E_road / l[drop]
-    return V, back, keep
+    V = np.repeat(np.eye(nx)[None][:, :, keep], n, axis=0)
+    V[:, drop] = -l[:, keep] / l[:, drop, None]
+    back = (l[:, None, :] @ E_road) / l[:, drop, None, None]
+    full = np.zeros((n, nx, E_road.shape[-1]))
+    full[:, drop] = back[:, 0]
+    return V, full, keep
 
 
 def _lowpassed_road(road: RandomRoad, speed: float, wavenumber: float, dt: float):
@@ -421,7 +450,7 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     within it), ``"filters"``. ``z`` is the plant's state ``x``
     (:func:`~suspensim.bodies.state_space`), but for the full car the 14 directions of
     ``x`` other than the road warp, which the road's state gives exactly (``x = V z +
-    back r``, :func:`_warp_basis`), so that the loop has no pole at 1. ``d`` = [one unit normal per
+    back r``, :func:`_warp_bases`), so that the loop has no pole at 1. ``d`` = [one unit normal per
     track (two per road of a coherent pair), one per sensor for its noise].
 
     The plant is discretised exactly (zero-order hold of the force and of each wheel's
@@ -467,36 +496,70 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
         The full car's left and right tracks (:data:`TRACKS`).
     """
     _check_car(car)
+    return body_closed_loops([car], road, dt=dt, law=law, gain=gain, noise=noise,
+                             actuator=actuator, comfort=comfort, tracks=tracks)
+
+
+def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
+                      law: DiscreteLaw | None = None, gain=None,
+                      noise: SensorNoise | None = None, actuator: Actuator = IDEAL_ACTUATOR,
+                      comfort: bool = False, tracks="independent") -> ClosedLoop:
+    """:func:`body_closed_loop` of several cars at once, one loop with a car per batch row.
+
+    The cars are of one model and one geometry (wheelbase and track: the same road and
+    the same states), as a Monte Carlo's sampled cars are (:func:`~suspensim.bodysim.
+    body_cars`); they differ in their masses, springs and dampers. Each car's rows are
+    those :func:`body_closed_loop` gives it alone (the same products, car by car), built
+    for the whole batch at once: for 64 full cars a tenth of the time of one by one.
+    """
+    cars = list(cars)
+    if not cars:
+        raise SuspensionError("cars must hold at least one car", argument="cars")
+    for c in cars:
+        _check_car(c)
+    first = cars[0]
+    if any(type(c) is not type(first) or c.wheelbase != first.wheelbase
+           or getattr(c, "track", None) != getattr(first, "track", None) for c in cars):
+        raise SuspensionError("the cars of one loop share a model, a wheelbase and a track",
+                              argument="cars")
     _check_road(road)
     _tracks(tracks)
     dt = check_positive("dt", dt)
-    noise = _check_options(noise, actuator, comfort, car.model)
-    ss = state_space(car)
+    noise = _check_options(noise, actuator, comfort, first.model)
+    sss = [state_space(c) for c in cars]
+    ss = sss[0]
     if gain is not None:
         if law is not None:
             raise SuspensionError("give a law or a gain, not both", argument="gain")
-        law = state_law(car, gain, dt)
+        law = state_law(first, gain, dt)
     if law is not None:
-        _check_law(car, law, dt, ss)
+        _check_law(first, law, dt, ss)
     nx, nw = ss.B.shape
-    sensors = sensor_signals(car, law)
-    Fr, Gr, Rw, _, sources = _road_system(car, road, dt, tracks)
+    n = len(cars)
+    A, B, E = (np.stack([getattr(q, m) for q in sss]) for m in "ABE")
+
+    def rows(names):
+        idx = [ss.outputs.index(k) for k in names]
+        return np.stack([q.C[idx] for q in sss]), np.stack([q.D[idx] for q in sss])
+
+    sensors = sensor_signals(first, law)
+    Fr, Gr, Rw, _, sources = _road_system(first, road, dt, tracks)
     nr, nt = Gr.shape
     lag = actuator.bandwidth_hz is not None
-    Phi, Gu, Gw = _discretise(ss, dt, actuator.bandwidth_hz)
+    Phi, Gu, Gw = _discretise_all(A, B, E, dt, actuator.bandwidth_hz)
     # the full car's road warp: l'x - l'E zr_wheels is constant (l A = 0, l B = 0, so
     # l'x[k+1] - l'x[k] = dt l'E w[k] exactly) and 0 in the stationary state; the loop
-    # keeps 14 of the plant's states, z = x[keep], with x = V z + back r (_warp_basis)
-    V, back, keep = np.eye(nx), np.zeros((nx, nr)), np.arange(nx)
-    warp = _warp(ss)
-    if warp is not None:
-        V, back, keep = _warp_basis(warp, ss.E @ Rw)
+    # keeps 14 of the plant's states, z = x[keep], with x = V z + back r (_warp_bases)
+    V, back, keep = np.eye(nx)[None], np.zeros((1, nx, nr)), np.arange(nx)
+    warps = _warps(A, B)
+    if warps is not None:
+        V, back, keep = _warp_bases(warps, E @ Rw)
     nc = 0 if law is None else law.n_states
     nm = len(sensors)
     nn = nm if noise.active else 0
     # the road last (but the Wk filter's, appended after it): nothing else feeds it, so
     # the stationary covariance solves it once per chunk (bodysim) and draws it first
-    sizes = {"plant": V.shape[1], "controller": nc, "actuator": nw, "noise": nn, "road": nr}
+    sizes = {"plant": V.shape[2], "controller": nc, "actuator": nw, "noise": nn, "road": nr}
     states, start = {}, 0
     for name, size in sizes.items():
         states[name] = slice(start, start + size)
@@ -508,8 +571,8 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     # every row below is a function of [xi; d; u]: the force u = Ku [xi; d] is staged,
     # computed once per step and read by the rows it moves (_kernel's stage)
     nz = ns + nd + nw
-    X = np.zeros((nx, nz))
-    X[:, sp], X[:, sr] = V, back
+    X = np.zeros((n, nx, nz))
+    X[:, :, sp], X[:, :, sr] = V, back
     Sa = np.zeros((nw, nz))
     Sa[:, sa] = np.eye(nw)
     Zr = np.zeros((nw, nz))
@@ -521,45 +584,43 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
     W[:, sr] = (Rw @ Fr - Rw) / dt
     W[:, ns:ns + nt] = Rw @ Gr / dt
     # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
-    Cm = np.array([ss.output(name)[0] for name in sensors])
-    Dm = np.array([ss.output(name)[1] for name in sensors])
+    Cm, Dm = rows(sensors)
     Ys = Cm @ X + Dm @ Sa
     if nn:
-        Ys[:, sn] += np.eye(nn)
-    Ku = np.zeros((nw, ns + nd))
+        Ys[:, :, sn] += np.eye(nn)
+    Ku = np.zeros((n, nw, ns + nd))
     if law is not None:
-        Mm = X if law.measures == "state" else Ys[[sensors.index(r) for r in law.reads]]
-        Ku = law.Dc @ Mm[:, :ns + nd]
-        Ku[:, sc] += law.Cc
+        Mm = X if law.measures == "state" else Ys[:, [sensors.index(r) for r in law.reads]]
+        Ku = law.Dc @ Mm[:, :, :ns + nd]
+        Ku[:, :, sc] += law.Cc
     # the force on the car at the sample: the lag's state, or the command itself
     Fu = Sa if lag else U
-    Pp = np.vstack([X, Sa]) if lag else X
+    Pp = np.concatenate([X, np.broadcast_to(Sa, (n,) + Sa.shape)], axis=1) if lag else X
     moved = Phi @ Pp + Gu @ U + Gw @ W
-    T = np.zeros((ns, nz))
-    T[sp] = moved[keep]
-    T[sa] = moved[nx:] if lag else U
-    T[sr, sr] = Fr
-    T[sr, ns:ns + nt] = Gr
+    T = np.zeros((n, ns, nz))
+    T[:, sp] = moved[:, keep]
+    T[:, sa] = moved[:, nx:] if lag else U
+    T[:, sr, sr] = Fr
+    T[:, sr, ns:ns + nt] = Gr
     if nn:
         # each sensor's low-pass, sampled exactly: n[k+1] = a n[k] + b e[k]
         a, b = noise.sampled(dt)
-        T[sn, sn] = a * np.eye(nn)
-        T[sn, ns + nt:ns + nd] = np.diag([b[0] if s.startswith("travel") else b[1]
-                                          for s in sensors])
+        T[:, sn, sn] = a * np.eye(nn)
+        T[:, sn, ns + nt:ns + nd] = np.diag([b[0] if s.startswith("travel") else b[1]
+                                             for s in sensors])
     if nc:
-        T[sc, sc] += law.Ac
-        T[sc] += law.Bc @ Mm
+        T[:, sc, sc] += law.Ac
+        T[:, sc] += law.Bc @ Mm
     measured = ("travel_measured", "acc_measured")
     shown = [k for k in ss.outputs if not k.startswith(measured)]
-    Co = np.array([ss.output(k)[0] for k in shown])
-    Do = np.array([ss.output(k)[1] for k in shown])
-    HJ = np.vstack([Co @ X + Do @ Fu, Ys, Zr])
-    outputs = tuple(shown) + sensors + corner_signals("road_height", car.model)
-    hold = _body_hold(ss, actuator, dt, Pp, Sa, Zr, U, W, states, ns, Co, Do, Cm, Dm)
-    F, G, H, J = (m[None] for m in (T[:, :ns], T[:, ns:], HJ[:, :ns], HJ[:, ns:]))
-    K = Ku[None]
+    Co, Do = rows(shown)
+    HJ = np.concatenate([Co @ X + Do @ Fu, Ys, np.broadcast_to(Zr, (n,) + Zr.shape)], axis=1)
+    outputs = tuple(shown) + sensors + corner_signals("road_height", first.model)
+    hold = _body_hold(A, B, E, actuator, dt, Pp, Sa, Zr, U, W, states, ns, Co, Do, Cm, Dm)
+    F, G, H, J = T[:, :, :ns], T[:, :, ns:], HJ[:, :, :ns], HJ[:, :, ns:]
+    K = Ku
     if comfort:
-        Bo, Dclip = np.zeros((1, ns, 1)), np.zeros((1, len(outputs), 1))
+        Bo, Dclip = np.zeros((n, ns, 1)), np.zeros((n, len(outputs), 1))
         F, G, H, J, K, _, Dclip = append_wk(F, G, H, J, K, Bo, Dclip, dt,
                                             outputs.index("acc"))
         hold = hold_wk(hold, H, J, Dclip)
@@ -607,48 +668,51 @@ def _collapsed(staged: ClosedLoop, nd: int) -> ClosedLoop:
     return dataclasses.replace(staged, F=F, G=G, H=H, J=J, hold=hold, staged=staged)
 
 
-def _body_hold(ss, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,
+def _body_hold(A, B, E, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,
                Co, Do, Cm, Dm) -> Hold:
-    """The whole car between two samples (:class:`~suspensim.closedloop.Hold`).
+    """The whole car between two samples (:class:`~suspensim.closedloop.Hold`), per car.
 
     ``s = [x (and the lag's force per corner); zr, u, w per corner; each sensor's
     noise]``: eq. 2 under the held command and road velocities (the road height moving
     linearly), the noise held; rows over ``[xi; d]`` as in :func:`body_closed_loop`.
     The outputs are the loop's in its order; the measured ones are the sensors' signals
-    (their samples are the signals at the end of the step before).
+    (their samples are the signals at the end of the step before). ``A``, ``B``, ``E``,
+    ``Co``, ``Do``, ``Cm``, ``Dm`` have a leading batch axis (a car each); the rows
+    over ``[xi; d]`` have one or are the cars' alike.
     """
-    nx, nw = ss.B.shape
+    n, nx, nw = B.shape
     lag = actuator.bandwidth_hz is not None
-    npl = Pp.shape[0]
+    npl = Pp.shape[-2]
     zr, cmd, vel = (slice(npl + i * nw, npl + (i + 1) * nw) for i in range(3))
     sn = np.arange(ns)[states["noise"]]
     size = npl + 3 * nw + sn.size
-    M = np.zeros((size, size))
-    M[:nx, :nx] = ss.A
-    M[:nx, vel] = ss.E
-    M[zr, vel] = np.eye(nw)
+    M = np.zeros((n, size, size))
+    M[:, :nx, :nx] = A
+    M[:, :nx, vel] = E
+    M[:, zr, vel] = np.eye(nw)
     if lag:
         omega = 2.0 * np.pi * actuator.bandwidth_hz
-        M[:nx, nx:npl] = ss.B
-        M[nx:npl, nx:npl] = -omega * np.eye(nw)
-        M[nx:npl, cmd] = omega * np.eye(nw)
+        M[:, :nx, nx:npl] = B
+        M[:, nx:npl, nx:npl] = -omega * np.eye(nw)
+        M[:, nx:npl, cmd] = omega * np.eye(nw)
         force = slice(nx, npl)
     else:
-        M[:nx, cmd] = ss.B
+        M[:, :nx, cmd] = B
         force = cmd
-    noise = np.zeros((sn.size, Pp.shape[1]))
+    noise = np.zeros((sn.size, Pp.shape[-1]))
     noise[np.arange(sn.size), sn] = 1.0
-    P = np.vstack([Pp, Zr, Ku, W, noise])
-    held_noise = np.eye(size)[npl + 3 * nw:]
-    rows = [np.hstack([Co, np.zeros((len(Co), size - nx))]),
-            np.hstack([Cm, np.zeros((len(Cm), size - nx))])]
-    rows[0][:, force] += Do
-    rows[1][:, force] += Dm
+    P = np.concatenate([np.broadcast_to(m, (n,) + m.shape[-2:])
+                        for m in (Pp, Zr, Ku, W, noise)], axis=1)
+    no, nm = Co.shape[1], Cm.shape[1]
+    C = np.zeros((n, no + nm + nw, size))
+    C[:, :no, :nx] = Co
+    C[:, :no, force] += Do
+    C[:, no:no + nm, :nx] = Cm
+    C[:, no:no + nm, force] += Dm
     if sn.size:
-        rows[1] += held_noise
-    rows.append(np.eye(size)[zr])
-    C = np.vstack(rows)
-    return Hold(M[None], P[None], C[None], np.zeros((1, size, 1)), dt, size, ())
+        C[:, no:no + nm, npl + 3 * nw:] += np.eye(sn.size)
+    C[:, no + nm:, zr] = np.eye(nw)
+    return Hold(M, P, C, np.zeros((n, size, 1)), dt, size, ())
 
 
 def stationary_rms(loop: ClosedLoop, instant: Instant = "continuous") -> dict[str, float]:
@@ -976,8 +1040,9 @@ def frequency_response(car: HalfCar | FullCar, law: DiscreteLaw | None, speed: f
     ny = len(outputs)
     H = np.vstack([Co @ X + Do @ (Sa if lag else Ku), Ys])
     none = np.zeros((nw, ns))
-    hold = _body_hold(ss, actuator, dt, Pp, Sa, none, Ku, none, {"noise": slice(0, 0)}, ns,
-                      Co, Do, Cm, Dm)
+    hold = _body_hold(ss.A[None], ss.B[None], ss.E[None], actuator, dt, Pp, Sa, none, Ku,
+                      none, {"noise": slice(0, 0)}, ns, Co[None], Do[None], Cm[None],
+                      Dm[None])
     M, P, C = hold.M[0], hold.P[0], hold.C[0][:ny]
     Ap, Ep = M[:npl, :npl], M[:npl, npl + 2 * nw:npl + 3 * nw]
     tau = car.wheelbase / speed

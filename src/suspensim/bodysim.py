@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,9 +13,10 @@ from ._checks import SuspensionError
 from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uniforms
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
-from .bodyloop import (block_stationary_covariance, body_closed_loop, output_covariances,
-                       road_tracks, state_law, stationary_covariance, stationary_rms)
-from .closedloop import Hold, inter_sample_mean_square, require_stable
+from .bodyloop import (block_stationary_covariance, body_closed_loop, body_closed_loops,
+                       output_covariances, road_tracks, state_law, stationary_covariance,
+                       stationary_rms)
+from .closedloop import ClosedLoop, Hold, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_fs import body_finite_state, body_finite_state_design
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
@@ -355,6 +357,19 @@ def _stationary(loops, cars, rho) -> np.ndarray:
     return S
 
 
+def _each(loop: ClosedLoop) -> list[ClosedLoop]:
+    """The cars of a batched ``loop`` (:func:`~suspensim.bodyloop.body_closed_loops`), each
+    a loop of its own (views, no copies)."""
+    def car(b):
+        one = slice(b, b + 1)
+        hold = dataclasses.replace(loop.hold, M=loop.hold.M[one], P=loop.hold.P[one],
+                                   C=loop.hold.C[one], clip_input=loop.hold.clip_input[one])
+        return dataclasses.replace(loop, F=loop.F[one], G=loop.G[one], H=loop.H[one],
+                                   J=loop.J[one], command=loop.command[one], hold=hold,
+                                   staged=None)
+    return [car(b) for b in range(loop.F.shape[0])]
+
+
 def _stack_holds(holds: list[Hold]) -> Hold:
     """One :class:`~suspensim.closedloop.Hold` of a chunk from each car's (batch axis)."""
     first = holds[0]
@@ -404,12 +419,12 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             indices = range(first_vehicle + lo, first_vehicle + hi)
             chunk = body_cars(car, ranges, seed, indices)
             cars += chunk
-            loops = [body_closed_loop(c, road, dt=dt, law=law, noise=noise, actuator=actuator,
-                                      comfort=comfort, tracks=tracks) for c in chunk]
-            hold = _stack_holds([lp.hold for lp in loops])
-            outputs, n_out = loops[0].outputs, loops[0].H.shape[1]
-            noisy = loops[0].states["noise"]
-            nd = loops[0].G.shape[2]
+            loop = body_closed_loops(chunk, road, dt=dt, law=law, noise=noise,
+                                     actuator=actuator, comfort=comfort, tracks=tracks)
+            hold = loop.hold
+            outputs, n_out = loop.outputs, loop.H.shape[1]
+            noisy = loop.states["noise"]
+            nd = loop.G.shape[2]
             # the road's inputs (normals from slot 0, the road stream; or a bump's velocity),
             # then the sensors' normals from slot 1 (the noise stream)
             sources = np.zeros(nd, dtype=np.int64)
@@ -420,21 +435,20 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                 rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
                 signals = np.empty((samples, n_out, steps)) if series else None
                 exact = np.full((samples, n_out), np.nan) if stationary else None
-            with one_blas_thread():
-                # the road block is triangular below the car (its poles phi and 0): the car's
-                rho[lo:hi] = [lp.spectral_radius()[0] for lp in loops]
+            # the road block is triangular below the car (its poles phi and 0): the car's
+            rho[lo:hi] = loop.spectral_radius()
             if not allow_unstable:
-                for lp, r in zip(loops, rho[lo:hi]):
-                    require_stable(lp, name, np.array([r]), simulating=True)
+                require_stable(loop, name, rho[lo:hi], simulating=True)
             x0 = np.empty((0, 0))
             if stationary:
+                loops = _each(loop)
                 S = _stationary(loops, chunk, rho[lo:hi])
                 for b, (lp, r) in enumerate(zip(loops, rho[lo:hi])):
                     if r < 1.0:
                         cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
                         exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
-                x0 = stationary_draws(S, seed, indices, road=loops[0].states["road"])
-            F, G, H, J, P, S, delay = kernel_matrices(loops)
+                x0 = stationary_draws(S, seed, indices, road=loop.states["road"])
+            F, G, H, J, P, S, delay = kernel_matrices([loop])
             out = signals[lo:hi] if series else np.empty((0, 0, 0))
             sq = np.empty((hi - lo, n_out))
             ring = None if delay is None else delay.kernel_args(x0, hi - lo)
