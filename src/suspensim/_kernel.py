@@ -561,6 +561,17 @@ def _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag):
 
 
 @njit(cache=True, nogil=True)
+def _stage(S, ptr, idx, z, v):
+    """The staged quantities ``v = S z`` of a step (the whole car's forces), before the
+    rows that read them. A call, not inlined into the step: inlined, it slowed the quarter
+    car's loop (which stages nothing) by a third, as :func:`_taps` did."""
+    if z.shape[1] == LANES:
+        _rows(S, ptr, idx, z, v)
+    else:
+        _rows_narrow(S, ptr, idx, z, v)
+
+
+@njit(cache=True, nogil=True)
 def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road, road_state,
                zr0, road_std, x0, w,
                warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx, n_ptr, n_idx, k_ptr,
@@ -606,10 +617,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
             if heads.shape[0] > 0:
                 _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag)
             if nv > 0:
-                if width == LANES:
-                    _rows(Sl, s_ptr, s_idx, z, v)
-                else:
-                    _rows_narrow(Sl, s_ptr, s_idx, z, v)
+                _stage(Sl, s_ptr, s_idx, z, v)
             record = k >= warm
             # eight lanes take the register-blocked loop, a narrow group the plain one
             if width == LANES:
