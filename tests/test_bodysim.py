@@ -329,3 +329,17 @@ def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options
         np.testing.assert_allclose(staged.signals[k], dense.signals[k], rtol=0,
                                    atol=1e-11 * scale, err_msg=k)
         np.testing.assert_allclose(staged.rms[k], dense.rms[k], rtol=1e-11, err_msg=k)
+
+
+def test_an_unstable_whole_car_is_named_by_its_monte_carlo_index():
+    """The refusal names the car as the Monte Carlo counts it (``first_vehicle`` on), not
+    its place in the block (sky-hook's default gain at 2 ms destabilises this full car)."""
+    import re
+
+    from suspensim._checks import UnstableDesignError
+
+    with pytest.raises(UnstableDesignError, match="allow_unstable") as e:
+        simulate(make_controller("skyhook", PAPER_VEHICLE), RandomRoad("C", 80.0),
+                 car=FullCar(), dt=2e-3, duration=0.2, samples=3, first_vehicle=70)
+    assert e.value.argument == "allow_unstable"
+    assert 70 <= int(re.search(r"stabilise car (\d+):", str(e.value)).group(1)) <= 72

@@ -16,7 +16,7 @@ from .bodies import BodyMassRanges, FullCar, HalfCar
 from .bodyloop import (block_stationary_covariance, body_closed_loop, body_closed_loops,
                        output_covariances, road_tracks, state_law, stationary_covariance,
                        stationary_rms)
-from .closedloop import ClosedLoop, Hold, inter_sample_mean_square, require_stable
+from .closedloop import ClosedLoop, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_fs import body_finite_state, body_finite_state_design
 from .controllers.body_lqr import DEFAULT_BODY_WEIGHTS, body_lqr_design
@@ -370,13 +370,6 @@ def _each(loop: ClosedLoop) -> list[ClosedLoop]:
     return [car(b) for b in range(loop.F.shape[0])]
 
 
-def _stack_holds(holds: list[Hold]) -> Hold:
-    """One :class:`~suspensim.closedloop.Hold` of a chunk from each car's (batch axis)."""
-    first = holds[0]
-    return Hold(*(np.concatenate([getattr(h, m) for h in holds])
-                  for m in ("M", "P", "C", "clip_input")), first.dt, first.moving, first.plant)
-
-
 def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, *,
              tracks: str, dt: float, steps: int, warm: int, samples: int, seed: int, ranges,
              series: bool, stationary: bool, allow_unstable: bool, chunk_size: int,
@@ -438,7 +431,8 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             # the road block is triangular below the car (its poles phi and 0): the car's
             rho[lo:hi] = loop.spectral_radius()
             if not allow_unstable:
-                require_stable(loop, name, rho[lo:hi], simulating=True)
+                require_stable(loop, name, rho[lo:hi], simulating=True,
+                               first=first_vehicle + lo)
             x0 = np.empty((0, 0))
             if stationary:
                 loops = _each(loop)

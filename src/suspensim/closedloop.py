@@ -634,8 +634,9 @@ def append_wk(F, G, H, J, K, Bo, Do, dt, acc: int):
 
 
 def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None, *,
-                   simulating: bool = False) -> None:
-    """Refuse a closed loop that is not asymptotically stable for every car.
+                   simulating: bool = False, first: int = 0) -> None:
+    """Refuse a closed loop that is not asymptotically stable for every car (``first``:
+    the Monte Carlo index of the loop's first car, for the message).
 
     ``rho`` is :func:`vehicle_spectral_radius` of ``loop`` when the caller has it already.
     Only a simulation can run an unstable loop, so only with ``simulating`` does the
@@ -649,8 +650,8 @@ def require_stable(loop: ClosedLoop, name: str, rho: np.ndarray | None = None, *
                   "an unstable loop has no stationary statistics; change the design or the "
                   "car")
         raise UnstableDesignError(
-            f"controller {name!r} does not stabilise car {worst}: closed-loop spectral "
-            f"radius {rho[worst]:.6g} >= 1 ({remedy})",
+            f"controller {name!r} does not stabilise car {first + worst}: closed-loop "
+            f"spectral radius {rho[worst]:.6g} >= 1 ({remedy})",
             argument="allow_unstable" if simulating else "controller",
         )
 
