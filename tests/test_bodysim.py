@@ -343,3 +343,18 @@ def test_an_unstable_whole_car_is_named_by_its_monte_carlo_index():
                  car=FullCar(), dt=2e-3, duration=0.2, samples=3, first_vehicle=70)
     assert e.value.argument == "allow_unstable"
     assert 70 <= int(re.search(r"stabilise car (\d+):", str(e.value)).group(1)) <= 72
+
+
+def test_a_car_alone_is_the_same_car_in_a_batch_bit_for_bit():
+    """A car's numbers depend on the seed and its index only: alone or in a batch built
+    at once, with its stationary start (a near-singular covariance with the Wk filter's
+    states, whose draw magnifies any rounding) and sampled masses."""
+    from suspensim.simulation import DEFAULT_NOISE
+
+    ctrl = make_controller("lqr", PAPER_VEHICLE)
+    run = dict(car=FullCar(), duration=0.3, seed=11, dt=2e-3, tracks="coherent",
+               ranges=BodyMassRanges(), noise=DEFAULT_NOISE, comfort=True, record="series")
+    alone = simulate(ctrl, RandomRoad("C", 100.0), samples=1, first_vehicle=2, **run)
+    batch = simulate(ctrl, RandomRoad("C", 100.0), samples=9, **run)
+    for k, v in alone.signals.items():
+        np.testing.assert_array_equal(v[0], batch.signals[k][2], err_msg=k)

@@ -543,7 +543,10 @@ def test_a_symmetric_full_car_mirrors_a_one_side_bump_and_does_not_roll_on_both(
     np.testing.assert_allclose(right["series"]["roll_acc"], np.negative(left["series"]["roll_acc"]),
                                rtol=0, atol=1e-9 * np.max(np.abs(left["series"]["roll_acc"])))
     assert left["rms"]["roll_acc"] > 0.2 * left["rms"]["pitch_acc"]
-    assert both["rms"]["roll_acc"] < 1e-9 * left["rms"]["roll_acc"]
+    # at the samples the roll is round-off; over all time the square root of the step
+    # integral's cancellation (as the CLI's and the identical tracks' tests bound it)
+    assert both["rms_at_samples"]["roll_acc"] < 1e-9 * left["rms_at_samples"]["roll_acc"]
+    assert both["rms"]["roll_acc"] < 1e-5 * left["rms"]["roll_acc"]
 
 
 @pytest.mark.parametrize("extra, loc, words", [

@@ -644,8 +644,15 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
 
 
 def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """``A + B K`` (batch axis first), the product on the rows of ``B`` that are not zero."""
-    out = np.array(A)
+    """``A + B K`` (batch axis first), the product on the rows of ``B`` that are not zero.
+
+    C-ordered whatever ``A``'s layout (the comfort filter's reordering leaves the batch
+    axis innermost): each car's matrix is then laid out alike in a batch of any size, so
+    that LAPACK's solves on it (the stationary covariance) give the same bits for a car
+    alone and in a batch. Laid out otherwise, they differed by rounding, which the
+    stationary draw of a near-singular covariance magnified to 2e-5 of a state.
+    """
+    out = np.array(A, order="C")
     rows = np.flatnonzero(np.any(B != 0.0, axis=(0, 2)))
     if rows.size:
         out[:, rows] += B[:, rows] @ K
