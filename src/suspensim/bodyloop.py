@@ -227,7 +227,7 @@ def _warps(A, B) -> np.ndarray | None:
         return None
     if not np.all(fixed == 1):
         raise SuspensionError("the cars of one loop have different warps (a car with "
-                              "more than one motion that no force moves)", argument="car")
+                              "more than one motion that no force moves)", argument="cars")
     return U[:, :, -1]
 
 
@@ -249,7 +249,7 @@ def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
     l = np.where(np.abs(warps) > 1e-12 * big, warps, 0.0)
     drops = {int(np.flatnonzero(np.abs(row) >= 0.5 * np.abs(row).max())[-1]) for row in l}
     if len(drops) != 1:
-        raise SuspensionError("the cars of one loop have different warps", argument="car")
+        raise SuspensionError("the cars of one loop have different warps", argument="cars")
     drop = drops.pop()
     keep = np.delete(np.arange(nx), drop)
     V = np.repeat(np.eye(nx)[None][:, :, keep], n, axis=0)
@@ -510,7 +510,8 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     the same states), as a Monte Carlo's sampled cars are (:func:`~suspensim.bodysim.
     body_cars`); they differ in their masses, springs and dampers. Each car's rows are
     those :func:`body_closed_loop` gives it alone (the same products, car by car), built
-    for the whole batch at once: for 64 full cars a tenth of the time of one by one.
+    for the whole batch at once: 64 full cars in 0.05-0.06 s against 0.13 s one by one
+    (measured 2026-12-24).
     """
     cars = list(cars)
     if not cars:

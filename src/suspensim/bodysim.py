@@ -247,47 +247,23 @@ def compacted(delay: DelayLines | None, F, G, H, *columns):
         M[..., np.concatenate([k, np.arange(ns, M.shape[-1])])] for M in columns)
 
 
-def kernel_matrices(loops) -> tuple:
-    """The loops of a chunk stacked for the kernel, their delay lines as ring buffers.
+def kernel_matrices(loop: ClosedLoop) -> tuple:
+    """A block's loop (:func:`~suspensim.bodyloop.body_closed_loops`, a car per batch
+    row) for the kernel, its delay lines as ring buffers.
 
     Returns ``(F, G, H, J, P, S, delay)`` (:func:`compact_delay`, :func:`compacted`),
-    ``P`` the loops' Holds' (over ``[xi; d]``, for the continuous-time RMS), ``S`` the
-    staged forces' rows (``ClosedLoop.staged``: then ``G``, ``J`` and ``P`` have the
-    forces as their last inputs; no rows for a loop that stages nothing). The chains and
-    taps are found on the first car's loop and every car is compacted on its own (no
-    dense stack of the chunk), once each car is seen to share them: the same link rows
-    and no other link read, by ``H``, the Hold's ``P`` or ``S`` (the cars differ in their
-    masses, not in their road). Else they are found on the stacked loops.
+    ``P`` the Hold's (over ``[xi; d]``, for the continuous-time RMS), ``S`` the staged
+    forces' rows (``ClosedLoop.staged``: then ``G``, ``J`` and ``P`` have the forces as
+    their last inputs; no rows for a loop that stages nothing). The chains and taps are
+    found on every car of the block at once: the links that any car's ``F``, ``H``,
+    Hold's ``P`` or ``S`` reads are kept.
     """
-    S = [np.zeros((1, 0, lp.F.shape[1] + lp.G.shape[2])) if lp.staged is None
-         else lp.staged.command for lp in loops]
-    loops = [lp if lp.staged is None else lp.staged for lp in loops]
-    first = loops[0]
-    delay = compact_delay(first.F, first.G, first.states["delay"], first.H, first.hold.P,
-                          S[0])
-    if delay is not None and not _share(delay, first, loops[1:], S):
-        stack = [np.concatenate([getattr(lp, m) for lp in loops]) for m in "FGH"]
-        P = np.concatenate([lp.hold.P for lp in loops])
-        delay = compact_delay(*stack[:2], first.states["delay"], stack[2], P,
-                              np.concatenate(S))
-    parts = [compacted(delay, lp.F, lp.G, lp.H, lp.hold.P, s) for lp, s in zip(loops, S)]
-    F, G, H, P, S = (np.concatenate(m) for m in zip(*parts))
-    return F, G, H, np.concatenate([lp.J for lp in loops]), P, S, delay
-
-
-def _share(delay: DelayLines, first, loops, stages) -> bool:
-    """Whether every loop of ``loops`` has ``first``'s chains (:func:`compact_delay`) and
-    reads no link that they drop (in ``F``, ``H``, its Hold's ``P`` or its staged rows,
-    ``stages``, one per loop of ``[first] + loops``)."""
-    links = np.concatenate(delay.links)
-    dropped = np.setdiff1d(links, delay.keep)
-    others = np.setdiff1d(np.arange(first.n_states), links)
-    rows = first.F[0][links]
-    return all(np.array_equal(lp.F[0][links], rows) and not lp.G[0][links].any()
-               and not lp.F[0][np.ix_(others, dropped)].any()
-               and not lp.H[0][:, dropped].any()
-               and not lp.hold.P[0][:, dropped].any()
-               and not st[0][:, dropped].any() for lp, st in zip(loops, stages[1:]))
+    S = np.zeros((loop.F.shape[0], 0, loop.F.shape[1] + loop.G.shape[2])) \
+        if loop.staged is None else loop.staged.command
+    run = loop if loop.staged is None else loop.staged
+    delay = compact_delay(run.F, run.G, run.states["delay"], run.H, run.hold.P, S)
+    F, G, H, P, S = compacted(delay, run.F, run.G, run.H, run.hold.P, S)
+    return F, G, H, run.J, P, S, delay
 
 
 @dataclass(eq=False)
@@ -442,7 +418,7 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                         cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
                         exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
                 x0 = stationary_draws(S, seed, indices, road=loop.states["road"])
-            F, G, H, J, P, S, delay = kernel_matrices([loop])
+            F, G, H, J, P, S, delay = kernel_matrices(loop)
             out = signals[lo:hi] if series else np.empty((0, 0, 0))
             sq = np.empty((hi - lo, n_out))
             ring = None if delay is None else delay.kernel_args(x0, hi - lo)
