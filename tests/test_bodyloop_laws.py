@@ -257,6 +257,41 @@ def _hold_mean_square(loop, steps, seed):
 
 
 @pytest.mark.parametrize("car", [CAR, HALF], ids=["full", "half"])
+@pytest.mark.parametrize("options", [
+    dict(), dict(noise=SensorNoise()),
+    dict(noise=SensorNoise(), actuator=Actuator(bandwidth_hz=30.0), comfort=True)],
+    ids=["ideal", "noise", "lag-comfort"])
+def test_the_holds_pairs_are_every_entry_an_output_reads(car, options):
+    """The kernel sums only the entries of ``sum s_k s_k'`` that :meth:`Hold.pairs` names.
+    An entry left out changes no output's mean square, to the bit, whatever it holds;
+    and the mean squares from the pairs' sums alone are the full triangle's bits."""
+    loop = body_closed_loop(car, RandomRoad("C", 90.0), law=sensor_law(car), **options)
+    hold, m = loop.hold, loop.hold.size
+    pairs = hold.pairs()
+    i, j = pairs.astype(int)
+    assert np.all(i <= j) and len(set(zip(i, j))) == len(i)
+    assert np.array_equal(np.lexsort((i, j)), np.arange(len(i)))  # column by column
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((m, 3 * m))
+    S = (X @ X.T)[None]
+    base = np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2)
+    left = np.ones((m, m), dtype=bool)
+    left[i, j] = left[j, i] = False
+    if options.get("noise"):
+        # a sensor's held noise with another sensor's is read by no output
+        assert left.any()
+    junk = rng.standard_normal((m, m)) * 1e3
+    T = S.copy()
+    T[0][left] = (junk + junk.T)[left]
+    np.testing.assert_array_equal(
+        np.diagonal(hold.mean_covariance(T), axis1=1, axis2=2), base)
+    _, s, full = _hold_mean_square(loop, 300, seed=5)
+    outer = np.array([s[:, a] * s[:, b] for a, b in zip(i, j)]).sum(axis=1)
+    np.testing.assert_array_equal(inter_sample_mean_square(hold, outer[None], pairs)[0] / 300,
+                                  full)
+
+
+@pytest.mark.parametrize("car", [CAR, HALF], ids=["full", "half"])
 def test_c_the_continuous_rms_against_a_sub_stepped_car(car):
     """(c) The Hold's mean square over the steps of one run equals the absolute car's,
     sub-stepped 20 times per step (Simpson's rule), on the same road under the same law,

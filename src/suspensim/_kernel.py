@@ -674,6 +674,15 @@ def _pairs(m, count):
     return pi, pj
 
 
+@njit(cache=True, nogil=True)
+def _pair_list(pairs, m, count):
+    """The pairs the kernel sums: ``pairs`` (2, p) when it has columns, else the whole
+    upper triangle (:func:`_pairs`)."""
+    if pairs.shape[1] > 0 and count > 0:
+        return pairs[0].copy(), pairs[1].copy()
+    return _pairs(m, count)
+
+
 _SLP_LOCK = threading.Lock()
 
 # What to call once before the kernels compile (not when they load from the disk cache).
@@ -705,6 +714,8 @@ _NO_DELAY = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
              np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 0, 0)))
 #: No staged quantities: the kernel's ``S`` when every row reads ``[xi; d]`` only.
 _NO_STAGE = np.zeros((0, 0, 0))
+#: The whole triangle of ``sum s_k s_k'``: the kernel's ``pairs`` when none are given.
+_NO_PAIRS = np.zeros((2, 0), dtype=np.uintp)
 
 
 def _slp_vectorised(kernel):
@@ -718,8 +729,9 @@ def _slp_vectorised(kernel):
     """
 
     @functools.wraps(kernel)
-    def call(*args, delay=None, stage=None):
+    def call(*args, delay=None, stage=None, pairs=None):
         args = args + (_NO_STAGE if stage is None else stage,) + (
+            _NO_PAIRS if pairs is None else pairs,) + (
             _NO_DELAY if delay is None else tuple(delay))
         if kernel.overloads:
             return kernel(*args)
@@ -739,7 +751,7 @@ def _slp_vectorised(kernel):
 @njit(cache=True, nogil=True, parallel=True)
 def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-              sumouter, finite, S, heads, tap_state, tap_chain, tap_lag, ring0):
+              sumouter, finite, S, pairs, heads, tap_state, tap_chain, tap_lag, ring0):
     """Simulate cars ``first ..``: sum of squares, peak |value| and a finite flag per output.
 
     The loop's inputs are its own count, ``nd = G.shape[2]``: input j is drawn from
@@ -771,6 +783,10 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     forces so (``bodyloop``): every row that the force moves reads the force once, not
     the law's every term. Without it no quantity is staged.
 
+    ``pairs`` (keyword of the Python wrapper: (2, p) unsigned) sums only those entries
+    ``(i, j)`` of ``s_k s_k'`` into ``sumouter`` (n, p) (``closedloop.Hold.pairs``: the
+    entries that some output reads); without it the whole triangle.
+
     ``delay`` (keyword of the Python wrapper: heads, tap_state, tap_chain, tap_lag, ring0)
     runs delay lines as ring buffers (:func:`_taps`): chain ``t`` of head state
     ``heads[t]``, its history before step 0 in ``ring0`` (n, chains, R), ``R`` a power of
@@ -782,7 +798,7 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     p_ptr, p_idx = _pattern(P, P[:, :, :0])
     s_ptr, s_idx = _pattern(S, S[:, :, :0])
-    pi, pj = _pairs(P.shape[1], sumouter.shape[1])
+    pi, pj = _pair_list(pairs, P.shape[1], sumouter.shape[1])
     for g in prange((F.shape[0] + LANES - 1) // LANES):
         _run_group(F, G, H, J, seed, first, g * LANES, LANES, streams, sources, random_road,
                    road_state, zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr,
@@ -794,7 +810,7 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
 @njit(cache=True, nogil=True)
 def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_state, zr0,
                 road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, P, Co, out, sumsq, peak, sum4,
-               sumouter, finite, S, heads, tap_state, tap_chain, tap_lag, ring0):
+               sumouter, finite, S, pairs, heads, tap_state, tap_chain, tap_lag, ring0):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
     For a handful of cars, where padding to eight lanes would do up to eight times the
@@ -806,7 +822,7 @@ def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_sta
     k_ptr, k_idx = _pattern(K, K[:, :, :0])
     p_ptr, p_idx = _pattern(P, P[:, :, :0])
     s_ptr, s_idx = _pattern(S, S[:, :, :0])
-    pi, pj = _pairs(P.shape[1], sumouter.shape[1])
+    pi, pj = _pair_list(pairs, P.shape[1], sumouter.shape[1])
     for b in range(F.shape[0]):
         _run_group(F, G, H, J, seed, first, b, 1, streams, sources, random_road, road_state,
                    zr0, road_std, x0, w, warm, T, limit, K, Bo, Do, force_out, fourth, m_ptr, m_idx,

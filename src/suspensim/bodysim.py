@@ -424,18 +424,20 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             ring = None if delay is None else delay.kernel_args(x0, hi - lo)
             if delay is not None and x0.shape[0]:
                 x0 = x0[:, delay.keep]
-            m = hold.size
-            outer = np.empty((hi - lo, m * (m + 1) // 2 if continuous else 0))
+            # only the entries of sum s s' that some output reads (the same bits)
+            pairs = hold.pairs() if continuous else None
+            outer = np.empty((hi - lo, pairs.shape[1] if continuous else 0))
             fourth = outputs.index("acc_weighted") if comfort else -1
             kernel = run_narrow if hi - lo <= _NARROW else run_lanes
             kernel(F, G, H, J, words, first_vehicle + lo, streams, sources, True, -1, 0.0, 0.0,
                    x0, w, warm, steps, np.inf, np.zeros((0, 1, 1)), np.zeros((0, 1, 1)),
                    np.zeros((0, 1, 1)), -1, fourth, P, hold.clip_input, out, sq,
-                   peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi], delay=ring, stage=S)
+                   peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi], delay=ring, stage=S,
+                   pairs=pairs)
             rms_samples[lo:hi] = np.sqrt(sq / steps)
             if continuous:
                 with np.errstate(invalid="ignore"):
-                    mean_square = inter_sample_mean_square(hold, outer) / steps
+                    mean_square = inter_sample_mean_square(hold, outer, pairs) / steps
                 # a diverged car's sums are not numbers either way
                 rms[lo:hi] = np.where(finite[lo:hi, None],
                                       np.sqrt(np.clip(mean_square, 0.0, None)), rms_samples[lo:hi])

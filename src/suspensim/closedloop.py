@@ -76,6 +76,32 @@ class Hold:
     def size(self) -> int:
         return self.M.shape[1]
 
+    def pairs(self) -> np.ndarray:
+        """The entries ``(i, j)``, ``i <= j``, of ``sum s_k s_k'`` that some output's mean
+        square reads, (2, p) unsigned, column by column (as the kernel's full triangle).
+
+        Output ``y = c' s`` moves within a step as ``c' e^{M t} s``, which reads only the
+        entries of ``s`` that ``c`` reaches through ``M``'s pattern (the closure ``R`` of
+        its nonzero columns): its mean square is a function of the block ``R x R`` of
+        the sum alone, and every product with an entry outside it is an exact zero. So
+        an entry that no output's block holds is never summed (on the full car's loop,
+        a sensor's held noise with another sensor's: 452 of the 595), and the mean
+        squares are the same bits as from the full sum. The pattern is the batch's (any
+        car's nonzero): a superset of a car's own, which changes no bit.
+        """
+        m = self.size
+        reads = np.any(self.M != 0.0, axis=0)
+        need = np.zeros((m, m), dtype=bool)
+        for reach in np.any(self.C != 0.0, axis=0):
+            while True:
+                grown = reach | np.any(reads[reach], axis=0)
+                if np.array_equal(grown, reach):
+                    break
+                reach = grown
+            need |= np.outer(reach, reach)
+        j, i = np.nonzero(np.triu(need).T)
+        return np.array([i, j], dtype=np.uintp)
+
     def mean_covariance(self, S: np.ndarray) -> np.ndarray:
         """``(1/dt) int_0^dt C e^{M t} S e^{M' t} C' dt``, (n, ny, ny), for ``S = E[s_k s_k']``.
 
@@ -136,17 +162,22 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
     return 0.5 * (W + np.swapaxes(W, 1, 2))
 
 
-def inter_sample_mean_square(hold: Hold, outer: np.ndarray) -> np.ndarray:
+def inter_sample_mean_square(hold: Hold, outer: np.ndarray,
+                             pairs: np.ndarray | None = None) -> np.ndarray:
     """Each output's sum over the steps of its mean square within the step, (n, ny).
 
     ``outer`` (n, m (m+1) / 2) is the kernel's sum of ``s_k s_k'``, its upper triangle
-    column by column. The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
+    column by column, or (n, p) its entries ``pairs`` (:meth:`Hold.pairs`; the rest,
+    which no output reads, zero). The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
     over the steps is the step mean of the summed matrix,
     ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
     (:meth:`Hold.mean_covariance`), whatever the duration.
     """
     n, m = outer.shape[0], hold.size
-    col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
+    if pairs is None:
+        col, row = np.tril_indices(m)  # (i, j) = (col, row): by j, then i <= j
+    else:
+        col, row = pairs
     S = np.zeros((n, m, m))
     S[:, col, row] = outer
     S[:, row, col] = outer
