@@ -29,6 +29,7 @@ __all__ = [
     "NamedStateSpace",
     "BodyMassRanges",
     "state_space",
+    "state_space_arrays",
     "mass_stiffness_damping",
     "load_vehicle",
     "body_from_table",
@@ -362,51 +363,72 @@ def state_space(car: Car) -> NamedStateSpace:
     velocity that no force moves (a pole at 0 that is no vibration mode).
     """
     model = model_of(car)
-    p = _parts(car)
+    A, B, E, C, D = state_space_arrays([car])
+    return NamedStateSpace(A[0], B[0], E[0], C[0], D[0], model_states(model),
+                           model_forces(model), model_road_inputs(model),
+                           model_outputs(model))
+
+
+def state_space_arrays(cars) -> tuple[np.ndarray, ...]:
+    """``A``, ``B``, ``E``, ``C``, ``D`` of :func:`state_space` for cars of one model,
+    stacked (a car per leading row): one batched product per block instead of one small
+    product per car (a Monte Carlo's cars, :func:`~suspensim.bodyloop.body_closed_loops`).
+    :func:`state_space` is this for one car, so a car's matrices are the same bits alone
+    and in a batch."""
+    cars = list(cars)
+    model = model_of(cars[0])
+    if any(model_of(c) != model for c in cars):
+        raise SuspensionError("the cars of one state space share a model", argument="cars")
+    parts = [_parts(c) for c in cars]
+    p = {k: np.stack([q[k] for q in parts]) for k in parts[0]}
     Mb, T, Mu = p["Mb"], p["T"], p["Mu"]
     Ks, Cs, Kt, Ct = p["Ks"], p["Cs"], p["Kt"], p["Ct"]
-    nb, nc = Mb.shape[0], Mu.shape[0]
+    m, nb, nc = len(cars), Mb.shape[1], Mu.shape[1]
     n = 3 * nc + nb
     d, e = slice(0, nc), slice(nc, 2 * nc)
     vb, vu = slice(2 * nc, 2 * nc + nb), slice(2 * nc + nb, n)
+    eye = np.eye(nc)
+    Tt = np.swapaxes(T, 1, 2)
     # the suspension force at each corner, f = Ks d + Cs d', as a row block over x
-    spring = np.zeros((nc, n))
-    spring[:, d] = Ks
-    spring[:, vb] = Cs @ T
-    spring[:, vu] = -Cs
-    tyre = np.zeros((nc, n))
-    tyre[:, e] = Kt
-    tyre[:, vu] = Ct
-    A = np.zeros((n, n))
-    A[d, vb], A[d, vu] = T, -np.eye(nc)
-    A[e, vu] = np.eye(nc)
+    spring = np.zeros((m, nc, n))
+    spring[:, :, d] = Ks
+    spring[:, :, vb] = Cs @ T
+    spring[:, :, vu] = -Cs
+    tyre = np.zeros((m, nc, n))
+    tyre[:, :, e] = Kt
+    tyre[:, :, vu] = Ct
+    A = np.zeros((m, n, n))
+    A[:, d, vb], A[:, d, vu] = T, -eye
+    A[:, e, vu] = eye
     Mb_inv, Mu_inv = np.linalg.inv(Mb), np.linalg.inv(Mu)
-    A[vb] = -Mb_inv @ T.T @ spring
-    A[vu] = Mu_inv @ (spring - tyre)
-    B = np.zeros((n, nc))
-    B[vb] = Mb_inv @ T.T
-    B[vu] = -Mu_inv
-    E = np.zeros((n, nc))
-    E[e] = -np.eye(nc)
-    E[vu] = Mu_inv @ Ct
+    A[:, vb] = -Mb_inv @ Tt @ spring
+    A[:, vu] = Mu_inv @ (spring - tyre)
+    B = np.zeros((m, n, nc))
+    B[:, vb] = Mb_inv @ Tt
+    B[:, vu] = -Mu_inv
+    E = np.zeros((m, n, nc))
+    E[:, e] = -eye
+    E[:, vu] = Mu_inv @ Ct
 
-    body_acc, body_acc_u = A[vb], B[vb]
+    body_acc, body_acc_u = A[:, vb], B[:, vb]
+    unit = np.broadcast_to(np.eye(n), (m, n, n))
+    none = np.zeros((m, nc, nc))
     rows = {
-        "swsc": (np.eye(n)[d] / p["z_max"][:, None], np.zeros((nc, nc))),
-        "dtlc": (np.eye(n)[e] * (np.diag(Kt) / p["load"])[:, None], np.zeros((nc, nc))),
+        "swsc": (unit[:, d] / p["z_max"][:, :, None], none),
+        "dtlc": (unit[:, e] * (np.diagonal(Kt, axis1=1, axis2=2) / p["load"])[:, :, None],
+                 none),
         "body": (body_acc, body_acc_u),
         "corner_acc": (T @ body_acc, T @ body_acc_u),
-        "force": (np.zeros((nc, n)), np.eye(nc)),
-        "travel": (np.eye(n)[d], np.zeros((nc, nc))),
+        "force": (np.zeros((m, nc, n)), np.broadcast_to(eye, (m, nc, nc))),
+        "travel": (unit[:, d], none),
         "acc_measured": (T @ body_acc, T @ body_acc_u),
     }
     order = ("swsc", "dtlc", "body", "corner_acc", "force", "travel", "acc_measured")
     if model == "quarter":
         order = tuple(k for k in order if k != "corner_acc")
-    C = np.vstack([rows[k][0] for k in order])
-    D = np.vstack([rows[k][1] for k in order])
-    return NamedStateSpace(A, B, E, C, D, model_states(model), model_forces(model),
-                           model_road_inputs(model), model_outputs(model))
+    C = np.concatenate([rows[k][0] for k in order], axis=1)
+    D = np.concatenate([rows[k][1] for k in order], axis=1)
+    return A, B, E, C, D
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from ._blas import one_blas_thread
 from ._checks import (SuspensionError, UnstableDesignError, check_choice, check_int,
                       check_positive, check_shape, check_time_step)
 from .actuator import IDEAL_ACTUATOR, Actuator
-from .bodies import FullCar, HalfCar, state_space
+from .bodies import FullCar, HalfCar, state_space, state_space_arrays
 from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
 from .law import DiscreteLaw
 from .roads import WHITE_NOISE_INTENSITY, Bump, RandomRoad
@@ -40,7 +40,9 @@ __all__ = [
     "track_coherence",
     "WheelbaseDelay",
     "road_tracks",
+    "road_system",
     "body_closed_loop",
+    "body_closed_loops",
     "state_law",
     "sensor_signals",
     "stationary_rms",
@@ -310,7 +312,7 @@ def _deterministic_sources(nt: int, dt: float):
     return np.eye(nt), dt * np.eye(nt), np.eye(nt)
 
 
-def _road_system(car, road: RandomRoad | Bump, dt: float, tracks):
+def road_system(car, road: RandomRoad | Bump, dt: float, tracks):
     """The road states r = [the roads that make the tracks; each track's past front
     samples], and the wheels'.
 
@@ -329,7 +331,7 @@ def _road_system(car, road: RandomRoad | Bump, dt: float, tracks):
 
 @functools.lru_cache(maxsize=16)
 def _road_parts(nt: int, wheelbase: float, cutoff: float | None, road, dt: float, tracks):
-    """:func:`_road_system` of a car with ``nt`` tracks and this wheelbase."""
+    """:func:`road_system` of a car with ``nt`` tracks and this wheelbase."""
     if isinstance(road, RandomRoad):
         Fs, Gs, Hs = _track_sources(nt, cutoff, road, dt, tracks)
     else:
@@ -503,7 +505,8 @@ def body_closed_loop(car: HalfCar | FullCar, road: RandomRoad | Bump, *, dt: flo
 def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
                       law: DiscreteLaw | None = None, gain=None,
                       noise: SensorNoise | None = None, actuator: Actuator = IDEAL_ACTUATOR,
-                      comfort: bool = False, tracks="independent") -> ClosedLoop:
+                      comfort: bool = False, tracks="independent",
+                      road_states=None) -> ClosedLoop:
     """:func:`body_closed_loop` of several cars at once, one loop with a car per batch row.
 
     The cars are of one model and one geometry (wheelbase and track: the same road and
@@ -512,6 +515,13 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     those :func:`body_closed_loop` gives it alone (the same products, car by car), built
     for the whole batch at once: 64 full cars in 0.05-0.06 s against 0.13 s one by one
     (measured 2026-12-24).
+
+    ``road_states`` = ``(keep, taps)`` builds the loop for the simulator's ring buffers
+    (:func:`~suspensim.bodysim.road_delay`): of the road's states (:func:`road_system`)
+    only ``keep``, the rows of ``taps`` (indices into ``keep``) zero, since the kernel
+    sets them from their delay line. Its rows are those of the whole loop on the states
+    kept, but it is no model of the road: for the kernel only. On the full car at 100
+    km/h and 1 ms it has 37 states, not 227.
     """
     cars = list(cars)
     if not cars:
@@ -527,8 +537,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     _tracks(tracks)
     dt = check_positive("dt", dt)
     noise = _check_options(noise, actuator, comfort, first.model)
-    sss = [state_space(c) for c in cars]
-    ss = sss[0]
+    ss = state_space(first)
     if gain is not None:
         if law is not None:
             raise SuspensionError("give a law or a gain, not both", argument="gain")
@@ -537,14 +546,20 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
         _check_law(first, law, dt, ss)
     nx, nw = ss.B.shape
     n = len(cars)
-    A, B, E = (np.stack([getattr(q, m) for q in sss]) for m in "ABE")
+    A, B, E, C_all, D_all = state_space_arrays(cars)
 
     def rows(names):
         idx = [ss.outputs.index(k) for k in names]
-        return np.stack([q.C[idx] for q in sss]), np.stack([q.D[idx] for q in sss])
+        return C_all[:, idx], D_all[:, idx]
 
     sensors = sensor_signals(first, law)
-    Fr, Gr, Rw, _, sources = _road_system(first, road, dt, tracks)
+    Fr, Gr, Rw, _, sources = road_system(first, road, dt, tracks)
+    RwFr = Rw @ Fr
+    if road_states is not None:
+        kept, taps = road_states
+        Fr = Fr[kept][:, kept]
+        Fr[taps] = 0.0
+        Gr, Rw, RwFr = Gr[kept], Rw[:, kept], RwFr[:, kept]
     nr, nt = Gr.shape
     lag = actuator.bandwidth_hz is not None
     Phi, Gu, Gw = _discretise_all(A, B, E, dt, actuator.bandwidth_hz)
@@ -582,7 +597,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     U[:, ns + nd:] = np.eye(nw)
     # each wheel's road velocity over step k, from the road's state and inputs
     W = np.zeros((nw, nz))
-    W[:, sr] = (Rw @ Fr - Rw) / dt
+    W[:, sr] = (RwFr - Rw) / dt
     W[:, ns:ns + nt] = Rw @ Gr / dt
     # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
     Cm, Dm = rows(sensors)

@@ -14,8 +14,8 @@ from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uni
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
 from .bodyloop import (block_stationary_covariance, body_closed_loop, body_closed_loops,
-                       output_covariances, road_tracks, state_law, stationary_covariance,
-                       stationary_rms)
+                       output_covariances, road_system, road_tracks, state_law,
+                       stationary_covariance, stationary_rms)
 from .closedloop import ClosedLoop, inter_sample_mean_square, require_stable
 from .controllers.base import Controller
 from .controllers.body_fs import body_finite_state, body_finite_state_design
@@ -35,7 +35,7 @@ from .vehicle import ParameterRanges, RelativeRanges
 
 __all__ = ["BODY_CONTROLLERS", "BodyRun", "DelayLines", "body_law", "body_gain",
            "body_lqr_weights", "body_ranges", "body_cars", "compact_delay", "compacted",
-           "kernel_matrices", "run_body", "exact_body_rms", "body_description"]
+           "kernel_matrices", "road_delay", "run_body", "exact_body_rms", "body_description"]
 
 #: The controllers that run on a half or a full car: ``fslqr`` and ``h2`` are the
 #: vehicle's finite-state law (:mod:`~suspensim.controllers.body_fs`), ``skyhook`` the
@@ -247,7 +247,20 @@ def compacted(delay: DelayLines | None, F, G, H, *columns):
         M[..., np.concatenate([k, np.arange(ns, M.shape[-1])])] for M in columns)
 
 
-def kernel_matrices(loop: ClosedLoop) -> tuple:
+def road_delay(car: HalfCar | FullCar, road: RandomRoad | Bump, dt: float,
+               tracks) -> DelayLines | None:
+    """The wheelbase's delay lines (:func:`compact_delay`) found on the road's own
+    system (:func:`~suspensim.bodyloop.road_system`): the links that the wheels' height
+    or road velocity reads are the taps (all that a car's rows read of the road). In the
+    road's numbering: ``keep`` and ``taps`` build the loop on these states alone
+    (``body_closed_loops(..., road_states=)``), and :func:`kernel_matrices` moves them to
+    the loop's. None when the road has no delay line."""
+    Fr, Gr, Rw, _, sources = road_system(car, road, dt, tracks)
+    return compact_delay(Fr[None], Gr[None], slice(sources, Fr.shape[0]), Rw[None],
+                         (Rw @ Fr)[None])
+
+
+def kernel_matrices(loop: ClosedLoop, road: DelayLines | None = None) -> tuple:
     """A block's loop (:func:`~suspensim.bodyloop.body_closed_loops`, a car per batch
     row) for the kernel, its delay lines as ring buffers.
 
@@ -256,11 +269,20 @@ def kernel_matrices(loop: ClosedLoop) -> tuple:
     forces' rows (``ClosedLoop.staged``: then ``G``, ``J`` and ``P`` have the forces as
     their last inputs; no rows for a loop that stages nothing). The chains and taps are
     found on every car of the block at once: the links that any car's ``F``, ``H``,
-    Hold's ``P`` or ``S`` reads are kept.
+    Hold's ``P`` or ``S`` reads are kept. A loop built on the road's kept states alone
+    (``road``, :func:`road_delay`) is already compact: its delay lines are ``road``'s,
+    moved to the loop's numbering (``links`` too, which name no state of that loop: its
+    start is at rest).
     """
     S = np.zeros((loop.F.shape[0], 0, loop.F.shape[1] + loop.G.shape[2])) \
         if loop.staged is None else loop.staged.command
     run = loop if loop.staged is None else loop.staged
+    if road is not None:
+        r0 = run.states["road"].start
+        delay = dataclasses.replace(road, keep=np.arange(run.n_states), heads=road.heads + r0,
+                                    tap_state=road.tap_state + r0,
+                                    links=tuple(links + r0 for links in road.links))
+        return run.F, run.G, run.H, run.J, run.hold.P, S, delay
     delay = compact_delay(run.F, run.G, run.states["delay"], run.H, run.hold.P, S)
     F, G, H, P, S = compacted(delay, run.F, run.G, run.H, run.hold.P, S)
     return F, G, H, run.J, P, S, delay
@@ -381,6 +403,10 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
     # every car's linear algebra on one BLAS thread: beside the kernel's threads a
     # threaded OpenBLAS made a full car's stationary start 4 times slower on 2 cores
     # (eigh, the output covariances), and the loops' building with it
+    # from rest the loop is built on the road's states that the kernel keeps (its delay
+    # lines run as ring buffers); a stationary start draws every state of the whole loop
+    lines = None if stationary else road_delay(car, road, dt, tracks)
+    kept = None if lines is None else (lines.keep, lines.tap_state)
     with one_blas_thread():
         block = min(chunk_size, _BLOCK)
         for lo in range(0, samples, block):
@@ -389,7 +415,8 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             chunk = body_cars(car, ranges, seed, indices)
             cars += chunk
             loop = body_closed_loops(chunk, road, dt=dt, law=law, noise=noise,
-                                     actuator=actuator, comfort=comfort, tracks=tracks)
+                                     actuator=actuator, comfort=comfort, tracks=tracks,
+                                     road_states=kept)
             hold = loop.hold
             outputs, n_out = loop.outputs, loop.H.shape[1]
             noisy = loop.states["noise"]
@@ -418,7 +445,7 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                         cov = output_covariances(lp, S[b])[0 if continuous else 1][0]
                         exact[lo + b] = np.sqrt(np.clip(np.diagonal(cov), 0.0, None))
                 x0 = stationary_draws(S, seed, indices, road=loop.states["road"])
-            F, G, H, J, P, S, delay = kernel_matrices(loop)
+            F, G, H, J, P, S, delay = kernel_matrices(loop, lines)
             out = signals[lo:hi] if series else np.empty((0, 0, 0))
             sq = np.empty((hi - lo, n_out))
             ring = None if delay is None else delay.kernel_args(x0, hi - lo)
