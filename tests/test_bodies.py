@@ -248,3 +248,23 @@ def test_a_quarter_car_reader_refuses_a_whole_car_file(tmp_path):
         load_vehicle_toml(path)
     assert info.value.argument == "model"
 
+
+
+def test_state_spaces_of_a_batch_are_each_cars_own():
+    """:func:`state_space_arrays` stacks each car's :func:`state_space`, bit for bit, for
+    cars that differ in every parameter a Monte Carlo or a user changes; cars of two
+    models are refused, naming the argument."""
+    from suspensim._checks import SuspensionError
+    from suspensim.bodies import state_space, state_space_arrays
+
+    cars = [FullCar(), FullCar(ms=1310.0, mu=(33.0, 36.0, 41.0, 44.0), anti_roll_front=8000.0,
+                               ks=(31000.0, 30000.0, 27000.0, 26000.0), ct=(0, 0, 20, 20))]
+    for group in (cars, [HalfCar(), HalfCar(iy=2000.0, cs=(900.0, 1300.0))]):
+        stacked = state_space_arrays(group)
+        for i, car in enumerate(group):
+            one = state_space(car)
+            for m, arr in zip("ABECD", stacked):
+                np.testing.assert_array_equal(getattr(one, m), arr[i], err_msg=m)
+    with pytest.raises(SuspensionError) as e:
+        state_space_arrays([FullCar(), HalfCar()])
+    assert e.value.argument == "cars"

@@ -358,3 +358,40 @@ def test_a_car_alone_is_the_same_car_in_a_batch_bit_for_bit():
     batch = simulate(ctrl, RandomRoad("C", 100.0), samples=9, **run)
     for k, v in alone.signals.items():
         np.testing.assert_array_equal(v[0], batch.signals[k][2], err_msg=k)
+
+
+@pytest.mark.parametrize("car,road,options", [
+    (FullCar(), RandomRoad("C", 100.0), {"tracks": "independent"}),
+    (FullCar(), RandomRoad("C", 60.0), {"tracks": "coherent", "comfort": True}),
+    (HalfCar(), RandomRoad("D", 45.0), {"actuator": "lag"}),
+    (FullCar(), Bump(height=0.05, length=2.0, speed_kmh=40.0, side="left"), {"tracks": "independent"}),
+], ids=["full", "coherent-comfort", "half-lag", "bump"])
+def test_the_loop_built_on_the_kept_road_states_is_the_compacted_loop(car, road, options):
+    """From rest the simulator builds a block's loop on the road states its ring buffers
+    keep (:func:`bodysim.road_delay`) instead of compacting the whole loop: the kernel's
+    matrices and delay lines are the same, bit for bit, and so is the Hold."""
+    from suspensim import bodysim
+    from suspensim.actuator import Actuator
+    from suspensim.bodyloop import body_closed_loops
+    from suspensim.simulation import DEFAULT_NOISE
+
+    options = dict(options)
+    if options.get("actuator") == "lag":
+        options["actuator"] = Actuator(bandwidth_hz=30.0)
+    tracks = options.pop("tracks", "independent")
+    ctrl = make_controller("fslqr", PAPER_VEHICLE)
+    law = bodysim.body_law(ctrl, car, 1e-3)
+    cars = bodysim.body_cars(car, BodyMassRanges(), 5, range(6))
+    build = dict(dt=1e-3, law=law, noise=DEFAULT_NOISE, tracks=tracks, **options)
+    dense = bodysim.kernel_matrices(body_closed_loops(cars, road, **build))
+    lines = bodysim.road_delay(car, road, 1e-3, tracks)
+    assert lines is not None
+    loop = body_closed_loops(cars, road, road_states=(lines.keep, lines.tap_state), **build)
+    assert loop.n_states < dense[0].shape[1] + 1 < body_closed_loops(cars, road, **build).n_states
+    kept = bodysim.kernel_matrices(loop, lines)
+    for a, b, name in zip(dense[:6], kept[:6], "FGHJPS"):
+        np.testing.assert_array_equal(a, b, err_msg=name)
+    for field in ("heads", "tap_state", "tap_chain", "tap_lag"):
+        np.testing.assert_array_equal(getattr(dense[6], field), getattr(kept[6], field))
+    assert dense[6].size == kept[6].size
+    np.testing.assert_array_equal(loop.hold.M, body_closed_loops(cars, road, **build).hold.M)
