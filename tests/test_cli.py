@@ -190,7 +190,7 @@ def test_installed_script(car):
 
 
 def test_a_compile_is_announced_on_stderr_and_a_cached_kernel_is_not(capsys, monkeypatch):
-    """A fresh install's first simulation compiles for 15-40 s: it says so, once, first."""
+    """A fresh install's first simulation compiles for 20-50 s: it says so, once, first."""
     import suspensim._kernel as kernel
     from suspensim.cli import _compile_notice
 

@@ -271,10 +271,10 @@ import numpy as np
 from numba.core import config
 config.SLP_VECTORIZE = 0
 from suspensim import _kernel, simulation
-# the plain dispatcher: no SLP vectoriser (and no staged forces or delay line: the quarter
-# car has neither)
+# the plain dispatcher: no SLP vectoriser (and no staged forces, chosen pairs or delay
+# line: the quarter car has none)
 simulation.run_lanes = lambda *args: _kernel._run_lanes(*args, _kernel._NO_STAGE,
-                                                    *_kernel._NO_DELAY)
+                                                    _kernel._NO_PAIRS, *_kernel._NO_DELAY)
 from suspensim.controllers import make_controller
 from suspensim.roads import RandomRoad
 from suspensim.vehicle import PAPER_VEHICLE

@@ -32,8 +32,8 @@ __all__ = [
 
 #: Time steps whose random numbers are drawn together before they are used.
 BLOCK = 256
-#: Cars stepped side by side in SIMD lanes (two 256-bit registers of float64).
-LANES = 8
+#: Cars stepped side by side in SIMD lanes (four 512-bit registers of float64).
+LANES = 32
 
 # SeedSequence (numpy/random/bit_generator.pyx), in 64-bit integers masked to 32 bits:
 # Numba widens uint32 arithmetic, so every product is masked explicitly.
@@ -340,14 +340,21 @@ def _pattern(A, B):
 
 @njit(cache=True, nogil=True, inline="always")
 def _rows(M, ptr, idx, z, out):
-    """out = M z for the eight lanes over the nonzero columns (``M`` (rows, ns+nd, 8)).
+    """out = M z for the 32 lanes over the nonzero columns (``M`` (rows, ns+nd, 32)).
 
-    The eight accumulators are scalars so that they stay in registers: the arrays may
+    The 32 accumulators are scalars so that they stay in registers: the arrays may
     alias as far as the compiler knows, which would force a store per term. The SLP
-    vectoriser (:func:`_slp_vectorised`) packs them into vector multiplies and adds.
+    vectoriser (:func:`_slp_vectorised`) packs them into vector multiplies and adds:
+    four registers of eight lanes, four chains of additions that overlap, where eight
+    lanes made one chain per row (the full car's kernel 1.2-1.5x, the quarter car's
+    2.1x faster, measured 2026-12-24). Each lane's terms are summed in the same order
+    whatever the width, so the numbers are those of one lane, bit for bit.
     """
     for i in range(M.shape[0]):
         a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        a8 = a9 = a10 = a11 = a12 = a13 = a14 = a15 = 0.0
+        a16 = a17 = a18 = a19 = a20 = a21 = a22 = a23 = 0.0
+        a24 = a25 = a26 = a27 = a28 = a29 = a30 = a31 = 0.0
         for p in range(ptr[i], ptr[i + 1]):
             j = idx[p]
             a0 += M[i, j, 0] * z[j, 0]
@@ -358,14 +365,38 @@ def _rows(M, ptr, idx, z, out):
             a5 += M[i, j, 5] * z[j, 5]
             a6 += M[i, j, 6] * z[j, 6]
             a7 += M[i, j, 7] * z[j, 7]
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
-        out[i, 3] = a3
-        out[i, 4] = a4
-        out[i, 5] = a5
-        out[i, 6] = a6
-        out[i, 7] = a7
+            a8 += M[i, j, 8] * z[j, 8]
+            a9 += M[i, j, 9] * z[j, 9]
+            a10 += M[i, j, 10] * z[j, 10]
+            a11 += M[i, j, 11] * z[j, 11]
+            a12 += M[i, j, 12] * z[j, 12]
+            a13 += M[i, j, 13] * z[j, 13]
+            a14 += M[i, j, 14] * z[j, 14]
+            a15 += M[i, j, 15] * z[j, 15]
+            a16 += M[i, j, 16] * z[j, 16]
+            a17 += M[i, j, 17] * z[j, 17]
+            a18 += M[i, j, 18] * z[j, 18]
+            a19 += M[i, j, 19] * z[j, 19]
+            a20 += M[i, j, 20] * z[j, 20]
+            a21 += M[i, j, 21] * z[j, 21]
+            a22 += M[i, j, 22] * z[j, 22]
+            a23 += M[i, j, 23] * z[j, 23]
+            a24 += M[i, j, 24] * z[j, 24]
+            a25 += M[i, j, 25] * z[j, 25]
+            a26 += M[i, j, 26] * z[j, 26]
+            a27 += M[i, j, 27] * z[j, 27]
+            a28 += M[i, j, 28] * z[j, 28]
+            a29 += M[i, j, 29] * z[j, 29]
+            a30 += M[i, j, 30] * z[j, 30]
+            a31 += M[i, j, 31] * z[j, 31]
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = a0, a1, a2, a3
+        out[i, 4], out[i, 5], out[i, 6], out[i, 7] = a4, a5, a6, a7
+        out[i, 8], out[i, 9], out[i, 10], out[i, 11] = a8, a9, a10, a11
+        out[i, 12], out[i, 13], out[i, 14], out[i, 15] = a12, a13, a14, a15
+        out[i, 16], out[i, 17], out[i, 18], out[i, 19] = a16, a17, a18, a19
+        out[i, 20], out[i, 21], out[i, 22], out[i, 23] = a20, a21, a22, a23
+        out[i, 24], out[i, 25], out[i, 26], out[i, 27] = a24, a25, a26, a27
+        out[i, 28], out[i, 29], out[i, 30], out[i, 31] = a28, a29, a30, a31
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -420,7 +451,7 @@ def _accumulate(y, sq, pk, lane):
 
 @njit(cache=True, nogil=True, inline="always")
 def _accumulate_lanes(y, sq, pk):
-    """:func:`_accumulate` of all eight lanes, one vector per output.
+    """:func:`_accumulate` of all 32 lanes, one vector per eight lanes of an output.
 
     Every load comes before every store (the arrays may alias as far as the compiler
     knows), so that the vectoriser can pack them. Lanes past the batch are at rest
@@ -429,26 +460,74 @@ def _accumulate_lanes(y, sq, pk):
     for i in range(y.shape[0]):
         v0, v1, v2, v3 = y[i, 0], y[i, 1], y[i, 2], y[i, 3]
         v4, v5, v6, v7 = y[i, 4], y[i, 5], y[i, 6], y[i, 7]
+        v8, v9, v10, v11 = y[i, 8], y[i, 9], y[i, 10], y[i, 11]
+        v12, v13, v14, v15 = y[i, 12], y[i, 13], y[i, 14], y[i, 15]
+        v16, v17, v18, v19 = y[i, 16], y[i, 17], y[i, 18], y[i, 19]
+        v20, v21, v22, v23 = y[i, 20], y[i, 21], y[i, 22], y[i, 23]
+        v24, v25, v26, v27 = y[i, 24], y[i, 25], y[i, 26], y[i, 27]
+        v28, v29, v30, v31 = y[i, 28], y[i, 29], y[i, 30], y[i, 31]
         s0, s1, s2, s3 = sq[i, 0], sq[i, 1], sq[i, 2], sq[i, 3]
         s4, s5, s6, s7 = sq[i, 4], sq[i, 5], sq[i, 6], sq[i, 7]
+        s8, s9, s10, s11 = sq[i, 8], sq[i, 9], sq[i, 10], sq[i, 11]
+        s12, s13, s14, s15 = sq[i, 12], sq[i, 13], sq[i, 14], sq[i, 15]
+        s16, s17, s18, s19 = sq[i, 16], sq[i, 17], sq[i, 18], sq[i, 19]
+        s20, s21, s22, s23 = sq[i, 20], sq[i, 21], sq[i, 22], sq[i, 23]
+        s24, s25, s26, s27 = sq[i, 24], sq[i, 25], sq[i, 26], sq[i, 27]
+        s28, s29, s30, s31 = sq[i, 28], sq[i, 29], sq[i, 30], sq[i, 31]
         p0, p1, p2, p3 = pk[i, 0], pk[i, 1], pk[i, 2], pk[i, 3]
         p4, p5, p6, p7 = pk[i, 4], pk[i, 5], pk[i, 6], pk[i, 7]
+        p8, p9, p10, p11 = pk[i, 8], pk[i, 9], pk[i, 10], pk[i, 11]
+        p12, p13, p14, p15 = pk[i, 12], pk[i, 13], pk[i, 14], pk[i, 15]
+        p16, p17, p18, p19 = pk[i, 16], pk[i, 17], pk[i, 18], pk[i, 19]
+        p20, p21, p22, p23 = pk[i, 20], pk[i, 21], pk[i, 22], pk[i, 23]
+        p24, p25, p26, p27 = pk[i, 24], pk[i, 25], pk[i, 26], pk[i, 27]
+        p28, p29, p30, p31 = pk[i, 28], pk[i, 29], pk[i, 30], pk[i, 31]
         a0, a1, a2, a3 = abs(v0), abs(v1), abs(v2), abs(v3)
         a4, a5, a6, a7 = abs(v4), abs(v5), abs(v6), abs(v7)
+        a8, a9, a10, a11 = abs(v8), abs(v9), abs(v10), abs(v11)
+        a12, a13, a14, a15 = abs(v12), abs(v13), abs(v14), abs(v15)
+        a16, a17, a18, a19 = abs(v16), abs(v17), abs(v18), abs(v19)
+        a20, a21, a22, a23 = abs(v20), abs(v21), abs(v22), abs(v23)
+        a24, a25, a26, a27 = abs(v24), abs(v25), abs(v26), abs(v27)
+        a28, a29, a30, a31 = abs(v28), abs(v29), abs(v30), abs(v31)
         sq[i, 0], sq[i, 1] = s0 + v0 * v0, s1 + v1 * v1
         sq[i, 2], sq[i, 3] = s2 + v2 * v2, s3 + v3 * v3
         sq[i, 4], sq[i, 5] = s4 + v4 * v4, s5 + v5 * v5
         sq[i, 6], sq[i, 7] = s6 + v6 * v6, s7 + v7 * v7
+        sq[i, 8], sq[i, 9] = s8 + v8 * v8, s9 + v9 * v9
+        sq[i, 10], sq[i, 11] = s10 + v10 * v10, s11 + v11 * v11
+        sq[i, 12], sq[i, 13] = s12 + v12 * v12, s13 + v13 * v13
+        sq[i, 14], sq[i, 15] = s14 + v14 * v14, s15 + v15 * v15
+        sq[i, 16], sq[i, 17] = s16 + v16 * v16, s17 + v17 * v17
+        sq[i, 18], sq[i, 19] = s18 + v18 * v18, s19 + v19 * v19
+        sq[i, 20], sq[i, 21] = s20 + v20 * v20, s21 + v21 * v21
+        sq[i, 22], sq[i, 23] = s22 + v22 * v22, s23 + v23 * v23
+        sq[i, 24], sq[i, 25] = s24 + v24 * v24, s25 + v25 * v25
+        sq[i, 26], sq[i, 27] = s26 + v26 * v26, s27 + v27 * v27
+        sq[i, 28], sq[i, 29] = s28 + v28 * v28, s29 + v29 * v29
+        sq[i, 30], sq[i, 31] = s30 + v30 * v30, s31 + v31 * v31
         # a NaN never wins "a > peak" (the finite flag reports it through the sum of squares)
         pk[i, 0], pk[i, 1] = a0 if a0 > p0 else p0, a1 if a1 > p1 else p1
         pk[i, 2], pk[i, 3] = a2 if a2 > p2 else p2, a3 if a3 > p3 else p3
         pk[i, 4], pk[i, 5] = a4 if a4 > p4 else p4, a5 if a5 > p5 else p5
         pk[i, 6], pk[i, 7] = a6 if a6 > p6 else p6, a7 if a7 > p7 else p7
+        pk[i, 8], pk[i, 9] = a8 if a8 > p8 else p8, a9 if a9 > p9 else p9
+        pk[i, 10], pk[i, 11] = a10 if a10 > p10 else p10, a11 if a11 > p11 else p11
+        pk[i, 12], pk[i, 13] = a12 if a12 > p12 else p12, a13 if a13 > p13 else p13
+        pk[i, 14], pk[i, 15] = a14 if a14 > p14 else p14, a15 if a15 > p15 else p15
+        pk[i, 16], pk[i, 17] = a16 if a16 > p16 else p16, a17 if a17 > p17 else p17
+        pk[i, 18], pk[i, 19] = a18 if a18 > p18 else p18, a19 if a19 > p19 else p19
+        pk[i, 20], pk[i, 21] = a20 if a20 > p20 else p20, a21 if a21 > p21 else p21
+        pk[i, 22], pk[i, 23] = a22 if a22 > p22 else p22, a23 if a23 > p23 else p23
+        pk[i, 24], pk[i, 25] = a24 if a24 > p24 else p24, a25 if a25 > p25 else p25
+        pk[i, 26], pk[i, 27] = a26 if a26 > p26 else p26, a27 if a27 > p27 else p27
+        pk[i, 28], pk[i, 29] = a28 if a28 > p28 else p28, a29 if a29 > p29 else p29
+        pk[i, 30], pk[i, 31] = a30 if a30 > p30 else p30, a31 if a31 > p31 else p31
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _outer_lanes(s, pi, pj, acc):
-    """``acc[p] += s[pi[p]] * s[pj[p]]`` for the eight lanes, pair by pair (i <= j).
+    """``acc[p] += s[pi[p]] * s[pj[p]]`` for the 32 lanes, pair by pair (i <= j).
 
     The sum over a run of ``s_k s_k'``, from which every output's exact inter-sample
     mean square follows (``simulation``); loads before stores, as in
@@ -458,14 +537,44 @@ def _outer_lanes(s, pi, pj, acc):
         i, j = pi[p], pj[p]
         a0, a1, a2, a3 = s[i, 0], s[i, 1], s[i, 2], s[i, 3]
         a4, a5, a6, a7 = s[i, 4], s[i, 5], s[i, 6], s[i, 7]
+        a8, a9, a10, a11 = s[i, 8], s[i, 9], s[i, 10], s[i, 11]
+        a12, a13, a14, a15 = s[i, 12], s[i, 13], s[i, 14], s[i, 15]
+        a16, a17, a18, a19 = s[i, 16], s[i, 17], s[i, 18], s[i, 19]
+        a20, a21, a22, a23 = s[i, 20], s[i, 21], s[i, 22], s[i, 23]
+        a24, a25, a26, a27 = s[i, 24], s[i, 25], s[i, 26], s[i, 27]
+        a28, a29, a30, a31 = s[i, 28], s[i, 29], s[i, 30], s[i, 31]
         b0, b1, b2, b3 = s[j, 0], s[j, 1], s[j, 2], s[j, 3]
         b4, b5, b6, b7 = s[j, 4], s[j, 5], s[j, 6], s[j, 7]
+        b8, b9, b10, b11 = s[j, 8], s[j, 9], s[j, 10], s[j, 11]
+        b12, b13, b14, b15 = s[j, 12], s[j, 13], s[j, 14], s[j, 15]
+        b16, b17, b18, b19 = s[j, 16], s[j, 17], s[j, 18], s[j, 19]
+        b20, b21, b22, b23 = s[j, 20], s[j, 21], s[j, 22], s[j, 23]
+        b24, b25, b26, b27 = s[j, 24], s[j, 25], s[j, 26], s[j, 27]
+        b28, b29, b30, b31 = s[j, 28], s[j, 29], s[j, 30], s[j, 31]
         c0, c1, c2, c3 = acc[p, 0], acc[p, 1], acc[p, 2], acc[p, 3]
         c4, c5, c6, c7 = acc[p, 4], acc[p, 5], acc[p, 6], acc[p, 7]
+        c8, c9, c10, c11 = acc[p, 8], acc[p, 9], acc[p, 10], acc[p, 11]
+        c12, c13, c14, c15 = acc[p, 12], acc[p, 13], acc[p, 14], acc[p, 15]
+        c16, c17, c18, c19 = acc[p, 16], acc[p, 17], acc[p, 18], acc[p, 19]
+        c20, c21, c22, c23 = acc[p, 20], acc[p, 21], acc[p, 22], acc[p, 23]
+        c24, c25, c26, c27 = acc[p, 24], acc[p, 25], acc[p, 26], acc[p, 27]
+        c28, c29, c30, c31 = acc[p, 28], acc[p, 29], acc[p, 30], acc[p, 31]
         acc[p, 0], acc[p, 1] = c0 + a0 * b0, c1 + a1 * b1
         acc[p, 2], acc[p, 3] = c2 + a2 * b2, c3 + a3 * b3
         acc[p, 4], acc[p, 5] = c4 + a4 * b4, c5 + a5 * b5
         acc[p, 6], acc[p, 7] = c6 + a6 * b6, c7 + a7 * b7
+        acc[p, 8], acc[p, 9] = c8 + a8 * b8, c9 + a9 * b9
+        acc[p, 10], acc[p, 11] = c10 + a10 * b10, c11 + a11 * b11
+        acc[p, 12], acc[p, 13] = c12 + a12 * b12, c13 + a13 * b13
+        acc[p, 14], acc[p, 15] = c14 + a14 * b14, c15 + a15 * b15
+        acc[p, 16], acc[p, 17] = c16 + a16 * b16, c17 + a17 * b17
+        acc[p, 18], acc[p, 19] = c18 + a18 * b18, c19 + a19 * b19
+        acc[p, 20], acc[p, 21] = c20 + a20 * b20, c21 + a21 * b21
+        acc[p, 22], acc[p, 23] = c22 + a22 * b22, c23 + a23 * b23
+        acc[p, 24], acc[p, 25] = c24 + a24 * b24, c25 + a25 * b25
+        acc[p, 26], acc[p, 27] = c26 + a26 * b26, c27 + a27 * b27
+        acc[p, 28], acc[p, 29] = c28 + a28 * b28, c29 + a29 * b29
+        acc[p, 30], acc[p, 31] = c30 + a30 * b30, c31 + a31 * b31
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -619,7 +728,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
             if nv > 0:
                 _stage(Sl, s_ptr, s_idx, z, v)
             record = k >= warm
-            # eight lanes take the register-blocked loop, a narrow group the plain one
+            # a full group takes the register-blocked loop, a narrow one the plain loop
             if width == LANES:
                 if record:
                     _rows(N, n_ptr, n_idx, z, y)
@@ -693,7 +802,7 @@ _COMPILE_NOTICE = {"call": None, "given": False}
 def set_compile_notice(notice) -> None:
     """Call ``notice()`` (no arguments) once, just before the first kernel compiles.
 
-    A fresh install compiles for 15-40 s on its first simulation; the command line says so
+    A fresh install compiles for 20-50 s on its first simulation; the command line says so
     on stderr, at the moment it happens, so a refused input never gets the notice.
     ``None`` removes it.
     """
@@ -722,7 +831,7 @@ def _slp_vectorised(kernel):
     """``kernel`` compiled (or loaded from the cache) with LLVM's SLP vectoriser on.
 
     Numba leaves the SLP vectoriser off (``NUMBA_SLP_VECTORIZE=0``); it is what packs the
-    eight lanes' multiply-adds into vector instructions. The switch is read when a function
+    lanes' multiply-adds into vector instructions. The switch is read when a function
     is compiled, so it is turned on, under a lock, only for the call that compiles. The
     vectoriser does not reorder floating-point arithmetic (``fastmath`` stays off), so the
     numbers are those of the scalar code, bit for bit.
@@ -766,7 +875,7 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     through ``Bo`` (n, ns, 1) and the outputs through ``Do`` (n, ny, 1), and output
     ``force_out`` (if >= 0) is the clipped command itself. Output ``fourth`` (if >= 0)
     also sums its fourth powers into ``sum4`` (n,), for the vibration dose value; a sum
-    that overflows marks the car not finite. Eight cars per group, each
+    that overflows marks the car not finite. :data:`LANES` cars per group, each
     group one ``prange`` iteration; every lane does the same arithmetic in the same
     order, so a car's numbers do not depend on its group or its chunk.
 
@@ -813,7 +922,7 @@ def _run_narrow(F, G, H, J, seed, first, streams, sources, random_road, road_sta
                sumouter, finite, S, pairs, heads, tap_state, tap_chain, tap_lag, ring0):
     """As :func:`run_lanes`, one car at a time on the calling thread.
 
-    For a handful of cars, where padding to eight lanes would do up to eight times the
+    For a handful of cars, where padding to 32 lanes would do many times the
     work and waking the thread pool costs more than it gives. A car's arithmetic is that
     of its lane in :func:`run_lanes`, so the numbers are the same.
     """
@@ -838,7 +947,7 @@ run_narrow = _slp_vectorised(_run_narrow)
 def compiled_on_disk() -> bool:
     """Whether the simulation kernels' machine code is cached on disk for this source.
 
-    A fresh install compiles them on first use (15-40 s), then loads them (0.2 s). The
+    A fresh install compiles them on first use (20-50 s), then loads them (0.2 s). The
     answer reads numba's cache index, which is not a public API: when that fails, say yes
     (the worst case is a silent compile, as without this check).
     """

@@ -41,7 +41,7 @@ def _register():
 def _compile_notice() -> None:
     """The first simulation of a fresh install compiles the kernel: say so before the silence."""
     click.echo("suspensim: compiling the simulation kernel, once for this install "
-               "(15-40 s); later runs load it from the disk cache", err=True)
+               "(20-50 s); later runs load it from the disk cache", err=True)
 
 
 def main(argv=None) -> None:
