@@ -34,6 +34,8 @@ __all__ = [
 BLOCK = 256
 #: Cars stepped side by side in SIMD lanes (four 512-bit registers of float64).
 LANES = 32
+#: Recorded steps whose held quantities are kept before their products are summed.
+HELD_STEPS = 16
 
 # SeedSequence (numpy/random/bit_generator.pyx), in 64-bit integers masked to 32 bits:
 # Numba widens uint32 arithmetic, so every product is masked explicitly.
@@ -526,31 +528,19 @@ def _accumulate_lanes(y, sq, pk):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _outer_lanes(s, pi, pj, acc):
-    """``acc[p] += s[pi[p]] * s[pj[p]]`` for the 32 lanes, pair by pair (i <= j).
+def _outer_lanes(held, n, pi, pj, acc):
+    """``acc[p] += s[pi[p]] * s[pj[p]]`` for the 32 lanes, pair by pair (i <= j), over the
+    ``n`` steps of ``held`` (:data:`HELD_STEPS`, m, 32) in their order.
 
     The sum over a run of ``s_k s_k'``, from which every output's exact inter-sample
-    mean square follows (``simulation``); loads before stores, as in
+    mean square follows (``simulation``). A pair's sums stay in registers over the steps,
+    added one step after the other as step by step (the same bits): the full car's sums
+    (452 pairs x 32 lanes, 116 kB) no longer fit the first-level cache, and read and
+    written at every step they were the kernel's largest part. Loads before stores, as in
     :func:`_accumulate_lanes`, so that the vectoriser packs the lanes.
     """
     for p in range(pi.shape[0]):
         i, j = pi[p], pj[p]
-        a0, a1, a2, a3 = s[i, 0], s[i, 1], s[i, 2], s[i, 3]
-        a4, a5, a6, a7 = s[i, 4], s[i, 5], s[i, 6], s[i, 7]
-        a8, a9, a10, a11 = s[i, 8], s[i, 9], s[i, 10], s[i, 11]
-        a12, a13, a14, a15 = s[i, 12], s[i, 13], s[i, 14], s[i, 15]
-        a16, a17, a18, a19 = s[i, 16], s[i, 17], s[i, 18], s[i, 19]
-        a20, a21, a22, a23 = s[i, 20], s[i, 21], s[i, 22], s[i, 23]
-        a24, a25, a26, a27 = s[i, 24], s[i, 25], s[i, 26], s[i, 27]
-        a28, a29, a30, a31 = s[i, 28], s[i, 29], s[i, 30], s[i, 31]
-        b0, b1, b2, b3 = s[j, 0], s[j, 1], s[j, 2], s[j, 3]
-        b4, b5, b6, b7 = s[j, 4], s[j, 5], s[j, 6], s[j, 7]
-        b8, b9, b10, b11 = s[j, 8], s[j, 9], s[j, 10], s[j, 11]
-        b12, b13, b14, b15 = s[j, 12], s[j, 13], s[j, 14], s[j, 15]
-        b16, b17, b18, b19 = s[j, 16], s[j, 17], s[j, 18], s[j, 19]
-        b20, b21, b22, b23 = s[j, 20], s[j, 21], s[j, 22], s[j, 23]
-        b24, b25, b26, b27 = s[j, 24], s[j, 25], s[j, 26], s[j, 27]
-        b28, b29, b30, b31 = s[j, 28], s[j, 29], s[j, 30], s[j, 31]
         c0, c1, c2, c3 = acc[p, 0], acc[p, 1], acc[p, 2], acc[p, 3]
         c4, c5, c6, c7 = acc[p, 4], acc[p, 5], acc[p, 6], acc[p, 7]
         c8, c9, c10, c11 = acc[p, 8], acc[p, 9], acc[p, 10], acc[p, 11]
@@ -559,22 +549,39 @@ def _outer_lanes(s, pi, pj, acc):
         c20, c21, c22, c23 = acc[p, 20], acc[p, 21], acc[p, 22], acc[p, 23]
         c24, c25, c26, c27 = acc[p, 24], acc[p, 25], acc[p, 26], acc[p, 27]
         c28, c29, c30, c31 = acc[p, 28], acc[p, 29], acc[p, 30], acc[p, 31]
-        acc[p, 0], acc[p, 1] = c0 + a0 * b0, c1 + a1 * b1
-        acc[p, 2], acc[p, 3] = c2 + a2 * b2, c3 + a3 * b3
-        acc[p, 4], acc[p, 5] = c4 + a4 * b4, c5 + a5 * b5
-        acc[p, 6], acc[p, 7] = c6 + a6 * b6, c7 + a7 * b7
-        acc[p, 8], acc[p, 9] = c8 + a8 * b8, c9 + a9 * b9
-        acc[p, 10], acc[p, 11] = c10 + a10 * b10, c11 + a11 * b11
-        acc[p, 12], acc[p, 13] = c12 + a12 * b12, c13 + a13 * b13
-        acc[p, 14], acc[p, 15] = c14 + a14 * b14, c15 + a15 * b15
-        acc[p, 16], acc[p, 17] = c16 + a16 * b16, c17 + a17 * b17
-        acc[p, 18], acc[p, 19] = c18 + a18 * b18, c19 + a19 * b19
-        acc[p, 20], acc[p, 21] = c20 + a20 * b20, c21 + a21 * b21
-        acc[p, 22], acc[p, 23] = c22 + a22 * b22, c23 + a23 * b23
-        acc[p, 24], acc[p, 25] = c24 + a24 * b24, c25 + a25 * b25
-        acc[p, 26], acc[p, 27] = c26 + a26 * b26, c27 + a27 * b27
-        acc[p, 28], acc[p, 29] = c28 + a28 * b28, c29 + a29 * b29
-        acc[p, 30], acc[p, 31] = c30 + a30 * b30, c31 + a31 * b31
+        for k in range(n):
+            a0, a1, a2, a3 = held[k, i, 0], held[k, i, 1], held[k, i, 2], held[k, i, 3]
+            a4, a5, a6, a7 = held[k, i, 4], held[k, i, 5], held[k, i, 6], held[k, i, 7]
+            a8, a9, a10, a11 = held[k, i, 8], held[k, i, 9], held[k, i, 10], held[k, i, 11]
+            a12, a13, a14, a15 = held[k, i, 12], held[k, i, 13], held[k, i, 14], held[k, i, 15]
+            a16, a17, a18, a19 = held[k, i, 16], held[k, i, 17], held[k, i, 18], held[k, i, 19]
+            a20, a21, a22, a23 = held[k, i, 20], held[k, i, 21], held[k, i, 22], held[k, i, 23]
+            a24, a25, a26, a27 = held[k, i, 24], held[k, i, 25], held[k, i, 26], held[k, i, 27]
+            a28, a29, a30, a31 = held[k, i, 28], held[k, i, 29], held[k, i, 30], held[k, i, 31]
+            b0, b1, b2, b3 = held[k, j, 0], held[k, j, 1], held[k, j, 2], held[k, j, 3]
+            b4, b5, b6, b7 = held[k, j, 4], held[k, j, 5], held[k, j, 6], held[k, j, 7]
+            b8, b9, b10, b11 = held[k, j, 8], held[k, j, 9], held[k, j, 10], held[k, j, 11]
+            b12, b13, b14, b15 = held[k, j, 12], held[k, j, 13], held[k, j, 14], held[k, j, 15]
+            b16, b17, b18, b19 = held[k, j, 16], held[k, j, 17], held[k, j, 18], held[k, j, 19]
+            b20, b21, b22, b23 = held[k, j, 20], held[k, j, 21], held[k, j, 22], held[k, j, 23]
+            b24, b25, b26, b27 = held[k, j, 24], held[k, j, 25], held[k, j, 26], held[k, j, 27]
+            b28, b29, b30, b31 = held[k, j, 28], held[k, j, 29], held[k, j, 30], held[k, j, 31]
+            c0, c1, c2, c3 = c0 + a0 * b0, c1 + a1 * b1, c2 + a2 * b2, c3 + a3 * b3
+            c4, c5, c6, c7 = c4 + a4 * b4, c5 + a5 * b5, c6 + a6 * b6, c7 + a7 * b7
+            c8, c9, c10, c11 = c8 + a8 * b8, c9 + a9 * b9, c10 + a10 * b10, c11 + a11 * b11
+            c12, c13, c14, c15 = c12 + a12 * b12, c13 + a13 * b13, c14 + a14 * b14, c15 + a15 * b15
+            c16, c17, c18, c19 = c16 + a16 * b16, c17 + a17 * b17, c18 + a18 * b18, c19 + a19 * b19
+            c20, c21, c22, c23 = c20 + a20 * b20, c21 + a21 * b21, c22 + a22 * b22, c23 + a23 * b23
+            c24, c25, c26, c27 = c24 + a24 * b24, c25 + a25 * b25, c26 + a26 * b26, c27 + a27 * b27
+            c28, c29, c30, c31 = c28 + a28 * b28, c29 + a29 * b29, c30 + a30 * b30, c31 + a31 * b31
+        acc[p, 0], acc[p, 1], acc[p, 2], acc[p, 3] = c0, c1, c2, c3
+        acc[p, 4], acc[p, 5], acc[p, 6], acc[p, 7] = c4, c5, c6, c7
+        acc[p, 8], acc[p, 9], acc[p, 10], acc[p, 11] = c8, c9, c10, c11
+        acc[p, 12], acc[p, 13], acc[p, 14], acc[p, 15] = c12, c13, c14, c15
+        acc[p, 16], acc[p, 17], acc[p, 18], acc[p, 19] = c16, c17, c18, c19
+        acc[p, 20], acc[p, 21], acc[p, 22], acc[p, 23] = c20, c21, c22, c23
+        acc[p, 24], acc[p, 25], acc[p, 26], acc[p, 27] = c24, c25, c26, c27
+        acc[p, 28], acc[p, 29], acc[p, 30], acc[p, 31] = c28, c29, c30, c31
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -708,7 +715,8 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     v = z[z.shape[0] - nv:]
     nxt = np.empty((ns, width))
     y = np.empty((ny, width))
-    s = np.empty((P.shape[1], width))
+    held_steps = np.empty((HELD_STEPS, P.shape[1], width))
+    n_held = 0
     so = np.zeros((pi.shape[0], width))
     buf = np.zeros((BLOCK, sources.shape[0], width))
     sq = np.zeros((ny, width))
@@ -728,6 +736,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
             if nv > 0:
                 _stage(Sl, s_ptr, s_idx, z, v)
             record = k >= warm
+            s = held_steps[n_held]
             # a full group takes the register-blocked loop, a narrow one the plain loop
             if width == LANES:
                 if record:
@@ -748,7 +757,10 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
                 if width == LANES:
                     _accumulate_lanes(y, sq, pk)
                     if held:
-                        _outer_lanes(s, pi, pj, so)
+                        n_held += 1
+                        if n_held == HELD_STEPS:
+                            _outer_lanes(held_steps, n_held, pi, pj, so)
+                            n_held = 0
                 else:
                     for lane in range(nl):
                         _accumulate(y, sq, pk, lane)
@@ -763,6 +775,8 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
                         for i in range(ny):
                             out[b0 + lane, i, k - warm] = y[i, lane]
             _store(z, nxt)
+    if n_held > 0:
+        _outer_lanes(held_steps, n_held, pi, pj, so)
     _finish(sq, pk, q4, so, b0, nl, sumsq, peak, sum4, sumouter, finite)
 
 
