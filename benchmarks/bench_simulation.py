@@ -113,7 +113,8 @@ def bench_fullcar(n, steps, repeats, n_ref):
     car = FullCar()
     ctrl = make_controller(FULLCAR_CONTROLLER, PAPER_VEHICLE)
     duration = steps * DT
-    simulate(ctrl, FULLCAR_ROAD, car=car, duration=0.01, samples=1, start="rest")
+    # warm: the lanes' kernel loaded and its threads started (one car runs the narrow one)
+    simulate(ctrl, FULLCAR_ROAD, car=car, duration=0.01, samples=n, start="rest")
     ours = n * steps / best_of(repeats, lambda: simulate(
         ctrl, FULLCAR_ROAD, car=car, duration=duration, samples=n, seed=SEED,
         record="stats", start="rest"))

@@ -527,6 +527,7 @@ def _accumulate_lanes(y, sq, pk):
         pk[i, 30], pk[i, 31] = a30 if a30 > p30 else p30, a31 if a31 > p31 else p31
 
 
+# alike by design: each function unrolls its lanes into scalars for the SLP vectoriser
 @njit(cache=True, nogil=True, inline="always")
 def _outer_lanes(held, n, pi, pj, acc):
     """``acc[p] += s[pi[p]] * s[pj[p]]`` for the 32 lanes, pair by pair (i <= j), over the
