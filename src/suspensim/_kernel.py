@@ -348,9 +348,10 @@ def _rows(M, ptr, idx, z, out):
     alias as far as the compiler knows, which would force a store per term. The SLP
     vectoriser (:func:`_slp_vectorised`) packs them into vector multiplies and adds:
     four registers of eight lanes, four chains of additions that overlap, where eight
-    lanes made one chain per row (the full car's kernel 1.2-1.5x, the quarter car's
-    2.1x faster, measured 2026-12-24). Each lane's terms are summed in the same order
-    whatever the width, so the numbers are those of one lane, bit for bit.
+    lanes made one chain per row (the full car's kernel 1.2-1.4x, the quarter car's
+    1.14x faster, measured side by side 2026-12-24). Each lane's terms are summed in
+    the same order whatever the width, so the numbers are those of one lane, bit for
+    bit.
     """
     for i in range(M.shape[0]):
         a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0

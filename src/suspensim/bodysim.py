@@ -465,8 +465,8 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
     # threaded OpenBLAS made a full car's stationary start 4 times slower on 2 cores
     # (eigh, the output covariances), and the loops' building with it. The next block
     # is built, and the last one's RMS computed, on a thread of their own while the
-    # kernel runs (it holds no lock): the two cores are never idle while Python builds
-    # (250 full cars x 10 s from rest: 0.44 s against 0.37 s, measured 2026-12-24)
+    # kernel runs (it holds no lock), so that no core waits while Python builds (250 full
+    # cars x 10 s from rest: 0.42-0.55 s against 0.50-0.56 s, side by side, 2026-12-24)
     with one_blas_thread(), ThreadPoolExecutor(max_workers=1) as pool:
         ahead = pool.submit(prepare, starts[0]) if starts else None
         done = []

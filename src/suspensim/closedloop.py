@@ -84,8 +84,9 @@ class Hold:
         entries of ``s`` that ``c`` reaches through ``M``'s pattern (the closure ``R`` of
         its nonzero columns): its mean square is a function of the block ``R x R`` of
         the sum alone, and every product with an entry outside it is an exact zero. So
-        an entry that no output's block holds is never summed (on the full car's loop,
-        a sensor's held noise with another sensor's: 452 of the 595), and the mean
+        an entry that no output's block holds is never summed (on the full car's loop
+        452 of the 595: no output reads the road heights under the wheels with the car's
+        motion, nor a sensor's held noise with another's), and the mean
         squares are the same bits as from the full sum. The pattern is the batch's (any
         car's nonzero): a superset of a car's own, which changes no bit.
         """
