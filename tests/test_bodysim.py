@@ -383,15 +383,16 @@ def test_the_loop_built_on_the_kept_road_states_is_the_compacted_loop(car, road,
     law = bodysim.body_law(ctrl, car, 1e-3)
     cars = bodysim.body_cars(car, BodyMassRanges(), 5, range(6))
     build = dict(dt=1e-3, law=law, noise=DEFAULT_NOISE, tracks=tracks, **options)
-    dense = bodysim.kernel_matrices(body_closed_loops(cars, road, **build))
+    whole = body_closed_loops(cars, road, **build)
+    dense = bodysim.kernel_matrices(whole)
     lines = bodysim.road_delay(car, road, 1e-3, tracks)
     assert lines is not None
     loop = body_closed_loops(cars, road, road_states=(lines.keep, lines.tap_state), **build)
-    assert loop.n_states < dense[0].shape[1] + 1 < body_closed_loops(cars, road, **build).n_states
+    assert loop.n_states == dense[0].shape[1] < whole.n_states
     kept = bodysim.kernel_matrices(loop, lines)
     for a, b, name in zip(dense[:6], kept[:6], "FGHJPS"):
         np.testing.assert_array_equal(a, b, err_msg=name)
     for field in ("heads", "tap_state", "tap_chain", "tap_lag"):
         np.testing.assert_array_equal(getattr(dense[6], field), getattr(kept[6], field))
     assert dense[6].size == kept[6].size
-    np.testing.assert_array_equal(loop.hold.M, body_closed_loops(cars, road, **build).hold.M)
+    np.testing.assert_array_equal(loop.hold.M, whole.hold.M)
