@@ -274,35 +274,21 @@ def _group(F, G, H, J, seed, first, b0, width, streams, random_road, road_state,
            road_std, x0):
     """Cars b0 .. b0+width side by side, the car innermost.
 
-    Returns the number of real lanes, ``M = [F G]`` (ns, ns+nd, width), ``N = [H J]``
-    (ny, ns+nd, width), ``z = [xi; d]`` (ns+nd, width) at the initial state, and the
-    PCG64 states (width, slots, 4) of each lane's streams (``streams``: their sub-stream
-    numbers, the road's first). Lanes past the batch keep zero matrices and inputs, so
-    they stay at rest. The initial state is at rest but for the road's height at state
+    Returns the number of real lanes, ``z = [xi; d]`` (ns+nd, width) at the initial
+    state, and the PCG64 states (width, slots, 4) of each lane's streams (``streams``:
+    their sub-stream numbers, the road's first). Lanes past the batch keep zero inputs
+    (and zero matrices, :func:`_csr`), so they stay at rest. The initial state is at rest but for the road's height at state
     ``road_state`` (if >= 0: its stationary height, ``road_std`` times the road stream's
     first normal, or ``zr0`` on a deterministic road), or ``x0[b]`` when ``x0`` has rows;
     the road stream's first draw is made either way, so the road is the same.
     """
     nb, ns, _ = F.shape
     nd = G.shape[2]
-    ny = H.shape[1]
     nl = min(width, nb - b0)
-    M = np.zeros((ns, ns + nd, width))
-    N = np.zeros((ny, ns + nd, width))
     z = np.zeros((ns + nd, width))
     st = np.zeros((width, streams.shape[0], 4), dtype=np.uint64)
     for lane in range(nl):
         b = b0 + lane
-        for i in range(ns):
-            for j in range(ns):
-                M[i, j, lane] = F[b, i, j]
-            for j in range(nd):
-                M[i, ns + j, lane] = G[b, i, j]
-        for i in range(ny):
-            for j in range(ns):
-                N[i, j, lane] = H[b, i, j]
-            for j in range(nd):
-                N[i, ns + j, lane] = J[b, i, j]
         index = np.uint64(first + b)
         for slot in range(streams.shape[0]):
             _seed_state(seed, index, streams[slot], st[lane, slot])
@@ -314,7 +300,7 @@ def _group(F, G, H, J, seed, first, b0, width, streams, random_road, road_state,
         if x0.shape[0] > 0:
             for i in range(ns):
                 z[i, lane] = x0[b, i]
-    return nl, M, N, z, st
+    return nl, z, st
 
 
 @njit(cache=True, nogil=True)
@@ -341,8 +327,10 @@ def _pattern(A, B):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _rows(M, ptr, idx, z, out):
-    """out = M z for the 32 lanes over the nonzero columns (``M`` (rows, ns+nd, 32)).
+def _rows(V, ptr, idx, z, out):
+    """out = M z for the 32 lanes over the nonzero columns: ``V`` (terms, 32) holds the
+    terms of ``M`` row by row in the pattern's order (:func:`_csr`), so that a step reads
+    them as one stream.
 
     The 32 accumulators are scalars so that they stay in registers: the arrays may
     alias as far as the compiler knows, which would force a store per term. The SLP
@@ -353,45 +341,45 @@ def _rows(M, ptr, idx, z, out):
     the same order whatever the width, so the numbers are those of one lane, bit for
     bit.
     """
-    for i in range(M.shape[0]):
+    for i in range(ptr.shape[0] - 1):
         a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
         a8 = a9 = a10 = a11 = a12 = a13 = a14 = a15 = 0.0
         a16 = a17 = a18 = a19 = a20 = a21 = a22 = a23 = 0.0
         a24 = a25 = a26 = a27 = a28 = a29 = a30 = a31 = 0.0
         for p in range(ptr[i], ptr[i + 1]):
             j = idx[p]
-            a0 += M[i, j, 0] * z[j, 0]
-            a1 += M[i, j, 1] * z[j, 1]
-            a2 += M[i, j, 2] * z[j, 2]
-            a3 += M[i, j, 3] * z[j, 3]
-            a4 += M[i, j, 4] * z[j, 4]
-            a5 += M[i, j, 5] * z[j, 5]
-            a6 += M[i, j, 6] * z[j, 6]
-            a7 += M[i, j, 7] * z[j, 7]
-            a8 += M[i, j, 8] * z[j, 8]
-            a9 += M[i, j, 9] * z[j, 9]
-            a10 += M[i, j, 10] * z[j, 10]
-            a11 += M[i, j, 11] * z[j, 11]
-            a12 += M[i, j, 12] * z[j, 12]
-            a13 += M[i, j, 13] * z[j, 13]
-            a14 += M[i, j, 14] * z[j, 14]
-            a15 += M[i, j, 15] * z[j, 15]
-            a16 += M[i, j, 16] * z[j, 16]
-            a17 += M[i, j, 17] * z[j, 17]
-            a18 += M[i, j, 18] * z[j, 18]
-            a19 += M[i, j, 19] * z[j, 19]
-            a20 += M[i, j, 20] * z[j, 20]
-            a21 += M[i, j, 21] * z[j, 21]
-            a22 += M[i, j, 22] * z[j, 22]
-            a23 += M[i, j, 23] * z[j, 23]
-            a24 += M[i, j, 24] * z[j, 24]
-            a25 += M[i, j, 25] * z[j, 25]
-            a26 += M[i, j, 26] * z[j, 26]
-            a27 += M[i, j, 27] * z[j, 27]
-            a28 += M[i, j, 28] * z[j, 28]
-            a29 += M[i, j, 29] * z[j, 29]
-            a30 += M[i, j, 30] * z[j, 30]
-            a31 += M[i, j, 31] * z[j, 31]
+            a0 += V[p, 0] * z[j, 0]
+            a1 += V[p, 1] * z[j, 1]
+            a2 += V[p, 2] * z[j, 2]
+            a3 += V[p, 3] * z[j, 3]
+            a4 += V[p, 4] * z[j, 4]
+            a5 += V[p, 5] * z[j, 5]
+            a6 += V[p, 6] * z[j, 6]
+            a7 += V[p, 7] * z[j, 7]
+            a8 += V[p, 8] * z[j, 8]
+            a9 += V[p, 9] * z[j, 9]
+            a10 += V[p, 10] * z[j, 10]
+            a11 += V[p, 11] * z[j, 11]
+            a12 += V[p, 12] * z[j, 12]
+            a13 += V[p, 13] * z[j, 13]
+            a14 += V[p, 14] * z[j, 14]
+            a15 += V[p, 15] * z[j, 15]
+            a16 += V[p, 16] * z[j, 16]
+            a17 += V[p, 17] * z[j, 17]
+            a18 += V[p, 18] * z[j, 18]
+            a19 += V[p, 19] * z[j, 19]
+            a20 += V[p, 20] * z[j, 20]
+            a21 += V[p, 21] * z[j, 21]
+            a22 += V[p, 22] * z[j, 22]
+            a23 += V[p, 23] * z[j, 23]
+            a24 += V[p, 24] * z[j, 24]
+            a25 += V[p, 25] * z[j, 25]
+            a26 += V[p, 26] * z[j, 26]
+            a27 += V[p, 27] * z[j, 27]
+            a28 += V[p, 28] * z[j, 28]
+            a29 += V[p, 29] * z[j, 29]
+            a30 += V[p, 30] * z[j, 30]
+            a31 += V[p, 31] * z[j, 31]
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = a0, a1, a2, a3
         out[i, 4], out[i, 5], out[i, 6], out[i, 7] = a4, a5, a6, a7
         out[i, 8], out[i, 9], out[i, 10], out[i, 11] = a8, a9, a10, a11
@@ -403,15 +391,29 @@ def _rows(M, ptr, idx, z, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _rows_narrow(M, ptr, idx, z, out):
+def _rows_narrow(V, ptr, idx, z, out):
     """As :func:`_rows` for any number of lanes, each lane's terms in the same order."""
-    for i in range(M.shape[0]):
-        for lane in range(M.shape[2]):
+    for i in range(ptr.shape[0] - 1):
+        for lane in range(V.shape[1]):
             a = 0.0
             for p in range(ptr[i], ptr[i + 1]):
-                j = idx[p]
-                a += M[i, j, lane] * z[j, lane]
+                a += V[p, lane] * z[idx[p], lane]
             out[i, lane] = a
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _csr(A, B, ptr, idx, b0, nl, width):
+    """The terms of ``[A B]`` (batch, rows, ...) of cars b0 .. b0+nl in the pattern's
+    order (``ptr``, ``idx``, :func:`_pattern`), (terms, width); lanes past the batch zero."""
+    na = A.shape[2]
+    V = np.zeros((idx.shape[0], width))
+    for lane in range(nl):
+        b = b0 + lane
+        for i in range(ptr.shape[0] - 1):
+            for p in range(ptr[i], ptr[i + 1]):
+                j = idx[p]
+                V[p, lane] = A[b, i, j] if j < na else B[b, i, j - na]
+    return V
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -700,8 +702,10 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     ny = H.shape[1]
     keep = out.shape[0] > 0
     saturating = limit < np.inf
-    nl, M, N, z, st = _group(F, G, H, J, seed, first, b0, width, streams, random_road,
-                             road_state, zr0, road_std, x0)
+    nl, z, st = _group(F, G, H, J, seed, first, b0, width, streams, random_road,
+                       road_state, zr0, road_std, x0)
+    M = _csr(F, G, m_ptr, m_idx, b0, nl, width)
+    N = _csr(H, J, n_ptr, n_idx, b0, nl, width)
     held = pi.shape[0] > 0
     if saturating:
         Kl = _lanes_of(K, b0, nl, width)
@@ -710,10 +714,10 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
         Cl = _lanes_of(Co, b0, nl, width)
     else:
         Kl = Bl = Dl = Cl = np.zeros((1, 1, width))
-    Pl = _lanes_of(P, b0, nl, width)
+    Pl = _csr(P, P[:, :, :0], p_ptr, p_idx, b0, nl, width)
     # the staged quantities (the forces): z = [xi; d; v], v = S [xi; d] before the rest
     nv = S.shape[1]
-    Sl = _lanes_of(S, b0, nl, width)
+    Sl = _csr(S, S[:, :, :0], s_ptr, s_idx, b0, nl, width)
     v = z[z.shape[0] - nv:]
     nxt = np.empty((ns, width))
     y = np.empty((ny, width))
