@@ -250,23 +250,28 @@ DETERMINISTIC, ZERO = -1, -2
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _draw_block(st, sources, w, k0, nk, buf, lane):
-    """Inputs ``d[k]`` of steps k0 .. k0+nk of a lane, input j from ``sources[j]``.
+def _draw_block(st, sources, w, k0, nk, buf, nl):
+    """Inputs ``d[k]`` of steps k0 .. k0+nk of lanes 0 .. nl, input j from ``sources[j]``.
 
-    A source >= 0 is a slot of the lane's streams (``st``, (slots, 4)): a stream's inputs
-    draw in input order, step by step, so a loop that adds inputs on another stream
-    leaves the numbers of the others as they are. :data:`DETERMINISTIC` is ``w[k]``,
-    :data:`ZERO` an input that is off (a noise-free sensor).
+    A source >= 0 is a slot of each lane's streams (``st``, (lanes, slots, 4)): a stream's
+    inputs draw in input order, step by step, so a loop that adds inputs on another
+    stream leaves the numbers of the others as they are. :data:`DETERMINISTIC` is
+    ``w[k]``, :data:`ZERO` an input that is off (a noise-free sensor). The lanes draw one
+    after the other for each input: their streams are independent, so the processor
+    overlaps their chains of state updates, where one lane's draws wait each for the last.
     """
     for k in range(nk):
         for j in range(sources.shape[0]):
             src = sources[j]
             if src >= 0:
-                buf[k, j, lane] = _standard_normal(st[src])
+                for lane in range(nl):
+                    buf[k, j, lane] = _standard_normal(st[lane, src])
             elif src == DETERMINISTIC:
-                buf[k, j, lane] = w[k0 + k]
+                for lane in range(nl):
+                    buf[k, j, lane] = w[k0 + k]
             else:
-                buf[k, j, lane] = 0.0
+                for lane in range(nl):
+                    buf[k, j, lane] = 0.0
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -732,8 +737,7 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     mask = ring.shape[1] - 1
     for k0 in range(0, warm + T, BLOCK):
         nk = min(BLOCK, warm + T - k0)
-        for lane in range(nl):
-            _draw_block(st[lane], sources, w, k0, nk, buf, lane)
+        _draw_block(st, sources, w, k0, nk, buf, nl)
         for kk in range(nk):
             k = k0 + kk
             _load(z, ns, buf, kk)

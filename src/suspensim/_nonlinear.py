@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernel import BLOCK, _draw_block, _group, _pattern, _rows_narrow
+from ._kernel import BLOCK, _csr, _draw_block, _group, _pattern, _rows_narrow
 
 __all__ = ["run_nonlinear", "N_EVENTS", "N_EXTRA"]
 
@@ -48,10 +48,11 @@ def _run_car(F, G, H, J, seed, first, b, streams, sources, random_road, road_sta
     ne = N_EXTRA if semi else 0
     keep = out.shape[0] > 0
     held = pi.shape[0] > 0
-    nl, M, N, z, st = _group(F, G, H, J, seed, first, b, 1, streams, random_road, road_state,
-                             zr0, road_std, x0)
-    Pl = np.zeros((P.shape[1], P.shape[2], 1))
-    Pl[:, :, 0] = P[b]
+    nl, z, st = _group(F, G, H, J, seed, first, b, 1, streams, random_road, road_state,
+                       zr0, road_std, x0)
+    M = _csr(F, G, m_ptr, m_idx, b, 1, 1)
+    N = _csr(H, J, n_ptr, n_idx, b, 1, 1)
+    Pl = _csr(P, P[:, :, :0], p_ptr, p_idx, b, 1, 1)
     Kl = np.zeros((1, K.shape[2], 1))
     Kl[:, :, 0] = K[b]
     nxt = np.empty((ns, 1))
@@ -74,7 +75,7 @@ def _run_car(F, G, H, J, seed, first, b, streams, sources, random_road, road_sta
     longest = 0
     for k0 in range(0, warm + T, BLOCK):
         nk = min(BLOCK, warm + T - k0)
-        _draw_block(st[0], sources, w, k0, nk, buf, 0)
+        _draw_block(st, sources, w, k0, nk, buf, 1)
         for kk in range(nk):
             k = k0 + kk
             for j in range(nd):
