@@ -1,5 +1,7 @@
 """Half and full car: state space against Newton's law at every corner, files, bad input."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -268,3 +270,27 @@ def test_state_spaces_of_a_batch_are_each_cars_own():
     with pytest.raises(SuspensionError) as e:
         state_space_arrays([FullCar(), HalfCar()])
     assert e.value.argument == "cars"
+
+
+@pytest.mark.parametrize("car", [FullCar(), HalfCar(),
+                                 FullCar(mu=[35, 36, 40, 41], anti_roll_front=900.0)])
+def test_scaled_is_the_checked_replace(car):
+    """scaled() copies the checked car and changes ms, the inertias and mu only: the same
+    car, field for field and type for type, as replace() with those changes."""
+    for ms, factor in ((1100.0, 0.9), (np.float64(1234.5), np.float64(1.07))):
+        fast = car.scaled(ms, factor)
+        ratio = float(ms) / car.ms
+        slow = car.replace(ms=ms, mu=tuple(m * factor for m in car.mu),
+                           **{n: getattr(car, n) * ratio for n in car._INERTIAS})
+        assert fast == slow
+        for f in dataclasses.fields(car):
+            assert type(getattr(fast, f.name)) is type(getattr(slow, f.name)), f.name
+    assert car.scaled(car.ms) == car
+
+
+@pytest.mark.parametrize("ms, factor, argument", [(0.0, 1.0, "ms"), (float("nan"), 1.0, "ms"),
+                                                  (1000.0, -0.5, "mu")])
+def test_scaled_refuses_a_mass_that_is_not_positive(ms, factor, argument):
+    with pytest.raises(SuspensionError) as info:
+        FullCar().scaled(ms, factor)
+    assert info.value.argument == argument

@@ -10,6 +10,7 @@ the paper's eq. 1.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
@@ -115,9 +116,22 @@ class _Body:
     def scaled(self, ms: float, mu_factor: float = 1.0):
         """This car with sprung mass ``ms``, the inertias scaled with it (the same radii of
         gyration: the load spreads like the body), every unsprung mass times ``mu_factor``."""
+        ms = check_positive("ms", ms)
         ratio = ms / self.ms
-        changes = {name: getattr(self, name) * ratio for name in self._INERTIAS}
-        return self.replace(ms=ms, mu=tuple(m * mu_factor for m in self.mu), **changes)
+        try:
+            mu = tuple(check_positive(f"mu {c.upper()}", m * mu_factor)
+                       for c, m in zip(self.corners, self.mu))
+        except SuspensionError as exc:
+            raise SuspensionError(str(exc), argument="mu") from None
+        # every other parameter is this car's, already checked: a Monte Carlo makes a car
+        # per sample, and replace() checking each field of each took a fifth of a full
+        # car's Python time (the same numbers: replace() stores float(value) as here)
+        out = copy.copy(self)
+        object.__setattr__(out, "ms", ms)
+        object.__setattr__(out, "mu", mu)
+        for name in self._INERTIAS:
+            object.__setattr__(out, name, check_positive(name, getattr(self, name) * ratio))
+        return out
 
 
 @dataclass(frozen=True)
