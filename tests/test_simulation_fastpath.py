@@ -49,6 +49,34 @@ def test_compiled_draws_equal_numpy_generator():
     assert np.abs(z).max() > _kernel._ZIG_R  # the tail branch was exercised
 
 
+@pytest.mark.parametrize("nl", [_kernel.LANES, 21])
+def test_the_lanes_vector_draws_equal_numpy_generator(nl):
+    """A group's draws (the lanes' states side by side, a rejected lane finished alone)
+    are each lane's NumPy stream, draw for draw, inputs interleaved as the kernel takes
+    them; the lanes past the batch draw zeros, and a deterministic input is w[k]."""
+    words, first, nk = _kernel.seed_words(11), 5, 2000
+    sources = np.array([0, _kernel.DETERMINISTIC, 1, 1, 1, _kernel.ZERO, 0], dtype=np.int64)
+    streams = (0, 1)
+    sv = np.zeros((2, 4, _kernel.LANES), dtype=np.uint64)
+    for slot, stream in enumerate(streams):
+        sv[slot, :, :nl] = _kernel.stream_states(
+            words, np.arange(first, first + nl, dtype=np.uint64), stream).T
+    w = np.linspace(-1.0, 1.0, nk)
+    buf = np.zeros((nk, sources.shape[0], _kernel.LANES))
+    _kernel._draw_lanes(sv, sources, w, 0, nk, buf, nl)
+    for lane in range(nl):
+        gens = [np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+            11, spawn_key=(first + lane, s)))) for s in streams]
+        road = gens[0].standard_normal(2 * nk).reshape(nk, 2)
+        noise = gens[1].standard_normal(3 * nk).reshape(nk, 3)
+        np.testing.assert_array_equal(buf[:, [0, 6], lane], road)
+        np.testing.assert_array_equal(buf[:, 2:5, lane], noise)
+        np.testing.assert_array_equal(buf[:, 1, lane], w)
+        np.testing.assert_array_equal(buf[:, 5, lane], 0.0)
+    assert not buf[:, :, nl:].any()
+    assert np.abs(buf[:, :, :nl]).max() > _kernel._ZIG_R  # the tail branch was exercised
+
+
 def _reference(controller, road, noise, n, steps, seed, start="rest"):
     """python-control forced_response on each car's closed loop, inputs from NumPy streams.
 

@@ -55,6 +55,7 @@ _MUL_LO = np.uint64(4865540595714422341)
 _ONE = np.uint64(1)
 _ZERO = np.uint64(0)
 
+_MASK52 = np.uint64(0x000FFFFFFFFFFFFF)
 _ZIG_R = 3.6541528853610087963519472518
 _ZIG_INV_R = 0.27366123732975827203338247596
 _KI = ki_double.astype(np.uint64)
@@ -139,9 +140,21 @@ def _next_double(st):
 
 @njit(cache=True, nogil=True, inline="always")
 def _standard_normal(st):
-    """NumPy's ziggurat (random_standard_normal in distributions.c), draw for draw."""
+    """NumPy's ziggurat (random_standard_normal in distributions.c), draw for draw: its
+    common case (99% of draws) here, the rest in :func:`_ziggurat`."""
+    r = _next_uint64(st)
+    idx = r & np.uint64(0xFF)
+    rabs = (r >> np.uint64(9)) & _MASK52
+    if rabs < _KI[idx]:
+        x = np.float64(rabs) * _WI[idx]
+        return -x if (r >> np.uint64(8)) & _ONE else x
+    return _ziggurat(st, r)
+
+
+@njit(cache=True, nogil=True)
+def _ziggurat(st, r):
+    """The ziggurat of :func:`_standard_normal` from its first output ``r`` of ``st`` on."""
     while True:
-        r = _next_uint64(st)
         idx = np.intp(r & np.uint64(0xFF))
         r >>= np.uint64(8)
         sign = r & _ONE
@@ -161,6 +174,62 @@ def _standard_normal(st):
                     return _ZIG_R + xx
         elif (_FI[idx - 1] - _FI[idx]) * _next_double(st) + _FI[idx] < np.exp(-0.5 * x * x):
             return x
+        r = _next_uint64(st)
+
+
+# The 64 x 64 -> 128-bit product's high word in 32-bit halves, which vectorise (one
+# multiplier half of _MUL_LO each): numba's 128-bit multiply does not.
+_S32 = np.uint64(32)
+_LO_0 = np.uint64(int(_MUL_LO) & 0xFFFFFFFF)
+_LO_1 = np.uint64(int(_MUL_LO) >> 32)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lanes_normal(sv, src, r, out, tmp):
+    """One :func:`_standard_normal` of slot ``src`` of each of the 32 lanes into ``out``.
+
+    ``sv`` (slots, 4, 32) holds the lanes' PCG64 states lane innermost, so that the
+    state updates and the ziggurat's common case (99% of draws) are vector
+    instructions; a lane whose first output is rejected finishes on its own
+    (:func:`_ziggurat`, through ``tmp``). Every lane draws the numbers of
+    :func:`_standard_normal`, in the same order; a lane of zero state (past the batch)
+    draws zeros.
+    """
+    bad = 0
+    for lane in range(LANES):
+        hi = sv[src, 0, lane]
+        lo = sv[src, 1, lane]
+        # state = state * multiplier + inc (mod 2^128), as _pcg_step
+        a0 = lo & _M32
+        a1 = lo >> _S32
+        t = a0 * _LO_0
+        u = a1 * _LO_0 + (t >> _S32)
+        v = a0 * _LO_1 + (u & _M32)
+        p_lo = lo * _MUL_LO
+        p_hi = a1 * _LO_1 + (u >> _S32) + (v >> _S32) + hi * _MUL_LO + lo * _MUL_HI
+        n_lo = p_lo + sv[src, 3, lane]
+        n_hi = p_hi + sv[src, 2, lane] + (_ONE if n_lo < p_lo else _ZERO)
+        sv[src, 0, lane] = n_hi
+        sv[src, 1, lane] = n_lo
+        # the XSL-RR output, as _next_uint64
+        x = n_hi ^ n_lo
+        rot = n_hi >> np.uint64(58)
+        q = (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
+        r[lane] = q
+        idx = q & np.uint64(0xFF)
+        rabs = (q >> np.uint64(9)) & _MASK52
+        y = np.float64(rabs) * _WI[idx]
+        out[lane] = -y if (q >> np.uint64(8)) & _ONE else y
+        bad += rabs >= _KI[idx]
+    if bad:
+        for lane in range(LANES):
+            q = r[lane]
+            if (q >> np.uint64(9)) & _MASK52 >= _KI[q & np.uint64(0xFF)]:
+                for w in range(4):
+                    tmp[w] = sv[src, w, lane]
+                out[lane] = _ziggurat(tmp, q)
+                for w in range(4):
+                    sv[src, w, lane] = tmp[w]
 
 
 @njit(cache=True, nogil=True)
@@ -272,6 +341,22 @@ def _draw_block(st, sources, w, k0, nk, buf, nl):
             else:
                 for lane in range(nl):
                     buf[k, j, lane] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _draw_lanes(sv, sources, w, k0, nk, buf, nl):
+    """:func:`_draw_block` of a full group, its states ``sv`` (slots, 4, 32)
+    (:func:`_lanes_normal`); lanes past the batch keep zero inputs."""
+    r = np.empty(LANES, dtype=np.uint64)
+    tmp = np.empty(4, dtype=np.uint64)
+    for k in range(nk):
+        for j in range(sources.shape[0]):
+            src = sources[j]
+            if src >= 0:
+                _lanes_normal(sv, src, r, buf[k, j], tmp)
+            elif src == DETERMINISTIC:
+                for lane in range(nl):
+                    buf[k, j, lane] = w[k0 + k]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -735,9 +820,18 @@ def _run_group(F, G, H, J, seed, first, b0, width, streams, sources, random_road
     q4 = np.zeros(width)
     ring = _ring_of(ring0, b0, nl, width)
     mask = ring.shape[1] - 1
+    # a full group's streams lane innermost, for the vector draws (_draw_lanes)
+    sv = np.zeros((st.shape[1], 4, width if width == LANES else 0), dtype=np.uint64)
+    for lane in range(nl if width == LANES else 0):
+        for slot in range(st.shape[1]):
+            for i in range(4):
+                sv[slot, i, lane] = st[lane, slot, i]
     for k0 in range(0, warm + T, BLOCK):
         nk = min(BLOCK, warm + T - k0)
-        _draw_block(st, sources, w, k0, nk, buf, nl)
+        if width == LANES:
+            _draw_lanes(sv, sources, w, k0, nk, buf, nl)
+        else:
+            _draw_block(st, sources, w, k0, nk, buf, nl)
         for kk in range(nk):
             k = k0 + kk
             _load(z, ns, buf, kk)
