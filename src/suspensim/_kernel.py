@@ -343,10 +343,16 @@ def _draw_block(st, sources, w, k0, nk, buf, nl):
                     buf[k, j, lane] = 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _draw_lanes(sv, sources, w, k0, nk, buf, nl):
     """:func:`_draw_block` of a full group, its states ``sv`` (slots, 4, 32)
-    (:func:`_lanes_normal`); lanes past the batch keep zero inputs."""
+    (:func:`_lanes_normal`); lanes past the batch keep zero inputs.
+
+    Inlined, so that it compiles with the kernel, under the SLP vectoriser
+    (:func:`_slp_vectorised`): as a function of its own, a first compile outside it (a
+    test calling it directly) was cached and linked into the kernel without vectors,
+    which made the full car's kernel 2-3 times slower.
+    """
     r = np.empty(LANES, dtype=np.uint64)
     tmp = np.empty(4, dtype=np.uint64)
     for k in range(nk):
