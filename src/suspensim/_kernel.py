@@ -373,10 +373,11 @@ def _group(F, G, H, J, seed, first, b0, width, streams, random_road, road_state,
     Returns the number of real lanes, ``z = [xi; d]`` (ns+nd, width) at the initial
     state, and the PCG64 states (width, slots, 4) of each lane's streams (``streams``:
     their sub-stream numbers, the road's first). Lanes past the batch keep zero inputs
-    (and zero matrices, :func:`_csr`), so they stay at rest. The initial state is at rest but for the road's height at state
-    ``road_state`` (if >= 0: its stationary height, ``road_std`` times the road stream's
-    first normal, or ``zr0`` on a deterministic road), or ``x0[b]`` when ``x0`` has rows;
-    the road stream's first draw is made either way, so the road is the same.
+    (and zero matrices, :func:`_csr`), so they stay at rest. The initial state is at rest
+    but for the road's height at state ``road_state`` (if >= 0: its stationary height,
+    ``road_std`` times the road stream's first normal, or ``zr0`` on a deterministic
+    road), or ``x0[b]`` when ``x0`` has rows; the road stream's first draw is made either
+    way, so the road is the same.
     """
     nb, ns, _ = F.shape
     nd = G.shape[2]
