@@ -128,8 +128,14 @@ def _pcg_step(st):
 @njit(cache=True, nogil=True, inline="always")
 def _next_uint64(st):
     _pcg_step(st)
-    x = st[0] ^ st[1]
-    rot = st[0] >> np.uint64(58)
+    return _xsl_rr(st[0], st[1])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _xsl_rr(hi, lo):
+    """PCG64's output of the state (hi, lo): XSL-RR."""
+    x = hi ^ lo
+    rot = hi >> np.uint64(58)
     return (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
 
 
@@ -143,12 +149,17 @@ def _standard_normal(st):
     """NumPy's ziggurat (random_standard_normal in distributions.c), draw for draw: its
     common case (99% of draws) here, the rest in :func:`_ziggurat`."""
     r = _next_uint64(st)
+    x, accepted = _ziggurat_common(r)
+    return x if accepted else _ziggurat(st, r)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ziggurat_common(r):
+    """The ziggurat's candidate from output ``r`` and whether its common case takes it."""
     idx = r & np.uint64(0xFF)
     rabs = (r >> np.uint64(9)) & _MASK52
-    if rabs < _KI[idx]:
-        x = np.float64(rabs) * _WI[idx]
-        return -x if (r >> np.uint64(8)) & _ONE else x
-    return _ziggurat(st, r)
+    x = np.float64(rabs) * _WI[idx]
+    return (-x if (r >> np.uint64(8)) & _ONE else x), rabs < _KI[idx]
 
 
 @njit(cache=True, nogil=True)
@@ -190,7 +201,8 @@ def _lanes_normal(sv, src, r, out, tmp):
 
     ``sv`` (slots, 4, 32) holds the lanes' PCG64 states lane innermost, so that the
     state updates and the ziggurat's common case (99% of draws) are vector
-    instructions; a lane whose first output is rejected finishes on its own
+    instructions (the state update is :func:`_pcg_step`'s with the high word of the
+    product in 32-bit halves); a lane whose first output is rejected finishes on its own
     (:func:`_ziggurat`, through ``tmp``). Every lane draws the numbers of
     :func:`_standard_normal`, in the same order; a lane of zero state (past the batch)
     draws zeros.
@@ -211,20 +223,15 @@ def _lanes_normal(sv, src, r, out, tmp):
         n_hi = p_hi + sv[src, 2, lane] + (_ONE if n_lo < p_lo else _ZERO)
         sv[src, 0, lane] = n_hi
         sv[src, 1, lane] = n_lo
-        # the XSL-RR output, as _next_uint64
-        x = n_hi ^ n_lo
-        rot = n_hi >> np.uint64(58)
-        q = (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
+        q = _xsl_rr(n_hi, n_lo)
         r[lane] = q
-        idx = q & np.uint64(0xFF)
-        rabs = (q >> np.uint64(9)) & _MASK52
-        y = np.float64(rabs) * _WI[idx]
-        out[lane] = -y if (q >> np.uint64(8)) & _ONE else y
-        bad += rabs >= _KI[idx]
+        y, accepted = _ziggurat_common(q)
+        out[lane] = y
+        bad += not accepted
     if bad:
         for lane in range(LANES):
             q = r[lane]
-            if (q >> np.uint64(9)) & _MASK52 >= _KI[q & np.uint64(0xFF)]:
+            if not _ziggurat_common(q)[1]:
                 for w in range(4):
                     tmp[w] = sv[src, w, lane]
                 out[lane] = _ziggurat(tmp, q)
