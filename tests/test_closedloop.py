@@ -192,3 +192,49 @@ def test_continuous_poles_are_the_log_over_dt_and_zero_is_minus_infinity():
     out = continuous_poles(np.array([0.0, 1.0]), dt)
     assert out[0] == -np.inf and out[1] == 0.0
     assert out.shape == (2,) and np.iscomplexobj(out)
+
+
+def _van_loan_step_mean(A, S, dt):
+    """(1/dt) int_0^dt e^{A t} S e^{A' t} dt from Van Loan's block exponential (one car)."""
+    m = A.shape[0]
+    Z = np.zeros((2 * m, 2 * m))
+    Z[:m, :m], Z[:m, m:], Z[m:, m:] = -A, S, A.T
+    X = scipy.linalg.expm(Z * dt)
+    return X[m:, m:].T @ X[:m, m:] / dt
+
+
+def _held_system(rng, moving, held, scale):
+    """A Hold-like A: the first ``moving`` rows move (read every entry), the rest are zero."""
+    m = moving + held
+    A = np.zeros((m, m))
+    A[:moving] = rng.standard_normal((moving, m)) * scale
+    L = rng.standard_normal((m, m))
+    return A, L @ L.T
+
+
+def test_step_mean_by_blocks_is_van_loans_integral():
+    """The integral by the moving rows' blocks against Van Loan's block exponential, for
+    held rows in any place, none held, a stiff row and a batch of mixed patterns; a car's
+    result is the same bits alone and in the batch."""
+    from suspensim.closedloop import step_mean
+
+    rng = np.random.default_rng(11)
+    dt = 1e-3
+    cases = [_held_system(rng, 5, 4, 300.0), _held_system(rng, 7, 0, 50.0),
+             _held_system(rng, 3, 6, 5.0), _held_system(rng, 6, 3, 300.0)]
+    # the held rows in the middle, not only last, and one car with a stiffer row
+    perm = rng.permutation(9)
+    cases[0] = (cases[0][0][perm][:, perm], cases[0][1][perm][:, perm])
+    cases[3][0][0] *= 30.0
+    for A, S in cases:
+        got = step_mean(A[None], S[None], dt)[0]
+        want = _van_loan_step_mean(A, S, dt)
+        # the doublings' rounding grows with their number: 2e-13 at |A| dt = 2, 3e-12 at 50
+        assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
+        np.testing.assert_array_equal(got, got.T)
+    batch = [c for c in cases if c[0].shape[0] == 9]
+    A = np.stack([a for a, _ in batch])
+    S = np.stack([s for _, s in batch])
+    together = step_mean(A, S, dt)
+    for b, (a, s) in enumerate(batch):
+        np.testing.assert_array_equal(together[b], step_mean(a[None], s[None], dt)[0])
