@@ -195,50 +195,6 @@ _LO_0 = np.uint64(int(_MUL_LO) & 0xFFFFFFFF)
 _LO_1 = np.uint64(int(_MUL_LO) >> 32)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _lanes_normal(sv, src, r, out, tmp):
-    """One :func:`_standard_normal` of slot ``src`` of each of the 32 lanes into ``out``.
-
-    ``sv`` (slots, 4, 32) holds the lanes' PCG64 states lane innermost, so that the
-    state updates and the ziggurat's common case (99% of draws) are vector
-    instructions (the state update is :func:`_pcg_step`'s with the high word of the
-    product in 32-bit halves); a lane whose first output is rejected finishes on its own
-    (:func:`_ziggurat`, through ``tmp``). Every lane draws the numbers of
-    :func:`_standard_normal`, in the same order; a lane of zero state (past the batch)
-    draws zeros.
-    """
-    bad = 0
-    for lane in range(LANES):
-        hi = sv[src, 0, lane]
-        lo = sv[src, 1, lane]
-        # state = state * multiplier + inc (mod 2^128), as _pcg_step
-        a0 = lo & _M32
-        a1 = lo >> _S32
-        t = a0 * _LO_0
-        u = a1 * _LO_0 + (t >> _S32)
-        v = a0 * _LO_1 + (u & _M32)
-        p_lo = lo * _MUL_LO
-        p_hi = a1 * _LO_1 + (u >> _S32) + (v >> _S32) + hi * _MUL_LO + lo * _MUL_HI
-        n_lo = p_lo + sv[src, 3, lane]
-        n_hi = p_hi + sv[src, 2, lane] + (_ONE if n_lo < p_lo else _ZERO)
-        sv[src, 0, lane] = n_hi
-        sv[src, 1, lane] = n_lo
-        q = _xsl_rr(n_hi, n_lo)
-        r[lane] = q
-        y, accepted = _ziggurat_common(q)
-        out[lane] = y
-        bad += not accepted
-    if bad:
-        for lane in range(LANES):
-            q = r[lane]
-            if not _ziggurat_common(q)[1]:
-                for w in range(4):
-                    tmp[w] = sv[src, w, lane]
-                out[lane] = _ziggurat(tmp, q)
-                for w in range(4):
-                    sv[src, w, lane] = tmp[w]
-
-
 @njit(cache=True, nogil=True)
 def _seed_state(seed, index, stream, st):
     """PCG64(SeedSequence(seed, spawn_key=(index, stream))) into ``st``."""
@@ -352,13 +308,21 @@ def _draw_block(st, sources, w, k0, nk, buf, nl):
 
 @njit(cache=True, nogil=True, inline="always")
 def _draw_lanes(sv, sources, w, k0, nk, buf, nl):
-    """:func:`_draw_block` of a full group, its states ``sv`` (slots, 4, 32)
-    (:func:`_lanes_normal`); lanes past the batch keep zero inputs.
+    """:func:`_draw_block` of a full group, its states ``sv`` (slots, 4, 32) lane
+    innermost, so that the state updates and the ziggurat's common case (99% of draws)
+    are vector instructions (the state update is :func:`_pcg_step`'s with the high word
+    of the product in 32-bit halves); a lane whose first output is rejected finishes on
+    its own (:func:`_ziggurat`). Every lane draws the numbers of :func:`_standard_normal`,
+    in the same order; a lane of zero state (past the batch) draws zeros, and lanes
+    past the batch keep zero inputs.
 
-    Inlined, so that it compiles with the kernel, under the SLP vectoriser
-    (:func:`_slp_vectorised`): as a function of its own, a first compile outside it (a
-    test calling it directly) was cached and linked into the kernel without vectors,
-    which made the full car's kernel 2-3 times slower.
+    One function with its loops inside: a draw written as a function of its own, called
+    for each input and step with a view of ``buf``, cost four counted references (atomic
+    adds) on the way in and four on the way out of every draw; they were 7 % of the full
+    car's kernel time (sampled, 2026-12-25). Inlined, so that it compiles with the
+    kernel, under the SLP vectoriser (:func:`_slp_vectorised`): as a function of its own,
+    a first compile outside it (a test calling it directly) was cached and linked into
+    the kernel without vectors, which made the full car's kernel 2-3 times slower.
     """
     r = np.empty(LANES, dtype=np.uint64)
     tmp = np.empty(4, dtype=np.uint64)
@@ -366,7 +330,37 @@ def _draw_lanes(sv, sources, w, k0, nk, buf, nl):
         for j in range(sources.shape[0]):
             src = sources[j]
             if src >= 0:
-                _lanes_normal(sv, src, r, buf[k, j], tmp)
+                bad = 0
+                for lane in range(LANES):
+                    hi = sv[src, 0, lane]
+                    lo = sv[src, 1, lane]
+                    # state = state * multiplier + inc (mod 2^128), as _pcg_step
+                    a0 = lo & _M32
+                    a1 = lo >> _S32
+                    t = a0 * _LO_0
+                    u = a1 * _LO_0 + (t >> _S32)
+                    v = a0 * _LO_1 + (u & _M32)
+                    p_lo = lo * _MUL_LO
+                    p_hi = (a1 * _LO_1 + (u >> _S32) + (v >> _S32) + hi * _MUL_LO
+                            + lo * _MUL_HI)
+                    n_lo = p_lo + sv[src, 3, lane]
+                    n_hi = p_hi + sv[src, 2, lane] + (_ONE if n_lo < p_lo else _ZERO)
+                    sv[src, 0, lane] = n_hi
+                    sv[src, 1, lane] = n_lo
+                    q = _xsl_rr(n_hi, n_lo)
+                    r[lane] = q
+                    y, accepted = _ziggurat_common(q)
+                    buf[k, j, lane] = y
+                    bad += not accepted
+                if bad:
+                    for lane in range(LANES):
+                        q = r[lane]
+                        if not _ziggurat_common(q)[1]:
+                            for i in range(4):
+                                tmp[i] = sv[src, i, lane]
+                            buf[k, j, lane] = _ziggurat(tmp, q)
+                            for i in range(4):
+                                sv[src, i, lane] = tmp[i]
             elif src == DETERMINISTIC:
                 for lane in range(nl):
                     buf[k, j, lane] = w[k0 + k]
