@@ -516,16 +516,61 @@ def _csr(A, B, ptr, idx, b0, nl, width):
 
 @njit(cache=True, nogil=True, inline="always")
 def _load(z, ns, buf, kk):
-    for j in range(buf.shape[1]):
-        for lane in range(z.shape[1]):
-            z[ns + j, lane] = buf[kk, j, lane]
+    """The step's inputs ``buf[kk]`` into their rows of ``z``. A full group's rows are
+    copied as 32 loads and then 32 stores, which the SLP vectoriser packs into four
+    vector moves each: copied lane by lane, the arrays might alias as far as the
+    compiler knows, and every lane was a scalar load and store (with :func:`_store`, 3 %
+    of the full car's kernel samples, 2026-12-25)."""
+    if z.shape[1] == LANES:
+        for j in range(buf.shape[1]):
+            i = ns + j
+            v0, v1, v2, v3 = buf[kk, j, 0], buf[kk, j, 1], buf[kk, j, 2], buf[kk, j, 3]
+            v4, v5, v6, v7 = buf[kk, j, 4], buf[kk, j, 5], buf[kk, j, 6], buf[kk, j, 7]
+            v8, v9, v10, v11 = buf[kk, j, 8], buf[kk, j, 9], buf[kk, j, 10], buf[kk, j, 11]
+            v12, v13, v14, v15 = buf[kk, j, 12], buf[kk, j, 13], buf[kk, j, 14], buf[kk, j, 15]
+            v16, v17, v18, v19 = buf[kk, j, 16], buf[kk, j, 17], buf[kk, j, 18], buf[kk, j, 19]
+            v20, v21, v22, v23 = buf[kk, j, 20], buf[kk, j, 21], buf[kk, j, 22], buf[kk, j, 23]
+            v24, v25, v26, v27 = buf[kk, j, 24], buf[kk, j, 25], buf[kk, j, 26], buf[kk, j, 27]
+            v28, v29, v30, v31 = buf[kk, j, 28], buf[kk, j, 29], buf[kk, j, 30], buf[kk, j, 31]
+            z[i, 0], z[i, 1], z[i, 2], z[i, 3] = v0, v1, v2, v3
+            z[i, 4], z[i, 5], z[i, 6], z[i, 7] = v4, v5, v6, v7
+            z[i, 8], z[i, 9], z[i, 10], z[i, 11] = v8, v9, v10, v11
+            z[i, 12], z[i, 13], z[i, 14], z[i, 15] = v12, v13, v14, v15
+            z[i, 16], z[i, 17], z[i, 18], z[i, 19] = v16, v17, v18, v19
+            z[i, 20], z[i, 21], z[i, 22], z[i, 23] = v20, v21, v22, v23
+            z[i, 24], z[i, 25], z[i, 26], z[i, 27] = v24, v25, v26, v27
+            z[i, 28], z[i, 29], z[i, 30], z[i, 31] = v28, v29, v30, v31
+    else:
+        for j in range(buf.shape[1]):
+            for lane in range(z.shape[1]):
+                z[ns + j, lane] = buf[kk, j, lane]
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _store(z, nxt):
-    for i in range(nxt.shape[0]):
-        for lane in range(z.shape[1]):
-            z[i, lane] = nxt[i, lane]
+    """The next state into ``z``, a full group's rows as :func:`_load`'s."""
+    if z.shape[1] == LANES:
+        for i in range(nxt.shape[0]):
+            v0, v1, v2, v3 = nxt[i, 0], nxt[i, 1], nxt[i, 2], nxt[i, 3]
+            v4, v5, v6, v7 = nxt[i, 4], nxt[i, 5], nxt[i, 6], nxt[i, 7]
+            v8, v9, v10, v11 = nxt[i, 8], nxt[i, 9], nxt[i, 10], nxt[i, 11]
+            v12, v13, v14, v15 = nxt[i, 12], nxt[i, 13], nxt[i, 14], nxt[i, 15]
+            v16, v17, v18, v19 = nxt[i, 16], nxt[i, 17], nxt[i, 18], nxt[i, 19]
+            v20, v21, v22, v23 = nxt[i, 20], nxt[i, 21], nxt[i, 22], nxt[i, 23]
+            v24, v25, v26, v27 = nxt[i, 24], nxt[i, 25], nxt[i, 26], nxt[i, 27]
+            v28, v29, v30, v31 = nxt[i, 28], nxt[i, 29], nxt[i, 30], nxt[i, 31]
+            z[i, 0], z[i, 1], z[i, 2], z[i, 3] = v0, v1, v2, v3
+            z[i, 4], z[i, 5], z[i, 6], z[i, 7] = v4, v5, v6, v7
+            z[i, 8], z[i, 9], z[i, 10], z[i, 11] = v8, v9, v10, v11
+            z[i, 12], z[i, 13], z[i, 14], z[i, 15] = v12, v13, v14, v15
+            z[i, 16], z[i, 17], z[i, 18], z[i, 19] = v16, v17, v18, v19
+            z[i, 20], z[i, 21], z[i, 22], z[i, 23] = v20, v21, v22, v23
+            z[i, 24], z[i, 25], z[i, 26], z[i, 27] = v24, v25, v26, v27
+            z[i, 28], z[i, 29], z[i, 30], z[i, 31] = v28, v29, v30, v31
+    else:
+        for i in range(nxt.shape[0]):
+            for lane in range(z.shape[1]):
+                z[i, lane] = nxt[i, lane]
 
 
 @njit(cache=True, nogil=True, inline="always")
