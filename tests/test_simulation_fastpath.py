@@ -327,3 +327,34 @@ def test_vectorised_kernel_is_bit_identical_to_the_scalar_build(tmp_path):
                  samples=21, seed=7, record="stats", comfort=True)
     mine = np.concatenate([r.rms[k] for k in r.rms] + [r.peak[k] for k in r.peak] + [r.vdv])
     np.testing.assert_array_equal(mine, np.load(tmp_path / "scalar.npy"))
+
+
+def test_every_signature_compiles_with_the_slp_vectoriser():
+    """A second signature of a kernel (other argument types: a read-only array here, a
+    whole car after a quarter car in use) is compiled with the vectoriser on too, not
+    only the first one; each call with compiled types goes straight to the kernel."""
+    import re
+
+    from numba import njit
+
+    @njit
+    def four(a, out, S, pairs, heads, tap_state, tap_chain, tap_lag, ring0):
+        v0, v1, v2, v3 = a[0] * 3.0, a[1] * 3.0, a[2] * 3.0, a[3] * 3.0
+        out[0], out[1], out[2], out[3] = v0, v1, v2, v3
+
+    call = _kernel._slp_vectorised(four)
+    read_only = np.arange(4.0)
+    read_only.flags.writeable = False
+    for a in (np.arange(4.0), read_only, np.arange(4.0)):
+        out = np.zeros(4)
+        call(a, out)
+        np.testing.assert_array_equal(out, 3.0 * np.arange(4.0))
+    assert len(four.overloads) == 2
+    for sig in four.overloads:
+        assert re.search(r"\bvmulpd\s", four.inspect_asm(sig)), sig
+        assert _kernel.compiled_for(four, (np.zeros(4) if "readonly" not in str(sig[0])
+                                           else read_only, out, _kernel._NO_STAGE,
+                                           _kernel._NO_PAIRS, *_kernel._NO_DELAY))
+    assert not _kernel.compiled_for(four, (np.zeros(4, dtype=np.float32), out,
+                                           _kernel._NO_STAGE, _kernel._NO_PAIRS,
+                                           *_kernel._NO_DELAY))

@@ -998,6 +998,14 @@ _NO_STAGE = np.zeros((0, 0, 0))
 _NO_PAIRS = np.zeros((2, 0), dtype=np.uintp)
 
 
+def compiled_for(kernel, args) -> bool:
+    """Whether the Numba dispatcher ``kernel`` has machine code for the types of ``args``
+    (compiled or loaded from the disk cache in this process)."""
+    if not kernel.overloads:
+        return False
+    return tuple(kernel.typeof_pyval(a) for a in args) in kernel.overloads
+
+
 def _slp_vectorised(kernel):
     """``kernel`` compiled (or loaded from the cache) with LLVM's SLP vectoriser on.
 
@@ -1006,6 +1014,12 @@ def _slp_vectorised(kernel):
     is compiled, so it is turned on, under a lock, only for the call that compiles. The
     vectoriser does not reorder floating-point arithmetic (``fastmath`` stays off), so the
     numbers are those of the scalar code, bit for bit.
+
+    Each signature is its own compile: a call whose argument types have no machine code
+    yet (a whole car after a quarter car, a read-only array where a writable one was)
+    goes through the switch too. (Until 2026-12-25 only the first call did, and a second
+    signature compiled without vectors and was cached so: a fresh clone's benchmark ran
+    the full car at a third of its speed until the cache was cleared.)
     """
 
     @functools.wraps(kernel)
@@ -1013,7 +1027,7 @@ def _slp_vectorised(kernel):
         args = args + (_NO_STAGE if stage is None else stage,) + (
             _NO_PAIRS if pairs is None else pairs,) + (
             _NO_DELAY if delay is None else tuple(delay))
-        if kernel.overloads:
+        if compiled_for(kernel, args):
             return kernel(*args)
         _notice_compile()
         with _SLP_LOCK:

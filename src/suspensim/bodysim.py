@@ -443,9 +443,11 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
         sources[nd - (noisy.stop - noisy.start):] = 1
         # only the entries of sum s s' that some output reads (the same bits)
         pairs = loop.hold.pairs() if continuous else None
+        # the kernel's matrices contiguous, as the quarter car's: views of the loop's
+        # blocks are other argument types, a second compile of the kernel (30-40 s)
         return dict(hi=hi, chunk=chunk, hold=loop.hold, outputs=loop.outputs, rho=r,
                     exact=exact_rms, x0=x0, ring=ring, sources=sources, pairs=pairs,
-                    matrices=(F, G, H, J), P=P, S=S)
+                    matrices=tuple(np.ascontiguousarray(M) for M in (F, G, H, J)), P=P, S=S)
 
     def finish(lo: int, job: dict, sq: np.ndarray, outer: np.ndarray) -> None:
         """Block ``lo``'s RMS from the kernel's sums."""
