@@ -115,20 +115,26 @@ def bench_fullcar(n, steps, repeats, n_ref):
     duration = steps * DT
     # warm: the lanes' kernel loaded and its threads started (one car runs the narrow one)
     simulate(ctrl, FULLCAR_ROAD, car=car, duration=0.01, samples=n, start="rest")
-    ours = n * steps / best_of(repeats, lambda: simulate(
-        ctrl, FULLCAR_ROAD, car=car, duration=duration, samples=n, seed=SEED,
-        record="stats", start="rest"))
     loop = fullcar_loop(ctrl, car)
     sys_ = control.ss(loop.F[0], loop.G[0], loop.H[0], loop.J[0], DT)
     t = DT * np.arange(steps)
     inputs = [np.random.default_rng(b).standard_normal((loop.G.shape[2], steps))
               for b in range(n_ref)]
 
+    def ours():
+        simulate(ctrl, FULLCAR_ROAD, car=car, duration=duration, samples=n, seed=SEED,
+                 record="stats", start="rest")
+
     def reference():
         for d in inputs:
             control.forced_response(sys_, T=t, U=d, X0=np.zeros(loop.n_states))
 
-    return ours, n_ref * steps / best_of(max(1, repeats - 1), reference), loop.n_states
+    # interleaved, each the best of its runs: the shared machine's speed drifts by a
+    # third within minutes, and both should see the same phases of it
+    best = [float("inf"), float("inf")]
+    for _ in range(repeats):
+        best = [min(b, best_of(1, f)) for b, f in zip(best, (ours, reference))]
+    return n * steps / best[0], n_ref * steps / best[1], loop.n_states
 
 
 def bench_scipy(cars, steps, repeats):
