@@ -300,10 +300,11 @@ def main(argv=None):
                           "load_average": os.getloadavg()[0]}))
         return
 
-    # start-up: a fresh process with the on-disk cache, then with an empty cache
+    # start-up: a fresh process with an empty on-disk cache (it compiles), then another
+    # with the cache the first wrote (not the checkout's, which may be empty or stale)
     with tempfile.TemporaryDirectory() as cache:
         cold = child(2, 0.1, env={"NUMBA_CACHE_DIR": cache})
-    warm = child(2, 0.1)
+        warm = child(2, 0.1, env={"NUMBA_CACHE_DIR": cache})
     simulate(make_controller("fslqr", PAPER_VEHICLE), ROAD, duration=0.1, samples=2)
     ours = bench_suspensim(n, steps, rep)
     ours_samples = bench_suspensim(n, steps, rep, instant="samples")
