@@ -514,6 +514,8 @@ def _csr(A, B, ptr, idx, b0, nl, width):
     return V
 
 
+# alike by design, _load and _store: one copying through views of its arrays (_store(z[ns:],
+# buf[kk])) counts their references at every step, the full car 0.95-0.97x (2026-12-25)
 @njit(cache=True, nogil=True, inline="always")
 def _load(z, ns, buf, kk):
     """The step's inputs ``buf[kk]`` into their rows of ``z``. A full group's rows are
