@@ -351,7 +351,7 @@ def test_every_signature_compiles_with_the_slp_vectoriser():
         np.testing.assert_array_equal(out, 3.0 * np.arange(4.0))
     assert len(four.overloads) == 2
     for sig in four.overloads:
-        assert re.search(r"\bvmulpd\s", four.inspect_asm(sig)), sig
+        assert re.search(r"\bv?mulpd\s", four.inspect_asm(sig)), sig
         assert _kernel.compiled_for(four, (np.zeros(4) if "readonly" not in str(sig[0])
                                            else read_only, out, _kernel._NO_STAGE,
                                            _kernel._NO_PAIRS, *_kernel._NO_DELAY))

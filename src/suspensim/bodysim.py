@@ -443,11 +443,13 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
         sources[nd - (noisy.stop - noisy.start):] = 1
         # only the entries of sum s s' that some output reads (the same bits)
         pairs = loop.hold.pairs() if continuous else None
-        # the kernel's matrices contiguous, as the quarter car's: views of the loop's
-        # blocks are other argument types, a second compile of the kernel (30-40 s)
+        # the kernel's arrays contiguous, as the quarter car's: views of the loop's blocks
+        # (and a stationary start's transposed draws) are other argument types, each a
+        # compile of the kernel of its own (30-40 s)
+        F, G, H, J, P, S, x0 = (np.ascontiguousarray(M) for M in (F, G, H, J, P, S, x0))
         return dict(hi=hi, chunk=chunk, hold=loop.hold, outputs=loop.outputs, rho=r,
                     exact=exact_rms, x0=x0, ring=ring, sources=sources, pairs=pairs,
-                    matrices=tuple(np.ascontiguousarray(M) for M in (F, G, H, J)), P=P, S=S)
+                    matrices=(F, G, H, J), P=P, S=S)
 
     def finish(lo: int, job: dict, sq: np.ndarray, outer: np.ndarray) -> None:
         """Block ``lo``'s RMS from the kernel's sums."""
