@@ -171,14 +171,14 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
         Am = Ap[:, mv][:, :, mv] * h
         Ah = Ap[:, mv][:, :, hd] * h
         # int_0^h e^{A t} S e^{A' t} dt = sum_k h^{k+1} / (k+1)! L^k(S), L(X) = A X + X A':
-        # by blocks, L(X) = [[Y + Y', Z], [Z', 0]] with [Y Z] = [Am Ah] X's rows
+        # by blocks, L(X) = [[Y + Y', Z], [Z', 0]] with [Y Z] = [Am Ah] X's rows: only the
+        # first term, S h, has a held block
         Tm, Th = Sp[:, mv][:, :, mv] * h, Sp[:, mv][:, :, hd] * h
         Wm, Wh, Whh = Tm.copy(), Th.copy(), Sp[:, hd][:, :, hd] * h
-        Thh = Whh
         for k in range(1, 7):
             Y = Am @ Tm + Ah @ _t(Th)
-            Z = Am @ Th + Ah @ Thh
-            Tm, Th, Thh = (Y + _t(Y)) / (k + 1), Z / (k + 1), np.zeros_like(Thh)
+            Z = Am @ Th + Ah @ Whh if k == 1 else Am @ Th
+            Tm, Th = (Y + _t(Y)) / (k + 1), Z / (k + 1)
             Wm, Wh = Wm + Tm, Wh + Th
         # e^{A h}'s rows that move, [E G], by its Taylor series
         tE, tG = Am, Ah
