@@ -106,7 +106,8 @@ def bench_fullcar(n, steps, repeats, n_ref):
     """The full car under :data:`FULLCAR_CONTROLLER` on independent tracks: suspensim's
     kernel (streamed statistics, started at rest, masses sampled) and python-control's
     forced_response on the same loop (one car's F, G, H, J, every input of it a normal
-    per step), in steps/s.
+    per step), in steps/s; then suspensim's with the RMS at the samples, as
+    python-control's output is (the default, over all time, also sums ``s_k s_k'``).
     """
     import control
 
@@ -121,9 +122,12 @@ def bench_fullcar(n, steps, repeats, n_ref):
     inputs = [np.random.default_rng(b).standard_normal((loop.G.shape[2], steps))
               for b in range(n_ref)]
 
-    def ours():
+    def ours(instant="continuous"):
         simulate(ctrl, FULLCAR_ROAD, car=car, duration=duration, samples=n, seed=SEED,
-                 record="stats", start="rest")
+                 record="stats", start="rest", instant=instant)
+
+    def ours_samples():
+        ours("samples")
 
     def reference():
         for d in inputs:
@@ -131,10 +135,10 @@ def bench_fullcar(n, steps, repeats, n_ref):
 
     # interleaved, each the best of its runs: the shared machine's speed drifts by a
     # third within minutes, and both should see the same phases of it
-    best = [float("inf"), float("inf")]
+    best = [float("inf")] * 3
     for _ in range(repeats):
-        best = [min(b, best_of(1, f)) for b, f in zip(best, (ours, reference))]
-    return n * steps / best[0], n_ref * steps / best[1], loop.n_states
+        best = [min(b, best_of(1, f)) for b, f in zip(best, (ours, reference, ours_samples))]
+    return n * steps / best[0], n_ref * steps / best[1], loop.n_states, n * steps / best[2]
 
 
 def bench_scipy(cars, steps, repeats):
@@ -276,13 +280,15 @@ def main(argv=None):
           f"sensors, sampled masses; best of {rep}; {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
     if args.fullcar:
-        full, full_pc, states = bench_fullcar(n // 4, steps, rep, n_ref)
+        full, full_pc, states, full_samples = bench_fullcar(n // 4, steps, rep, n_ref)
         print(f"full car, four-wheel {FULLCAR_CONTROLLER}, {states} states, class C at "
               f"100 km/h: suspensim "
               f"{full:.4g} steps/s, python-control {full_pc:.4g} steps/s "
-              f"({full / full_pc:.0f}x)")
+              f"({full / full_pc:.0f}x); RMS at the samples {full_samples:.4g} steps/s "
+              f"({full_samples / full_pc:.0f}x)")
         print(json.dumps({"fullcar_steps_per_s": full,
                           "fullcar_python_control_steps_per_s": full_pc,
+                          "fullcar_samples_steps_per_s": full_samples,
                           "load_average": os.getloadavg()[0]}))
         return
     if args.instants:
@@ -321,7 +327,7 @@ def main(argv=None):
     durations = [duration / 8, duration / 4, duration / 2, duration]
     tv, td = bench_scaling(vehicles, durations, n // 4, duration, rep)
     mem = child(mem_n, duration)
-    full, full_pc, full_states = bench_fullcar(n // 4, steps, rep, n_ref)
+    full, full_pc, full_states, full_samples = bench_fullcar(n // 4, steps, rep, n_ref)
 
     av, bv, r2v = linear_fit(vehicles, tv)
     ad, bd, r2d = linear_fit(durations, td)
@@ -338,6 +344,7 @@ def main(argv=None):
         ("scipy.signal.dlsim", sp, f"{n_ref} cars, scaled"),
         (f"suspensim, full car, 4-wheel {FULLCAR_CONTROLLER}", full,
          f"{n // 4} cars, {full_states} states"),
+        ("suspensim, full car, at the samples", full_samples, "instant='samples'"),
         ("python-control, the same full car", full_pc, f"{n_ref} cars, scaled"),
     ]
     print(f"\n{'method':36s} {'steps/s':>12s} {'vs suspensim':>13s}  note")
@@ -382,6 +389,7 @@ def main(argv=None):
         "max_rss_mib_benchmark": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "fullcar_steps_per_s": full,
         "fullcar_python_control_steps_per_s": full_pc,
+        "fullcar_samples_steps_per_s": full_samples,
     }))
 
 
