@@ -396,3 +396,47 @@ def test_the_loop_built_on_the_kept_road_states_is_the_compacted_loop(car, road,
         np.testing.assert_array_equal(getattr(dense[6], field), getattr(kept[6], field))
     assert dense[6].size == kept[6].size
     np.testing.assert_array_equal(loop.hold.M, whole.hold.M)
+
+
+@pytest.mark.parametrize("options", [dict(record="stats", start="rest"),
+                                     dict(record="series", start="stationary")])
+def test_the_kernel_pool_gives_the_numbers_of_one_call_per_block(monkeypatch, options):
+    """Each block's groups of 32 cars on a pool thread apiece (one Numba thread each) give
+    the numbers of one kernel call per block over Numba's threads, bit for bit: 70 cars,
+    blocks of 64 and 6, the pool's groups 32, 32 and 6."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numba
+
+    from suspensim import bodysim
+
+    calls = []
+    for name in ("run_lanes", "run_narrow"):
+        kernel = getattr(bodysim, name)
+
+        def counted(*args, kernel=kernel, **kw):
+            calls.append(args[0].shape[0])
+            return kernel(*args, **kw)
+
+        monkeypatch.setattr(bodysim, name, counted)
+    c = make_controller("fslqr", PAPER_VEHICLE)
+
+    def run():
+        calls.clear()
+        r = simulate(c, RandomRoad("C", 90.0), car=FullCar(), duration=0.3, samples=70,
+                     seed=4, **options)
+        return r, list(calls)
+
+    pooled, pooled_calls = run()
+    monkeypatch.setattr(bodysim, "_kernel_pool",
+                        lambda: (ThreadPoolExecutor(max_workers=1), False))
+    whole, whole_calls = run()
+    assert whole_calls == [64, 6]
+    if numba.get_num_threads() > 1 and numba.threading_layer() != "workqueue":
+        assert pooled_calls == [32, 32, 6]
+    for k in whole.rms:
+        np.testing.assert_array_equal(pooled.rms[k], whole.rms[k])
+        np.testing.assert_array_equal(pooled.peak[k], whole.peak[k])
+    if whole.signals is not None:
+        for k in whole.signals:
+            np.testing.assert_array_equal(pooled.signals[k], whole.signals[k])

@@ -15,6 +15,11 @@ from numba.extending import intrinsic
 # Generator support); the tests check every draw against NumPy itself.
 from numba.np.random._constants import fi_double, ki_double, wi_double
 
+try:  # numba's own fingerprint of an argument's type (not a public API: optional)
+    from numba._dispatcher import compute_fingerprint as _compute_fingerprint
+except ImportError:  # pragma: no cover - a numba without it asks typeof instead
+    _compute_fingerprint = None
+
 __all__ = [
     "BLOCK",
     "LANES",
@@ -1008,6 +1013,20 @@ def compiled_for(kernel, args) -> bool:
     return tuple(kernel.typeof_pyval(a) for a in args) in kernel.overloads
 
 
+def _fingerprints(args) -> tuple | None:
+    """The arguments' types as Numba's dispatcher tells them apart (dtype, dimensions,
+    layout, writability), in a fraction of a microsecond each: ``typeof`` took 26 us an
+    argument, 1 ms a call of the kernel's 37 (2026-12-25). None (ask ``typeof``) when
+    numba has no such function, or for an integer outside int64, whose type is its
+    value's."""
+    if _compute_fingerprint is None:
+        return None
+    for a in args:
+        if type(a) is int and not -2**63 <= a < 2**63:
+            return None
+    return tuple(_compute_fingerprint(a) for a in args)
+
+
 def _slp_vectorised(kernel):
     """``kernel`` compiled (or loaded from the cache) with LLVM's SLP vectoriser on.
 
@@ -1024,12 +1043,20 @@ def _slp_vectorised(kernel):
     the full car at a third of its speed until the cache was cleared.)
     """
 
+    # the argument types already seen compiled, by their fingerprints (_fingerprints)
+    seen = set()
+
     @functools.wraps(kernel)
     def call(*args, delay=None, stage=None, pairs=None):
         args = args + (_NO_STAGE if stage is None else stage,) + (
             _NO_PAIRS if pairs is None else pairs,) + (
             _NO_DELAY if delay is None else tuple(delay))
+        key = _fingerprints(args)
+        if key is not None and key in seen:
+            return kernel(*args)
         if compiled_for(kernel, args):
+            if key is not None:
+                seen.add(key)
             return kernel(*args)
         _notice_compile()
         with _SLP_LOCK:

@@ -7,11 +7,12 @@ from concurrent.futures import ThreadPoolExecutor
 import dataclasses
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ._blas import one_blas_thread
 from ._checks import SuspensionError
-from ._kernel import DETERMINISTIC, ZERO, run_lanes, run_narrow, seed_words, uniforms
+from ._kernel import DETERMINISTIC, LANES, ZERO, run_lanes, run_narrow, seed_words, uniforms
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import BodyMassRanges, FullCar, HalfCar
 from .bodyloop import (block_stationary_covariance, body_closed_loop, body_closed_loops,
@@ -50,6 +51,8 @@ _NARROW = 4
 #: a chunk of 256 of them spends a third of its building time touching new memory
 #: (measured: 0.81 s against 0.51 s in blocks of 64 for 250 full cars).
 _BLOCK = 64
+#: Blocks built ahead of the kernel.
+_AHEAD = 2
 
 
 def body_lqr_weights(weights) -> dict[str, float]:
@@ -465,20 +468,42 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
         else:
             rms[lo:hi] = rms_samples[lo:hi]
 
+    def run_cars(job: dict, lo: int, a: int, b: int, out: np.ndarray, sq: np.ndarray,
+                 outer: np.ndarray) -> None:
+        """The kernel on cars ``a .. b`` of block ``lo`` (views of its arrays: the same
+        argument types as the whole block's, so the same compiled kernel)."""
+        F, G, H, J = (M[a:b] for M in job["matrices"])
+        x0 = job["x0"][a:b] if job["x0"].shape[0] else job["x0"]
+        ring = job["ring"]
+        if ring is not None:
+            ring = ring[:4] + (ring[4][a:b],)
+        fourth = job["outputs"].index("acc_weighted") if comfort else -1
+        kernel = run_narrow if b - a <= _NARROW else run_lanes
+        kernel(F, G, H, J, words, first_vehicle + lo + a, streams, job["sources"], True,
+               -1, 0.0, 0.0, x0, w, warm, steps, np.inf, np.zeros((0, 1, 1)),
+               np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), -1, fourth, job["P"][a:b],
+               job["hold"].clip_input[a:b], out[a:b] if out.shape[0] else out, sq[a:b],
+               peak[lo + a:lo + b], sum4[lo + a:lo + b] if comfort else sum4,
+               outer[a:b], finite[lo + a:lo + b], delay=ring, stage=job["S"][a:b],
+               pairs=job["pairs"])
+
     # every car's linear algebra on one BLAS thread: beside the kernel's threads a
     # threaded OpenBLAS made a full car's stationary start 4 times slower on 2 cores
-    # (eigh, the output covariances), and the loops' building with it. The next block
-    # is built, and the last one's RMS computed, on a thread of their own while the
-    # kernel runs (it holds no lock), so that no core waits while Python builds (250 full
-    # cars x 10 s from rest: 0.42-0.55 s against 0.50-0.56 s, side by side, 2026-12-24)
-    with one_blas_thread(), ThreadPoolExecutor(max_workers=1) as pool:
-        ahead = pool.submit(prepare, starts[0]) if starts else None
-        done = []
+    # (eigh, the output covariances), and the loops' building with it. The blocks are
+    # built, and their RMS computed, on a thread of their own (two blocks ahead), and
+    # each block's groups of cars run on a pool of kernel threads, one group each (one
+    # Numba thread per pool thread): a thread that is done takes the next group, where
+    # the kernel's own threads waited at the end of every block for the slower of them
+    # (the one that shared its core with the Python).
+    kernels, grouped = _kernel_pool()
+    with one_blas_thread(), ThreadPoolExecutor(max_workers=1) as pool, kernels:
+        ahead = [pool.submit(prepare, lo) for lo in starts[:_AHEAD]]
+        running, done = [], []
         for i, lo in enumerate(starts):
-            job = ahead.result()
-            if i + 1 < len(starts):
-                ahead = pool.submit(prepare, starts[i + 1])
-            hi, hold, outputs = job["hi"], job["hold"], job["outputs"]
+            job = ahead.pop(0).result()
+            if i + _AHEAD < len(starts):
+                ahead.append(pool.submit(prepare, starts[i + _AHEAD]))
+            hi, outputs = job["hi"], job["outputs"]
             n_out = len(outputs)
             if rms is None:
                 rms, rms_samples, peak = (np.empty((samples, n_out)) for _ in range(3))
@@ -490,22 +515,38 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                 exact[lo:hi] = job["exact"]
             out = signals[lo:hi] if series else np.empty((0, 0, 0))
             sq = np.empty((hi - lo, n_out))
-            pairs = job["pairs"]
-            outer = np.empty((hi - lo, pairs.shape[1] if continuous else 0))
-            fourth = outputs.index("acc_weighted") if comfort else -1
-            kernel = run_narrow if hi - lo <= _NARROW else run_lanes
-            kernel(*job["matrices"], words, first_vehicle + lo, streams, job["sources"], True,
-                   -1, 0.0, 0.0, job["x0"], w, warm, steps, np.inf, np.zeros((0, 1, 1)),
-                   np.zeros((0, 1, 1)), np.zeros((0, 1, 1)), -1, fourth, job["P"],
-                   hold.clip_input, out, sq, peak[lo:hi], sum4[lo:hi], outer, finite[lo:hi],
-                   delay=job["ring"], stage=job["S"], pairs=pairs)
-            done.append(pool.submit(finish, lo, job, sq, outer))
-            if progress is not None:
-                progress(hi - lo)
+            outer = np.empty((hi - lo, job["pairs"].shape[1] if continuous else 0))
+            width = LANES if grouped and hi - lo > _NARROW else hi - lo
+            groups = [kernels.submit(run_cars, job, lo, a, min(a + width, hi - lo), out, sq,
+                                     outer) for a in range(0, hi - lo, width)]
+            running.append((lo, job, groups, sq, outer))
+            # the block before is done (its groups were queued first): its RMS
+            while running and (len(running) > 1 or i + 1 == len(starts)):
+                lo0, job0, groups0, sq0, outer0 = running.pop(0)
+                for g in groups0:
+                    g.result()
+                done.append(pool.submit(finish, lo0, job0, sq0, outer0))
+                if progress is not None:
+                    progress(job0["hi"] - lo0)
         for f in done:
             f.result()
     return BodyRun(outputs, cars, rms, rms_samples, peak, signals, finite, rho, exact,
                    sum4 if comfort else None)
+
+
+def _kernel_pool() -> tuple[ThreadPoolExecutor, bool]:
+    """The threads that run a block's kernel, and whether each takes one group of cars.
+
+    One pool thread per Numba thread, each running its groups on one Numba thread of its
+    own, where Numba's threading layer allows kernels launched from several threads at
+    once (OpenMP, TBB); with its ``workqueue`` layer (which does not) one pool thread
+    runs each block whole, over Numba's threads, as before 2026-12-25.
+    """
+    threads = numba.get_num_threads()  # starts Numba's threading layer if it is not yet
+    if threads == 1 or numba.threading_layer() == "workqueue":
+        return ThreadPoolExecutor(max_workers=1), False
+    return ThreadPoolExecutor(max_workers=threads, initializer=numba.set_num_threads,
+                              initargs=(1,)), True
 
 
 def exact_body_rms(cars, law: DiscreteLaw | None, road: RandomRoad, *, dt: float,
