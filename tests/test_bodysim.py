@@ -440,3 +440,25 @@ def test_the_kernel_pool_gives_the_numbers_of_one_call_per_block(monkeypatch, op
     if whole.signals is not None:
         for k in whole.signals:
             np.testing.assert_array_equal(pooled.signals[k], whole.signals[k])
+
+
+def test_the_kernel_pool_keeps_the_callers_number_of_threads():
+    """A caller that allows one Numba thread (``numba.set_num_threads``, a setting per
+    thread) gets one: the pool's single thread runs on one Numba thread too."""
+    import numba
+
+    from suspensim import bodysim
+
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        pool, grouped = bodysim._kernel_pool()
+        with pool:
+            assert pool.submit(numba.get_num_threads).result() == 1
+        assert not grouped
+    finally:
+        numba.set_num_threads(before)
+    pool, grouped = bodysim._kernel_pool()
+    with pool:
+        threads = pool.submit(numba.get_num_threads).result()
+    assert threads == (1 if grouped else before)

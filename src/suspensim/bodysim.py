@@ -537,14 +537,17 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
 def _kernel_pool() -> tuple[ThreadPoolExecutor, bool]:
     """The threads that run a block's kernel, and whether each takes one group of cars.
 
-    One pool thread per Numba thread, each running its groups on one Numba thread of its
-    own, where Numba's threading layer allows kernels launched from several threads at
-    once (OpenMP, TBB); with its ``workqueue`` layer (which does not) one pool thread
-    runs each block whole, over Numba's threads, as before 2026-12-25.
+    One pool thread per Numba thread of the caller, each running its groups on one Numba
+    thread of its own, where Numba's threading layer allows kernels launched from several
+    threads at once (OpenMP, TBB); with its ``workqueue`` layer (which does not) one pool
+    thread runs each block whole, over the caller's number of Numba threads (as before
+    2026-12-25). Either way the run uses the threads the caller's
+    ``numba.set_num_threads`` allows, which is a setting per thread.
     """
     threads = numba.get_num_threads()  # starts Numba's threading layer if it is not yet
     if threads == 1 or numba.threading_layer() == "workqueue":
-        return ThreadPoolExecutor(max_workers=1), False
+        return ThreadPoolExecutor(max_workers=1, initializer=numba.set_num_threads,
+                                  initargs=(threads,)), False
     return ThreadPoolExecutor(max_workers=threads, initializer=numba.set_num_threads,
                               initargs=(1,)), True
 
