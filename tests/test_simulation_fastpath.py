@@ -358,3 +358,29 @@ def test_every_signature_compiles_with_the_slp_vectoriser():
     assert not _kernel.compiled_for(four, (np.zeros(4, dtype=np.float32), out,
                                            _kernel._NO_STAGE, _kernel._NO_PAIRS,
                                            *_kernel._NO_DELAY))
+
+
+def test_a_call_of_known_argument_types_skips_typeof(monkeypatch):
+    """Once a call's argument types were found compiled, the next call of the same types
+    goes to the kernel by their fingerprints, without ``typeof`` (``compiled_for``); other
+    types (a read-only array) are still looked up, and compiled with the vectoriser."""
+    from numba import njit
+
+    @njit
+    def twice(a, out, S, pairs, heads, tap_state, tap_chain, tap_lag, ring0):
+        out[0] = 2.0 * a[0]
+
+    call = _kernel._slp_vectorised(twice)
+    looked_up = []
+    compiled_for = _kernel.compiled_for
+    monkeypatch.setattr(_kernel, "compiled_for",
+                        lambda k, args: looked_up.append(1) or compiled_for(k, args))
+    out = np.zeros(1)
+    for _ in range(3):
+        call(np.ones(1), out)
+    # compiled by the first call, found compiled by the second, known by the third
+    assert len(looked_up) == 2 and out[0] == 2.0
+    read_only = np.ones(1)
+    read_only.flags.writeable = False
+    call(read_only, out)
+    assert len(looked_up) == 3 and len(twice.overloads) == 2
