@@ -136,9 +136,16 @@ def bench_fullcar(n, steps, repeats, n_ref):
     # interleaved, each the best of its runs: the shared machine's speed drifts by a
     # third within minutes, and both should see the same phases of it
     best = [float("inf")] * 3
+    paired = []
     for _ in range(repeats):
-        best = [min(b, best_of(1, f)) for b, f in zip(best, (ours, reference, ours_samples))]
-    return n * steps / best[0], n_ref * steps / best[1], loop.n_states, n * steps / best[2]
+        times = [best_of(1, f) for f in (ours, reference, ours_samples)]
+        best = [min(b, t) for b, t in zip(best, times)]
+        # each repeat's ratio of the two runs made one after the other (python-control's
+        # own speed moves by half between runs on this machine: a ratio of two bests can
+        # pair a quiet moment of one with a busy one of the other)
+        paired.append((n / times[0]) / (n_ref / times[1]))
+    return (n * steps / best[0], n_ref * steps / best[1], loop.n_states,
+            n * steps / best[2], paired)
 
 
 def bench_scipy(cars, steps, repeats):
@@ -280,15 +287,18 @@ def main(argv=None):
           f"sensors, sampled masses; best of {rep}; {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
     if args.fullcar:
-        full, full_pc, states, full_samples = bench_fullcar(n // 4, steps, rep, n_ref)
+        full, full_pc, states, full_samples, paired = bench_fullcar(n // 4, steps, rep,
+                                                                   n_ref)
         print(f"full car, four-wheel {FULLCAR_CONTROLLER}, {states} states, class C at "
               f"100 km/h: suspensim "
               f"{full:.4g} steps/s, python-control {full_pc:.4g} steps/s "
               f"({full / full_pc:.0f}x); RMS at the samples {full_samples:.4g} steps/s "
-              f"({full_samples / full_pc:.0f}x)")
+              f"({full_samples / full_pc:.0f}x); each repeat's pair of runs "
+              + ", ".join(f"{r:.0f}x" for r in paired))
         print(json.dumps({"fullcar_steps_per_s": full,
                           "fullcar_python_control_steps_per_s": full_pc,
                           "fullcar_samples_steps_per_s": full_samples,
+                          "fullcar_paired_ratios": paired,
                           "load_average": os.getloadavg()[0]}))
         return
     if args.instants:
@@ -327,7 +337,8 @@ def main(argv=None):
     durations = [duration / 8, duration / 4, duration / 2, duration]
     tv, td = bench_scaling(vehicles, durations, n // 4, duration, rep)
     mem = child(mem_n, duration)
-    full, full_pc, full_states, full_samples = bench_fullcar(n // 4, steps, rep, n_ref)
+    full, full_pc, full_states, full_samples, full_paired = bench_fullcar(n // 4, steps, rep,
+                                                                     n_ref)
 
     av, bv, r2v = linear_fit(vehicles, tv)
     ad, bd, r2d = linear_fit(durations, td)
@@ -390,6 +401,7 @@ def main(argv=None):
         "fullcar_steps_per_s": full,
         "fullcar_python_control_steps_per_s": full_pc,
         "fullcar_samples_steps_per_s": full_samples,
+        "fullcar_paired_ratios": full_paired,
     }))
 
 
