@@ -107,7 +107,9 @@ def bench_fullcar(n, steps, repeats, n_ref):
     kernel (streamed statistics, started at rest, masses sampled) and python-control's
     forced_response on the same loop (one car's F, G, H, J, every input of it a normal
     per step), in steps/s; then suspensim's with the RMS at the samples, as
-    python-control's output is (the default, over all time, also sums ``s_k s_k'``).
+    python-control's output is (the default, over all time, also sums ``s_k s_k'``);
+    then each repeat's ratio of its own two runs, suspensim's default over
+    python-control's (the first three each the best of the repeats).
     """
     import control
 
