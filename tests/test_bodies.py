@@ -294,3 +294,29 @@ def test_scaled_refuses_a_mass_that_is_not_positive(ms, factor, argument):
     with pytest.raises(SuspensionError) as info:
         FullCar().scaled(ms, factor)
     assert info.value.argument == argument
+
+
+def test_parts_are_the_hand_written_matrices():
+    """The body's mass, corner geometry, stiffness (springs and anti-roll bars) and static
+    tyre loads, built for a batch at once, against each written out for one car."""
+    car = FullCar(ms=1250.0, iy=1900.0, ix=420.0, a=1.1, b=1.6, track=(1.52, 1.58),
+                  ks=(31000.0, 30000.0, 27000.0, 26000.0), anti_roll_front=9000.0,
+                  anti_roll_rear=4000.0, mu=(34.0, 35.0, 41.0, 42.0))
+    np.testing.assert_array_equal(car.body_mass, np.diag([1250.0, 1900.0, 420.0]))
+    np.testing.assert_array_equal(car.corner_geometry, [[1, 1.1, 0.76], [1, 1.1, -0.76],
+                                                        [1, -1.6, 0.79], [1, -1.6, -0.79]])
+    K = np.diag(car.ks)
+    for i, (bar, width) in enumerate(((9000.0, 1.52), (4000.0, 1.58))):
+        K[2 * i:2 * i + 2, 2 * i:2 * i + 2] += bar / width**2 * np.array([[1, -1], [-1, 1]])
+    np.testing.assert_array_equal(car.suspension_stiffness, K)
+    share = np.array([1.6, 1.6, 1.1, 1.1]) / 2.7 / 2
+    np.testing.assert_allclose(car.static_tyre_load, 9.81 * (1250.0 * share + car.mu),
+                               rtol=1e-15)
+    half = HalfCar(ms=610.0, iy=950.0, a=1.25, b=1.45, ks=(29000.0, 31000.0))
+    np.testing.assert_array_equal(half.body_mass, np.diag([610.0, 950.0]))
+    np.testing.assert_array_equal(half.corner_geometry, [[1, 1.25], [1, -1.45]])
+    np.testing.assert_array_equal(half.suspension_stiffness, np.diag([29000.0, 31000.0]))
+    np.testing.assert_allclose(half.static_tyre_load,
+                               9.81 * (610.0 * np.array([1.45, 1.25]) / 2.7 + half.mu),
+                               rtol=1e-15)
+

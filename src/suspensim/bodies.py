@@ -100,18 +100,52 @@ class _Body:
     def to_dict(self) -> dict:
         return {"model": self.model, **dataclasses.asdict(self)}
 
-    def _axle_share(self) -> np.ndarray:
-        """The share of the body's weight that each corner carries (CG on the centreline)."""
-        front, rear = self.b / self.wheelbase, self.a / self.wheelbase
-        per_side = 1 if self.model == "half" else 2
-        return np.array([front if c[0] == "f" else rear for c in self.corners]) / per_side
+    @classmethod
+    def _numbers(cls, cars) -> dict[str, np.ndarray]:
+        """Each field of ``cars`` (of this model) as an array, a car per row: (n,) for a
+        scalar, (n, corners) per corner, (n, 2) for the full car's track."""
+        return {f.name: np.array([getattr(c, f.name) for c in cars], dtype=float)
+                for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def _loads(cls, v: dict[str, np.ndarray]) -> np.ndarray:
+        """:attr:`static_tyre_load` of the cars ``v`` (:meth:`_numbers`), (n, corners)."""
+        wheelbase = v["a"] + v["b"]
+        front, rear = v["b"] / wheelbase, v["a"] / wheelbase
+        per_side = 1 if cls.model == "half" else 2
+        share = np.stack([front if c[0] == "f" else rear for c in CORNERS[cls.model]],
+                         axis=1) / per_side
+        return v["g"][:, None] * (v["ms"][:, None] * share + v["mu"])
+
+    @classmethod
+    def _masses(cls, v: dict[str, np.ndarray]) -> np.ndarray:
+        """:attr:`body_mass` of the cars ``v``, (n, body, body)."""
+        diagonal = np.stack([v["ms"]] + [v[name] for name in cls._INERTIAS], axis=1)
+        return _diagonal(diagonal)
 
     @property
     def static_tyre_load(self) -> np.ndarray:
         """Static load of each tyre, N: the body's share by the lever rule plus the wheel,
         ``ms g b / (a + b) / 2 + mu_fl g`` at FL (no ``/ 2`` for the half car). DTLc at a
         corner is relative to it, as ``(ms + mu) g`` is for the quarter car (eq. 5)."""
-        return self.g * (self.ms * self._axle_share() + np.array(self.mu))
+        return self._loads(self._numbers([self]))[0]
+
+    @property
+    def body_mass(self) -> np.ndarray:
+        """The body's mass matrix over :data:`~suspensim.signals.BODY_MOTIONS`."""
+        return self._masses(self._numbers([self]))[0]
+
+    @property
+    def corner_geometry(self) -> np.ndarray:
+        """Rows ``[1, x_i(, y_i)]``: the body's vertical displacement at each corner over
+        (z, theta(, phi))."""
+        return self._geometry(self._numbers([self]))[0]
+
+    @property
+    def suspension_stiffness(self) -> np.ndarray:
+        """Stiffness over the corners' suspension travels, N/m (with the full car's
+        anti-roll bars, each a spring between its axle's left and right travel)."""
+        return self._stiffness(self._numbers([self]))[0]
 
     def scaled(self, ms: float, mu_factor: float = 1.0):
         """This car with sprung mass ``ms``, the inertias scaled with it (the same radii of
@@ -185,20 +219,18 @@ class HalfCar(_Body):
     def __post_init__(self):
         self._check(("ms", "iy", "a", "b", "g"))
 
-    @property
-    def body_mass(self) -> np.ndarray:
-        """The body's mass matrix over (heave, pitch)."""
-        return np.diag([self.ms, self.iy])
+    @staticmethod
+    def _geometry(v: dict[str, np.ndarray]) -> np.ndarray:
+        """Rows ``[1, x_i]`` of the cars ``v`` (:meth:`_numbers`): the body's vertical
+        displacement at each corner over (z, theta), (n, 2, 2)."""
+        one = np.ones_like(v["a"])
+        return np.stack([np.stack([one, v["a"]], axis=1),
+                         np.stack([one, -v["b"]], axis=1)], axis=1)
 
-    @property
-    def corner_geometry(self) -> np.ndarray:
-        """Rows ``[1, x_i]``: the body's vertical displacement at each corner over (z, theta)."""
-        return np.array([[1.0, self.a], [1.0, -self.b]])
-
-    @property
-    def suspension_stiffness(self) -> np.ndarray:
-        """Stiffness over the corners' suspension travels, N/m."""
-        return np.diag(self.ks)
+    @staticmethod
+    def _stiffness(v: dict[str, np.ndarray]) -> np.ndarray:
+        """The suspension stiffness over the corners' travels, N/m, (n, 2, 2)."""
+        return _diagonal(v["ks"])
 
 
 @dataclass(frozen=True)
@@ -261,29 +293,25 @@ class FullCar(_Body):
         for name in ("anti_roll_front", "anti_roll_rear"):
             object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
 
-    @property
-    def body_mass(self) -> np.ndarray:
-        """The body's mass matrix over (heave, pitch, roll)."""
-        return np.diag([self.ms, self.iy, self.ix])
+    @staticmethod
+    def _geometry(v: dict[str, np.ndarray]) -> np.ndarray:
+        """Rows ``[1, x_i, y_i]`` of the cars ``v`` (:meth:`_numbers`): the body's
+        vertical displacement at each corner over (z, theta, phi), (n, 4, 3)."""
+        a, b, tf, tr = v["a"], v["b"], v["track"][:, 0], v["track"][:, 1]
+        one = np.ones_like(a)
+        rows = [(a, tf / 2), (a, -tf / 2), (-b, tr / 2), (-b, -tr / 2)]
+        return np.stack([np.stack([one, x, y], axis=1) for x, y in rows], axis=1)
 
-    @property
-    def corner_geometry(self) -> np.ndarray:
-        """Rows ``[1, x_i, y_i]``: the body's vertical displacement at each corner over
-        (z, theta, phi)."""
-        tf, tr = self.track
-        return np.array([[1.0, self.a, tf / 2], [1.0, self.a, -tf / 2],
-                         [1.0, -self.b, tr / 2], [1.0, -self.b, -tr / 2]])
-
-    @property
-    def suspension_stiffness(self) -> np.ndarray:
-        """Stiffness over the corners' suspension travels, N/m: the springs, and each
-        anti-roll bar as a spring between its axle's left and right travel."""
-        K = np.diag(self.ks)
-        for axle, (bar, width) in enumerate(zip((self.anti_roll_front, self.anti_roll_rear),
-                                                self.track)):
-            k = bar / width**2
+    @staticmethod
+    def _stiffness(v: dict[str, np.ndarray]) -> np.ndarray:
+        """The suspension stiffness over the corners' travels, N/m, (n, 4, 4): the
+        springs, and each anti-roll bar as a spring between its axle's left and right
+        travel."""
+        K = _diagonal(v["ks"])
+        for axle, bar in enumerate((v["anti_roll_front"], v["anti_roll_rear"])):
+            k = (bar / v["track"][:, axle] ** 2)[:, None, None]
             i = 2 * axle
-            K[i:i + 2, i:i + 2] += k * np.array([[1.0, -1.0], [-1.0, 1.0]])
+            K[:, i:i + 2, i:i + 2] += k * np.array([[1.0, -1.0], [-1.0, 1.0]])
         return K
 
 
@@ -301,16 +329,31 @@ def model_of(car) -> str:
                           argument="vehicle")
 
 
-def _parts(car) -> dict[str, np.ndarray]:
-    """Every model as body, corner geometry and per-corner diagonal matrices."""
-    if isinstance(car, QuarterCar):
-        return {"Mb": np.array([[car.ms]]), "T": np.ones((1, 1)), "Mu": np.array([[car.mu]]),
-                "Ks": np.array([[car.ks]]), "Cs": np.array([[car.cs]]),
-                "Kt": np.array([[car.kt]]), "Ct": np.array([[car.ct]]),
-                "z_max": np.array([car.z_max]), "load": np.array([car.static_tyre_load])}
-    return {"Mb": car.body_mass, "T": car.corner_geometry, "Mu": np.diag(car.mu),
-            "Ks": car.suspension_stiffness, "Cs": np.diag(car.cs), "Kt": np.diag(car.kt),
-            "Ct": np.diag(car.ct), "z_max": np.array(car.z_max), "load": car.static_tyre_load}
+def _diagonal(d: np.ndarray) -> np.ndarray:
+    """Each row of ``d`` (n, k) as a diagonal matrix, (n, k, k)."""
+    n, k = d.shape
+    out = np.zeros((n, k, k))
+    out[:, np.arange(k), np.arange(k)] = d
+    return out
+
+
+def _parts(cars) -> dict[str, np.ndarray]:
+    """Every model as body, corner geometry and per-corner diagonal matrices, for cars of
+    one model, stacked (a car per leading row): each part one array operation over the
+    cars (a Monte Carlo's block: a part per car took a fifth of a full car's loop)."""
+    cars = list(cars)
+    first = cars[0]
+    if isinstance(first, QuarterCar):
+        one = {k: np.array([[getattr(c, k)] for c in cars])[:, :, None]
+               for k in ("ms", "mu", "ks", "cs", "kt", "ct")}
+        return {"Mb": one["ms"], "T": np.ones((len(cars), 1, 1)), "Mu": one["mu"],
+                "Ks": one["ks"], "Cs": one["cs"], "Kt": one["kt"], "Ct": one["ct"],
+                "z_max": np.array([[c.z_max] for c in cars]),
+                "load": np.array([[c.static_tyre_load] for c in cars])}
+    v = type(first)._numbers(cars)
+    return {"Mb": first._masses(v), "T": first._geometry(v), "Mu": _diagonal(v["mu"]),
+            "Ks": first._stiffness(v), "Cs": _diagonal(v["cs"]), "Kt": _diagonal(v["kt"]),
+            "Ct": _diagonal(v["ct"]), "z_max": v["z_max"], "load": first._loads(v)}
 
 
 def mass_stiffness_damping(car: Car) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -322,7 +365,7 @@ def mass_stiffness_damping(car: Car) -> tuple[np.ndarray, np.ndarray, np.ndarray
     wheel's displacement.
     """
     model_of(car)
-    p = _parts(car)
+    p = {k: v[0] for k, v in _parts([car]).items()}
     nb, nc = p["Mb"].shape[0], p["Mu"].shape[0]
     M = np.zeros((nb + nc, nb + nc))
     M[:nb, :nb], M[nb:, nb:] = p["Mb"], p["Mu"]
@@ -393,8 +436,7 @@ def state_space_arrays(cars) -> tuple[np.ndarray, ...]:
     model = model_of(cars[0])
     if any(model_of(c) != model for c in cars):
         raise SuspensionError("the cars of one state space share a model", argument="cars")
-    parts = [_parts(c) for c in cars]
-    p = {k: np.stack([q[k] for q in parts]) for k in parts[0]}
+    p = _parts(cars)
     Mb, T, Mu = p["Mb"], p["T"], p["Mu"]
     Ks, Cs, Kt, Ct = p["Ks"], p["Cs"], p["Kt"], p["Ct"]
     m, nb, nc = len(cars), Mb.shape[1], Mu.shape[1]

@@ -249,10 +249,12 @@ def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
     n, nx = warps.shape
     big = np.abs(warps).max(axis=1, keepdims=True)
     l = np.where(np.abs(warps) > 1e-12 * big, warps, 0.0)
-    drops = {int(np.flatnonzero(np.abs(row) >= 0.5 * np.abs(row).max())[-1]) for row in l}
-    if len(drops) != 1:
+    # each car's last entry of at least half its largest weight
+    heavy = np.abs(l) >= 0.5 * np.abs(l).max(axis=1, keepdims=True)
+    drops = nx - 1 - np.argmax(heavy[:, ::-1], axis=1)
+    if np.any(drops != drops[0]):
         raise SuspensionError("the cars of one loop have different warps", argument="cars")
-    drop = drops.pop()
+    drop = int(drops[0])
     keep = np.delete(np.arange(nx), drop)
     V = np.repeat(np.eye(nx)[None][:, :, keep], n, axis=0)
     V[:, drop] = -l[:, keep] / l[:, drop, None]
