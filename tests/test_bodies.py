@@ -320,3 +320,21 @@ def test_parts_are_the_hand_written_matrices():
                                9.81 * (610.0 * np.array([1.45, 1.25]) / 2.7 + half.mu),
                                rtol=1e-15)
 
+
+@pytest.mark.parametrize("car", [
+    FullCar(),
+    FullCar(track=(1.45, 1.62), a=0.9, b=1.9, anti_roll_front=12000.0, ct=[0, 30, 5, 0],
+            mu=[31, 36, 44, 39], cs=[900, 1500, 1100, 1300])])
+def test_the_full_cars_warp_is_the_null_space_of_its_state_space(car):
+    """FullCar.warp, from the geometry alone, against the left null space of ``[A B]``
+    (SciPy, from the matrices): the same row up to sign, and the only one; the half car
+    has none."""
+    import scipy.linalg
+
+    ss = state_space(car)
+    null = scipy.linalg.null_space(np.hstack([ss.A, ss.B]).T)
+    assert null.shape[1] == 1
+    assert abs(abs(null[:, 0] @ car.warp) - 1.0) < 1e-12
+    assert np.abs(car.warp @ np.hstack([ss.A, ss.B])).max() < 1e-12 * np.abs(ss.A).max()
+    half = state_space(HalfCar())
+    assert scipy.linalg.null_space(np.hstack([half.A, half.B]).T).shape[1] == 0

@@ -293,6 +293,20 @@ class FullCar(_Body):
         for name in ("anti_roll_front", "anti_roll_rear"):
             object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
 
+    @property
+    def warp(self) -> np.ndarray:
+        """The road's warp as a unit row ``l`` over the states of :func:`state_space`,
+        with ``l A = 0`` and ``l B = 0``: the travel plus tyre deflection of each corner
+        weighted by ``+-1/track`` of its axle (FL and RR plus, FR and RL minus), so that
+        ``l x' = -(weights) . zr'``, whatever the masses, springs, dampers and forces
+        (``d' + e' = T v_b - zr'`` at every corner, and the weights make ``T`` vanish:
+        heave, pitch and roll move no warp). Its sign is arbitrary, as a null vector's.
+        """
+        tf, tr = self.track
+        w = np.array([1.0 / tf, -1.0 / tf, -1.0 / tr, 1.0 / tr])
+        row = np.concatenate([w, w, np.zeros(3 + 4)])
+        return row / np.linalg.norm(row)
+
     @staticmethod
     def _geometry(v: dict[str, np.ndarray]) -> np.ndarray:
         """Rows ``[1, x_i, y_i]`` of the cars ``v`` (:meth:`_numbers`): the body's

@@ -208,29 +208,20 @@ def _discretise_all(A, B, E, dt: float, bandwidth_hz: float | None = None):
     return X[:, :m, :m], X[:, :m, m:m + nc], X[:, :m, m + nc:]
 
 
-def _warp(ss) -> np.ndarray | None:
-    """The unit row ``l`` with ``l A = 0`` and ``l B = 0`` (the full car's road warp of
-    travel plus tyre deflection), None when there is none (the half car)."""
-    warps = _warps(ss.A[None], ss.B[None])
-    return None if warps is None else warps[0]
+def _warp(car) -> np.ndarray | None:
+    """The unit row ``l`` with ``l A = 0`` and ``l B = 0`` of ``car``'s state space (the
+    full car's road warp of travel plus tyre deflection, :attr:`~suspensim.bodies.
+    FullCar.warp`), None when there is none (the half car)."""
+    return car.warp if isinstance(car, FullCar) else None
 
 
-def _warps(A, B) -> np.ndarray | None:
-    """:func:`_warp` of each car of a batch, (n, nx); None when the cars have none.
-
-    The left singular vector of ``[A B]`` whose singular value is below ``eps`` times
-    its size and its largest (``scipy.linalg.null_space``'s rank test), car by car.
-    """
-    AB = np.concatenate([A, B], axis=2)
-    U, sv, _ = np.linalg.svd(AB)
-    tol = sv[:, :1] * np.finfo(float).eps * max(AB.shape[1:])
-    fixed = (sv <= tol).sum(axis=1) + (AB.shape[1] - sv.shape[1])
-    if not fixed.any():
-        return None
-    if not np.all(fixed == 1):
-        raise SuspensionError("the cars of one loop have different warps (a car with "
-                              "more than one motion that no force moves)", argument="cars")
-    return U[:, :, -1]
+def _warps(cars) -> np.ndarray | None:
+    """:func:`_warp` of each car of a batch, (n, nx); None when the cars have none. From
+    the geometry, which the cars of a loop share: the same row for each, alone or in a
+    batch (it was the left singular vector of ``[A B]``, car by car, a tenth of the
+    loop's Python; the test checks it against that)."""
+    warp = _warp(cars[0])
+    return None if warp is None else np.repeat(warp[None], len(cars), axis=0)
 
 
 def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
@@ -569,7 +560,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     # l'x[k+1] - l'x[k] = dt l'E w[k] exactly) and 0 in the stationary state; the loop
     # keeps 14 of the plant's states, z = x[keep], with x = V z + back r (_warp_bases)
     V, back, keep = np.eye(nx)[None], np.zeros((1, nx, nr)), np.arange(nx)
-    warps = _warps(A, B)
+    warps = _warps(cars)
     if warps is not None:
         V, back, keep = _warp_bases(warps, E @ Rw)
     nc = 0 if law is None else law.n_states
@@ -889,7 +880,7 @@ def simulate_samples(car: HalfCar | FullCar, road: RandomRoad, *, steps: int, se
     Cy, Dy = ss.C[rows], ss.D[rows]
     drive = w @ Gw.T
     x = np.zeros(nx)
-    warp = _warp(ss)
+    warp = _warp(car)
     if warp is not None:
         # start with the road's warp in the tyres (the stationary state's, see body_closed_loop)
         x = warp * (warp @ ss.E @ wheels[0])
@@ -1057,7 +1048,7 @@ def frequency_response(car: HalfCar | FullCar, law: DiscreteLaw | None, speed: f
     if nc:
         F[sc, sc] += law.Ac
         F[sc] += law.Bc @ Mm
-    _require_steady(F, _warp(ss) is not None, car.model)
+    _require_steady(F, _warp(car) is not None, car.model)
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co = np.array([ss.output(k)[0] for k in shown])
     Do = np.array([ss.output(k)[1] for k in shown])
