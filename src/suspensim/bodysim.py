@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 import dataclasses
 from dataclasses import dataclass
 
@@ -454,19 +454,22 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                     exact=exact_rms, x0=x0, ring=ring, sources=sources, pairs=pairs,
                     matrices=(F, G, H, J), P=P, S=S)
 
-    def finish(lo: int, job: dict, sq: np.ndarray, outer: np.ndarray) -> None:
-        """Block ``lo``'s RMS from the kernel's sums."""
-        hi = job["hi"]
-        rms_samples[lo:hi] = np.sqrt(sq / steps)
+    def finish(lo: int, job: dict, sq: np.ndarray, outer: np.ndarray, a: int = 0,
+               b: int | None = None) -> None:
+        """The RMS of cars ``a .. b`` of block ``lo`` (all of them by default) from the
+        kernel's sums."""
+        b = job["hi"] - lo if b is None else b
+        cut = slice(lo + a, lo + b)
+        rms_samples[cut] = np.sqrt(sq[a:b] / steps)
         if continuous:
+            hold = job["hold"] if (a, b) == (0, job["hi"] - lo) else job["hold"].cars(a, b)
             with np.errstate(invalid="ignore"):
-                mean_square = inter_sample_mean_square(job["hold"], outer,
-                                                       job["pairs"]) / steps
+                mean_square = inter_sample_mean_square(hold, outer[a:b], job["pairs"]) / steps
             # a diverged car's sums are not numbers either way
-            rms[lo:hi] = np.where(finite[lo:hi, None],
-                                  np.sqrt(np.clip(mean_square, 0.0, None)), rms_samples[lo:hi])
+            rms[cut] = np.where(finite[cut, None], np.sqrt(np.clip(mean_square, 0.0, None)),
+                                rms_samples[cut])
         else:
-            rms[lo:hi] = rms_samples[lo:hi]
+            rms[cut] = rms_samples[cut]
 
     def run_cars(job: dict, lo: int, a: int, b: int, out: np.ndarray, sq: np.ndarray,
                  outer: np.ndarray) -> None:
@@ -517,15 +520,24 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
             sq = np.empty((hi - lo, n_out))
             outer = np.empty((hi - lo, job["pairs"].shape[1] if continuous else 0))
             width = LANES if grouped and hi - lo > _NARROW else hi - lo
-            groups = [kernels.submit(run_cars, job, lo, a, min(a + width, hi - lo), out, sq,
-                                     outer) for a in range(0, hi - lo, width)]
+            groups = {kernels.submit(run_cars, job, lo, a, min(a + width, hi - lo), out, sq,
+                                     outer): (a, min(a + width, hi - lo))
+                      for a in range(0, hi - lo, width)}
             running.append((lo, job, groups, sq, outer))
-            # the block before is done (its groups were queued first): its RMS
+            # the block before is done (its groups were queued first): its RMS; the last
+            # block's group by group, each as soon as its cars are, so that the first
+            # one's runs beside the kernel of the last (otherwise the run's last
+            # milliseconds, on one core)
             while running and (len(running) > 1 or i + 1 == len(starts)):
                 lo0, job0, groups0, sq0, outer0 = running.pop(0)
-                for g in groups0:
+                if running or i + 1 < len(starts) or len(groups0) == 1:
+                    for g in groups0:
+                        g.result()
+                    done.append(pool.submit(finish, lo0, job0, sq0, outer0))
+                    continue
+                for g in as_completed(groups0):
                     g.result()
-                done.append(pool.submit(finish, lo0, job0, sq0, outer0))
+                    done.append(pool.submit(finish, lo0, job0, sq0, outer0, *groups0[g]))
                 if progress is not None:
                     progress(job0["hi"] - lo0)
         for f in done:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -76,6 +77,12 @@ class Hold:
     @property
     def size(self) -> int:
         return self.M.shape[1]
+
+    def cars(self, a: int, b: int) -> Hold:
+        """The Hold of cars ``a .. b`` of the batch (each car's integrals are its own: the
+        same bits alone, in a slice or in the whole batch)."""
+        return dataclasses.replace(self, M=self.M[a:b], P=self.P[a:b], C=self.C[a:b],
+                                   clip_input=self.clip_input[a:b])
 
     def pairs(self) -> np.ndarray:
         """The entries ``(i, j)``, ``i <= j``, of ``sum s_k s_k'`` that some output's mean
@@ -159,8 +166,13 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
     halvings = np.where(norm > 2.0**-8, np.ceil(np.log2(np.maximum(norm, 2.0**-8) * 2.0**8)), 0)
     # each car by its own halvings and its own rows that move, whatever the batch holds
     moves = np.any(A != 0.0, axis=2)
-    kinds, which = np.unique(np.column_stack([halvings, moves]), axis=0, return_inverse=True)
-    which = which.ravel()
+    keys = np.column_stack([halvings, moves])
+    if np.all(keys == keys[0]):
+        # a Monte Carlo's cars are usually of one kind (np.unique by rows takes a millisecond)
+        kinds, which = keys[:1], np.zeros(n, dtype=int)
+    else:
+        kinds, which = np.unique(keys, axis=0, return_inverse=True)
+        which = which.ravel()
     W = np.empty((n, m, m))
     for kind, (j, *moving) in enumerate(kinds):
         pick = which == kind
