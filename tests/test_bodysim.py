@@ -94,6 +94,31 @@ def test_same_numbers_whatever_the_chunking():
         np.testing.assert_array_equal(one.signals[k], split.signals[k])
 
 
+@pytest.mark.parametrize("samples, chunk", [(70, 256), (40, 256), (5, 2)])
+def test_progress_counts_every_car_once(samples, chunk):
+    """The progress callback hears of each block once, the last one too (whose RMS is
+    computed group by group): 70 cars are blocks of 64 and 6, 40 one block of two
+    groups, 5 in chunks of 2 the narrow kernel's."""
+    done = []
+    simulate(make_controller("fslqr", PAPER_VEHICLE), RandomRoad("C", 70.0), car=FullCar(),
+             duration=0.05, samples=samples, seed=3, chunk_size=chunk, start="rest",
+             progress=done.append, record="stats")
+    assert sum(done) == samples and all(d > 0 for d in done)
+
+
+def test_last_block_by_groups_is_the_whole_blocks_rms():
+    """The last block's RMS, group by group as the groups finish, is the RMS of the same
+    cars in a block of their own, bit for bit (40 cars: one block of two groups; 70
+    cars: blocks of 64 and 6)."""
+    c, road = make_controller("fslqr", PAPER_VEHICLE), RandomRoad("C", 70.0)
+    opts = dict(car=FullCar(), duration=0.2, seed=5, start="rest", record="stats")
+    both = simulate(c, road, samples=70, **opts)
+    first = simulate(c, road, samples=40, **opts)
+    for k in both.rms:
+        np.testing.assert_array_equal(both.rms[k][:40], first.rms[k])
+        np.testing.assert_array_equal(both.rms_samples[k][:40], first.rms_samples[k])
+
+
 def test_lqr_weights_map_every_corner():
     assert body_lqr_weights((2.0, 1.0, 5.0, 0.0)) == {"swsc": 2.0, "dtlc": 1.0,
                                                       "acc_corners": 5.0, "force": 1e-8}

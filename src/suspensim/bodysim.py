@@ -534,10 +534,10 @@ def run_body(car: HalfCar | FullCar, law: DiscreteLaw | None, road: RandomRoad, 
                     for g in groups0:
                         g.result()
                     done.append(pool.submit(finish, lo0, job0, sq0, outer0))
-                    continue
-                for g in as_completed(groups0):
-                    g.result()
-                    done.append(pool.submit(finish, lo0, job0, sq0, outer0, *groups0[g]))
+                else:
+                    for g in as_completed(groups0):
+                        g.result()
+                        done.append(pool.submit(finish, lo0, job0, sq0, outer0, *groups0[g]))
                 if progress is not None:
                     progress(job0["hi"] - lo0)
         for f in done:
