@@ -291,6 +291,41 @@ def test_the_holds_pairs_are_every_entry_an_output_reads(car, options):
                                   full)
 
 
+@pytest.mark.parametrize("car", [CAR, HALF, PAPER_VEHICLE], ids=["full", "half", "quarter"])
+@pytest.mark.parametrize("options", [
+    dict(), dict(noise=SensorNoise()),
+    dict(noise=SensorNoise(), actuator=Actuator(bandwidth_hz=30.0), comfort=True)],
+    ids=["ideal", "noise", "lag-comfort"])
+def test_mean_squares_by_groups_are_the_whole_integrals(car, options):
+    """:meth:`Hold.mean_squares` (each group of outputs' block through the step integral
+    on its own) against the diagonal of :meth:`Hold.mean_covariance` (the whole Hold's),
+    on a random covariance: the same to rounding, for every model; on the full car the
+    road heights' group is apart from the car's motion."""
+    from suspensim.closedloop import _groups_of
+
+    if isinstance(car, QuarterCar):
+        noise = options.get("noise", NO_NOISE)
+        loop = closed_loop(VehicleBatch.repeat(car, 1), make_controller("fslqr", car).law(DT),
+                           RandomRoad("C", 90.0), noise, DT,
+                           actuator=options.get("actuator", Actuator()),
+                           comfort=options.get("comfort", False))
+    else:
+        loop = body_closed_loop(car, RandomRoad("C", 90.0), law=sensor_law(car), **options)
+    hold, m = loop.hold, loop.hold.size
+    X = np.random.default_rng(8).standard_normal((m, 3 * m))
+    S = (X @ X.T)[None]
+    whole = np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2)
+    np.testing.assert_allclose(hold.mean_squares(S), whole, rtol=1e-12)
+    reads, outputs = np.any(hold.M != 0.0, axis=0), np.any(hold.C != 0.0, axis=0)
+    groups = _groups_of(m, reads.tobytes(), outputs.shape[0], outputs.tobytes(), hold.moving)
+    assert sorted(np.concatenate([rows for *_, rows in groups]).tolist()) == list(range(
+        len(loop.outputs)))
+    if car is CAR:
+        heights = [loop.outputs.index(k) for k in corner_signals("road_height", "full")]
+        assert len(groups) == 2 and set(heights) <= set(groups[1][2].tolist())
+        assert groups[0][0].size < m
+
+
 @pytest.mark.parametrize("car", [CAR, HALF], ids=["full", "half"])
 def test_c_the_continuous_rms_against_a_sub_stepped_car(car):
     """(c) The Hold's mean square over the steps of one run equals the absolute car's,

@@ -122,6 +122,81 @@ class Hold:
             cov = self.C @ W @ np.swapaxes(self.C, 1, 2)
         return 0.5 * (cov + np.swapaxes(cov, 1, 2))
 
+    def mean_squares(self, S: np.ndarray) -> np.ndarray:
+        """The diagonal of :meth:`mean_covariance`, (n, ny): each output's mean square.
+
+        Each output's reads only the block of its closure (:meth:`pairs`), so the
+        outputs are split in two groups that share no moving entry: those whose closures
+        reach the largest set of moving entries (on a whole car, the car's motion with
+        the forces, road velocities and sensors' noise), and all the others (the road
+        heights under the wheels, which move with their held velocities only, and the
+        held outputs); each group's block goes through :func:`step_mean` on its own.
+        The full car's Hold of 34 entries (19 moving) becomes 30 (15 moving) and 12
+        (4): 64 cars' integrals in about three quarters of the time, the same numbers
+        to rounding (each group's block is closed under ``M``: the integral on it is the
+        whole one's restricted to it).
+        """
+        reads = np.any(self.M != 0.0, axis=0)
+        outputs = np.any(self.C != 0.0, axis=0)
+        groups = _groups_of(reads.shape[0], reads.tobytes(), outputs.shape[0],
+                            outputs.tobytes(), self.moving)
+        n, ny = S.shape[0], self.C.shape[1]
+        out = np.zeros((n, ny))
+        with np.errstate(invalid="ignore", over="ignore"):
+            for entries, inner, rows in groups:
+                # the integral on the entries below `moving` (a held output's is S itself)
+                W = S[:, entries][:, :, entries]
+                mv = entries[inner]
+                W[:, inner[:, None] & inner] = step_mean(
+                    self.M[:, mv][:, :, mv], S[:, mv][:, :, mv], self.dt).reshape(n, -1)
+                C = self.C[:, rows][:, :, entries]
+                out[:, rows] = np.sum((C @ W) * C, axis=2)
+        return out
+
+
+def _closures(reads: np.ndarray, outputs: np.ndarray) -> np.ndarray:
+    """Each output's closure (ny, m) under ``M``'s pattern ``reads`` (m, m): the entries
+    of ``s`` its row ``outputs`` (ny, m) reaches."""
+    out = np.array(outputs, dtype=bool)
+    for o, reach in enumerate(out):
+        while True:
+            grown = reach | np.any(reads[reach], axis=0)
+            if np.array_equal(grown, reach):
+                break
+            reach = grown
+        out[o] = reach
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _groups_of(m: int, reads: bytes, ny: int, outputs: bytes, moving: int) -> tuple:
+    """:meth:`Hold.mean_squares`' groups of the patterns (as :func:`_pairs_of`'s): for
+    each, its entries (ascending), which of them are below ``moving`` (the integral's)
+    and its outputs."""
+    reads = np.frombuffer(reads, dtype=bool).reshape(m, m)
+    reach = _closures(reads, np.frombuffer(outputs, dtype=bool).reshape(ny, m))
+    moves = np.any(reads, axis=1) & (np.arange(m) < moving)
+    # outputs joined through a moving entry that both reach, as components
+    touch = (reach & moves) @ (reach & moves).T.astype(int) > 0
+    component = np.full(ny, -1)
+    for o in range(ny):
+        if component[o] < 0:
+            todo = [o]
+            component[o] = o
+            while todo:
+                for p in np.flatnonzero(touch[todo.pop()] & (component < 0)):
+                    component[p] = o
+                    todo.append(p)
+    span = {c: int(np.any(reach[component == c] & moves, axis=0).sum())
+            for c in set(component.tolist())}
+    main = max(span, key=lambda c: (span[c], -c))
+    groups = []
+    for rows in (np.flatnonzero(component == main), np.flatnonzero(component != main)):
+        if rows.size:
+            entries = np.flatnonzero(np.any(reach[rows], axis=0))
+            groups.append((entries, entries < moving, rows))
+    return tuple(groups)
+
 
 @functools.lru_cache(maxsize=64)
 def _pairs_of(m: int, reads: bytes, ny: int, outputs: bytes) -> np.ndarray:
@@ -129,12 +204,7 @@ def _pairs_of(m: int, reads: bytes, ny: int, outputs: bytes) -> np.ndarray:
     of ``C``, each as the bytes of a boolean array."""
     reads = np.frombuffer(reads, dtype=bool).reshape(m, m)
     need = np.zeros((m, m), dtype=bool)
-    for reach in np.frombuffer(outputs, dtype=bool).reshape(ny, m):
-        while True:
-            grown = reach | np.any(reads[reach], axis=0)
-            if np.array_equal(grown, reach):
-                break
-            reach = grown
+    for reach in _closures(reads, np.frombuffer(outputs, dtype=bool).reshape(ny, m)):
         need |= np.outer(reach, reach)
     j, i = np.nonzero(np.triu(need).T)
     return np.array([i, j], dtype=np.uintp)
@@ -227,7 +297,7 @@ def inter_sample_mean_square(hold: Hold, outer: np.ndarray,
     which no output reads, zero). The step's mean of ``y_i^2`` is linear in ``s_k s_k'``, so the sum
     over the steps is the step mean of the summed matrix,
     ``c_i' (1/dt) int_0^dt e^{M t} (sum s s') e^{M' t} dt c_i``: one integral per car
-    (:meth:`Hold.mean_covariance`), whatever the duration.
+    and group of outputs (:meth:`Hold.mean_squares`), whatever the duration.
     """
     n, m = outer.shape[0], hold.size
     if pairs is None:
@@ -237,7 +307,7 @@ def inter_sample_mean_square(hold: Hold, outer: np.ndarray,
     S = np.zeros((n, m, m))
     S[:, col, row] = outer
     S[:, row, col] = outer
-    return np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2).copy()
+    return hold.mean_squares(S)
 
 
 def continuous_poles(z, dt: float) -> np.ndarray:
