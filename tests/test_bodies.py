@@ -288,6 +288,25 @@ def test_scaled_is_the_checked_replace(car):
     assert car.scaled(car.ms) == car
 
 
+@pytest.mark.parametrize("car", [FullCar(), HalfCar(mu=[33, 41])])
+def test_scaled_cars_are_each_scaled(car):
+    """scaled_cars() makes a block's cars at once: each the car scaled() makes, field for
+    field, bit for bit and type for type; a bad value is refused as scaled() refuses it."""
+    rng = np.random.default_rng(2)
+    ms, factors = car.ms * (0.9 + 0.2 * rng.random(9)), 0.95 + 0.1 * rng.random(9)
+    for fast, m, f in zip(car.scaled_cars(ms, factors), ms, factors, strict=True):
+        slow = car.scaled(m, f)
+        assert fast == slow
+        for field in dataclasses.fields(car):
+            assert type(getattr(fast, field.name)) is type(getattr(slow, field.name))
+    with pytest.raises(SuspensionError) as info:
+        car.scaled_cars([car.ms, -1.0], [1.0, 1.0])
+    assert info.value.argument == "ms"
+    with pytest.raises(SuspensionError) as info:
+        car.scaled_cars([car.ms], [float("nan")])
+    assert info.value.argument == "mu"
+
+
 @pytest.mark.parametrize("ms, factor, argument", [(0.0, 1.0, "ms"), (float("nan"), 1.0, "ms"),
                                                   (1000.0, -0.5, "mu")])
 def test_scaled_refuses_a_mass_that_is_not_positive(ms, factor, argument):

@@ -167,6 +167,31 @@ class _Body:
             object.__setattr__(out, name, check_positive(name, getattr(self, name) * ratio))
         return out
 
+    def scaled_cars(self, ms, mu_factors) -> list:
+        """:meth:`scaled` for each of ``ms`` and ``mu_factors`` (sequences of one length):
+        the same cars, each field the same float, with one array operation per field for
+        them all (a Monte Carlo's block); a value that is not positive and finite is
+        refused as :meth:`scaled` refuses it."""
+        try:
+            ms = np.array(ms, dtype=float)
+            mu = np.array(self.mu)[None] * np.array(mu_factors, dtype=float)[:, None]
+            ratio = ms / self.ms
+            inertias = [getattr(self, name) * ratio for name in self._INERTIAS]
+            good = all(np.all(np.isfinite(x) & (x > 0)) for x in [ms, mu, *inertias])
+        except (TypeError, ValueError):
+            good = False
+        if not good or ms.shape != mu.shape[:1]:
+            return [self.scaled(m, f) for m, f in zip(ms, mu_factors, strict=True)]
+        cars = []
+        for i, (m, row) in enumerate(zip(ms.tolist(), mu.tolist())):
+            out = copy.copy(self)
+            object.__setattr__(out, "ms", m)
+            object.__setattr__(out, "mu", tuple(row))
+            for name, values in zip(self._INERTIAS, inertias):
+                object.__setattr__(out, name, float(values[i]))
+            cars.append(out)
+        return cars
+
 
 @dataclass(frozen=True)
 class HalfCar(_Body):
@@ -537,8 +562,8 @@ class BodyMassRanges:
         if u.ndim != 2 or u.shape[1] != 2:
             raise SuspensionError(f"uniforms must have shape (n, 2); got {u.shape}",
                                   argument="uniforms")
-        return [car.scaled(car.ms * (1 + self.ms_spread * (2 * a - 1)),
-                           1 + self.mu_spread * (2 * b - 1)) for a, b in u]
+        return car.scaled_cars(car.ms * (1 + self.ms_spread * (2 * u[:, 0] - 1)),
+                               1 + self.mu_spread * (2 * u[:, 1] - 1))
 
     def corners(self, car: HalfCar | FullCar) -> list:
         """The cars at the corners of the ranges."""
