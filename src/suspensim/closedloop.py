@@ -173,6 +173,8 @@ def _groups_of(m: int, reads: bytes, ny: int, outputs: bytes, moving: int) -> tu
     """:meth:`Hold.mean_squares`' groups of the patterns (as :func:`_pairs_of`'s): for
     each, its entries (ascending), which of them are below ``moving`` (the integral's)
     and its outputs."""
+    if ny == 0:
+        return ()
     reads = np.frombuffer(reads, dtype=bool).reshape(m, m)
     reach = _closures(reads, np.frombuffer(outputs, dtype=bool).reshape(ny, m))
     moves = np.any(reads, axis=1) & (np.arange(m) < moving)
