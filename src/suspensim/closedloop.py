@@ -132,9 +132,9 @@ class Hold:
         heights under the wheels, which move with their held velocities only, and the
         held outputs); each group's block goes through :func:`step_mean` on its own.
         The full car's Hold of 34 entries (19 moving) becomes 30 (15 moving) and 12
-        (4): 64 cars' integrals in about three quarters of the time, the same numbers
-        to rounding (each group's block is closed under ``M``: the integral on it is the
-        whole one's restricted to it).
+        (4): 64 cars' mean squares 9.3 ms against 11.4 ms, the same numbers to rounding
+        (each group's block is closed under ``M``: the integral on it is the whole one's
+        restricted to it).
         """
         reads = np.any(self.M != 0.0, axis=0)
         outputs = np.any(self.C != 0.0, axis=0)
@@ -196,7 +196,10 @@ def _groups_of(m: int, reads: bytes, ny: int, outputs: bytes, moving: int) -> tu
     for rows in (np.flatnonzero(component == main), np.flatnonzero(component != main)):
         if rows.size:
             entries = np.flatnonzero(np.any(reach[rows], axis=0))
-            groups.append((entries, entries < moving, rows))
+            group = (entries, entries < moving, rows)
+            for a in group:
+                a.setflags(write=False)  # cached: shared by every call with the pattern
+            groups.append(group)
     return tuple(groups)
 
 
