@@ -238,3 +238,22 @@ def test_step_mean_by_blocks_is_van_loans_integral():
     together = step_mean(A, S, dt)
     for b, (a, s) in enumerate(batch):
         np.testing.assert_array_equal(together[b], step_mean(a[None], s[None], dt)[0])
+
+
+def test_mean_squares_of_a_group_of_held_outputs_only():
+    """A group of outputs none of whose entries move (a held output alone) is its sums
+    themselves, as in the whole Hold's integral; and a batch of no cars has no integrals."""
+    from suspensim.closedloop import Hold, step_mean
+
+    M = np.zeros((2, 3, 3))
+    M[:, 0, 0], M[:, 0, 1] = [-40.0, -55.0], [7.0, 3.0]
+    C = np.zeros((2, 2, 3))
+    C[:, 0, 0], C[:, 1, 2] = 1.0, 2.0
+    hold = Hold(M=M, P=np.zeros((2, 3, 1)), C=C, clip_input=np.zeros((2, 3, 1)), dt=1e-3,
+                moving=2)
+    X = np.random.default_rng(5).standard_normal((2, 3, 9))
+    S = X @ np.swapaxes(X, 1, 2)
+    whole = np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2)
+    np.testing.assert_allclose(hold.mean_squares(S), whole, rtol=1e-13)
+    np.testing.assert_array_equal(hold.mean_squares(S)[:, 1], 4.0 * S[:, 2, 2])
+    assert step_mean(np.zeros((0, 4, 4)), np.zeros((0, 4, 4)), 1e-3).shape == (0, 4, 4)

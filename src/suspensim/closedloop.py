@@ -125,7 +125,7 @@ class Hold:
     def mean_squares(self, S: np.ndarray) -> np.ndarray:
         """The diagonal of :meth:`mean_covariance`, (n, ny): each output's mean square.
 
-        Each output's reads only the block of its closure (:meth:`pairs`), so the
+        Each output reads only the block of its closure (:meth:`pairs`), so the
         outputs are split in two groups that share no moving entry: those whose closures
         reach the largest set of moving entries (on a whole car, the car's motion with
         the forces, road velocities and sensors' noise), and all the others (the road
@@ -147,8 +147,9 @@ class Hold:
                 # the integral on the entries below `moving` (a held output's is S itself)
                 W = S[:, entries][:, :, entries]
                 mv = entries[inner]
-                W[:, inner[:, None] & inner] = step_mean(
-                    self.M[:, mv][:, :, mv], S[:, mv][:, :, mv], self.dt).reshape(n, -1)
+                if mv.size:
+                    W[:, inner[:, None] & inner] = step_mean(
+                        self.M[:, mv][:, :, mv], S[:, mv][:, :, mv], self.dt).reshape(n, -1)
                 C = self.C[:, rows][:, :, entries]
                 out[:, rows] = np.sum((C @ W) * C, axis=2)
         return out
@@ -242,7 +243,7 @@ def step_mean(A: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
     # each car by its own halvings and its own rows that move, whatever the batch holds
     moves = np.any(A != 0.0, axis=2)
     keys = np.column_stack([halvings, moves])
-    if np.all(keys == keys[0]):
+    if n and np.all(keys == keys[0]):
         # a Monte Carlo's cars are usually of one kind (np.unique by rows takes a millisecond)
         kinds, which = keys[:1], np.zeros(n, dtype=int)
     else:
