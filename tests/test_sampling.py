@@ -200,3 +200,26 @@ def test_road_first_stationary_draws_have_the_covariance_even_with_a_singular_ro
     np.testing.assert_array_equal(
         stationary_draws(S[:1].repeat(5, 0), 5, range(20, 25), road=slice(3, 7)),
         stationary_draws(S[:1].repeat(30, 0), 5, range(30), road=slice(3, 7))[20:25])
+
+
+def test_road_first_stationary_draws_are_continuous_in_the_covariance():
+    """A covariance with repeated eigenvalues (four sensors' noise of one variance, two
+    tracks alike), changed by rounding alone, gives the same draws to about the square
+    root of the change: the roots are the symmetric ones (an eigenvector basis turns
+    freely within a repeated eigenvalue's space, and drew another sample)."""
+    from suspensim.sampling import stationary_draws
+
+    rng = np.random.default_rng(6)
+    car = rng.standard_normal((3, 9))
+    road = np.kron(np.eye(2), rng.standard_normal((2, 2)))  # two tracks alike
+    A = np.zeros((11, 13))
+    A[:3, :9] = car
+    A[3:7, 9:13] = 0.3 * np.eye(4)  # four noise states, one variance, independent
+    A[7:, 9:13] = road
+    A[:3, 9:] += 0.2 * rng.standard_normal((3, 4))
+    S = A @ A.T
+    E = rng.standard_normal(S.shape)
+    T = S + 1e-15 * np.abs(S).max() * (E + E.T)
+    x, y = (stationary_draws(C[None].repeat(50, 0), 8, range(50), road=slice(7, 11))
+            for C in (S, T))
+    assert np.abs(x - y).max() < 1e-6 * np.sqrt(np.abs(S).max())

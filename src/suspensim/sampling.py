@@ -133,11 +133,16 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
 
     With ``road`` (the trailing states of the road, the same road for every car; any
     other slice draws every state together) the road is drawn first, ``r = Lr e_r`` with
-    ``Lr Lr' = Srr`` from one eigen-decomposition for all the cars (exact also for a
+    ``Lr = Srr^(1/2)`` from one eigen-decomposition for all the cars (exact also for a
     singular ``Srr``: identical tracks), and the car's states given it,
-    ``z = W e_r + Lc e_z`` with ``W = Szr Srr^+ Lr`` and ``Lc Lc' = Szz - W W'``: the same
-    distribution at the cost of the car's block per car instead of a Cholesky factor of
-    the whole loop. Drawn together, some states of a whole car's loop are exact functions
+    ``z = W e_r + Lc e_z`` with ``W = Szr (Srr^+)^(1/2)`` and ``Lc = (Szz - W W')^(1/2)``:
+    the same distribution at the cost of the car's block per car instead of a Cholesky
+    factor of the whole loop. The roots are the symmetric ones, ``V sqrt(L) V'``, which
+    are continuous in the covariance: a factor ``V sqrt(L)`` turns with the eigenvectors
+    wherever eigenvalues repeat (sensors with the same noise, a car symmetric left to
+    right), so that a change of the loop by rounding alone (a BLAS build, an equivalent
+    formula) drew another sample, up to 6 % of one car's RMS over 0.5 s (2026-12-25);
+    with the symmetric roots it moves the draw by about the square root of the rounding. Drawn together, some states of a whole car's loop are exact functions
     of the others (under a state law, the force held from the step before is one of the
     car's state and the road's last samples), so the correlations are then regularised by
     1e-9, above the solver's round-off (1e-12 of the correlations): a change of 1e-9 of
@@ -160,15 +165,17 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
         if factors is None or not np.array_equal(Srr, factors[0]):
             lam, V = np.linalg.eigh(Srr)
             keep = lam > 1e-12 * max(lam.max(), 0.0)
-            factors = (Srr, V[:, keep] * np.sqrt(lam[keep]), V[:, keep] / np.sqrt(lam[keep]))
+            Vk, root = V[:, keep], np.sqrt(lam[keep])
+            # the symmetric roots Srr^(1/2) and (Srr^+)^(1/2): see the docstring
+            factors = (Srr, (Vk * root) @ Vk.T, (Vk / root) @ Vk.T)
         _, Lr, Pinv = factors
-        er, ez = e[row, r0:r0 + Lr.shape[1]], e[row, :r0]
+        er, ez = e[row, r0:], e[row, :r0]
         W = S[b, :r0, r0:] @ Pinv
         mu, Q = np.linalg.eigh(S[b, :r0, :r0] - W @ W.T)
         # what the road fixes has no variance left: round-off, not a motion of its own
         mu[mu < 1e-12 * max(mu.max(), 0.0)] = 0.0
         out[b, r0:] = Lr @ er
-        out[b, :r0] = W @ er + (Q * np.sqrt(mu)) @ ez
+        out[b, :r0] = W @ er + ((Q * np.sqrt(mu)) @ Q.T) @ ez
     return out
 
 
