@@ -301,8 +301,6 @@ def test_mean_squares_by_groups_are_the_whole_integrals(car, options):
     on its own) against the diagonal of :meth:`Hold.mean_covariance` (the whole Hold's),
     on a random covariance: the same to rounding, for every model; on the full car the
     road heights' group is apart from the car's motion."""
-    from suspensim.closedloop import _groups_of
-
     if isinstance(car, QuarterCar):
         noise = options.get("noise", NO_NOISE)
         loop = closed_loop(VehicleBatch.repeat(car, 1), make_controller("fslqr", car).law(DT),
@@ -316,8 +314,7 @@ def test_mean_squares_by_groups_are_the_whole_integrals(car, options):
     S = (X @ X.T)[None]
     whole = np.diagonal(hold.mean_covariance(S), axis1=1, axis2=2)
     np.testing.assert_allclose(hold.mean_squares(S), whole, rtol=1e-12)
-    reads, outputs = np.any(hold.M != 0.0, axis=0), np.any(hold.C != 0.0, axis=0)
-    groups = _groups_of(m, reads.tobytes(), outputs.shape[0], outputs.tobytes(), hold.moving)
+    groups = hold.groups()
     assert sorted(np.concatenate([rows for *_, rows in groups]).tolist()) == list(range(
         len(loop.outputs)))
     if car is CAR:

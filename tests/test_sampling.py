@@ -210,14 +210,16 @@ def test_road_first_stationary_draws_are_continuous_in_the_covariance():
     from suspensim.sampling import stationary_draws
 
     rng = np.random.default_rng(6)
-    car = rng.standard_normal((3, 9))
-    road = np.kron(np.eye(2), rng.standard_normal((2, 2)))  # two tracks alike
-    A = np.zeros((11, 13))
-    A[:3, :9] = car
-    A[3:7, 9:13] = 0.3 * np.eye(4)  # four noise states, one variance, independent
-    A[7:, 9:13] = road
-    A[:3, 9:] += 0.2 * rng.standard_normal((3, 4))
+    A = np.zeros((11, 17))
+    A[:3, :9] = rng.standard_normal((3, 9))  # the car's motion
+    # four sensors' noise, one variance, independent of each other and of the road
+    A[3:7, 13:17] = 0.3 * np.eye(4)
+    A[7:, 9:13] = np.kron(np.eye(2), rng.standard_normal((2, 2)))  # two tracks alike
+    A[:3, 9:13] = 0.2 * rng.standard_normal((3, 4))
     S = A @ A.T
+    # the repeated eigenvalues are in the road's block and in the car's given the road
+    lam_road = np.linalg.eigvalsh(S[7:, 7:])
+    assert np.isclose(lam_road[0], lam_road[1]) and np.isclose(lam_road[2], lam_road[3])
     E = rng.standard_normal(S.shape)
     T = S + 1e-15 * np.abs(S).max() * (E + E.T)
     x, y = (stationary_draws(C[None].repeat(50, 0), 8, range(50), road=slice(7, 11))

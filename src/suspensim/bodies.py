@@ -160,11 +160,16 @@ class _Body:
         # every other parameter is this car's, already checked: a Monte Carlo makes a car
         # per sample, and replace() checking each field of each took a fifth of a full
         # car's Python time (the same numbers: replace() stores float(value) as here)
+        return self._rescaled(ms, mu, [check_positive(name, getattr(self, name) * ratio)
+                                       for name in self._INERTIAS])
+
+    def _rescaled(self, ms: float, mu: tuple[float, ...], inertias) -> _Body:
+        """This car with ``ms``, ``mu`` and the :attr:`_INERTIAS` set, already checked."""
         out = copy.copy(self)
         object.__setattr__(out, "ms", ms)
         object.__setattr__(out, "mu", mu)
-        for name in self._INERTIAS:
-            object.__setattr__(out, name, check_positive(name, getattr(self, name) * ratio))
+        for name, value in zip(self._INERTIAS, inertias, strict=True):
+            object.__setattr__(out, name, value)
         return out
 
     def scaled_cars(self, ms, mu_factors) -> list:
@@ -182,15 +187,8 @@ class _Body:
             good = False
         if not good or ms.shape != mu.shape[:1]:
             return [self.scaled(m, f) for m, f in zip(ms, mu_factors, strict=True)]
-        cars = []
-        for i, (m, row) in enumerate(zip(ms.tolist(), mu.tolist())):
-            out = copy.copy(self)
-            object.__setattr__(out, "ms", m)
-            object.__setattr__(out, "mu", tuple(row))
-            for name, values in zip(self._INERTIAS, inertias):
-                object.__setattr__(out, name, float(values[i]))
-            cars.append(out)
-        return cars
+        rows = zip(ms.tolist(), mu.tolist(), zip(*(x.tolist() for x in inertias)))
+        return [self._rescaled(m, tuple(row), values) for m, row, values in rows]
 
 
 @dataclass(frozen=True)

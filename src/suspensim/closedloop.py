@@ -98,11 +98,21 @@ class Hold:
         squares are the same bits as from the full sum. The pattern is the batch's (any
         car's nonzero): a superset of a car's own, which changes no bit.
         """
+        # a Monte Carlo's blocks share their pattern: the closures are found once
+        return _pairs_of(*self._patterns()).copy()
+
+    def groups(self) -> tuple:
+        """:meth:`mean_squares`' groups of outputs: for each, its entries of ``s``
+        (ascending), which of them are below :attr:`moving` (the integral's) and its
+        outputs, as read-only arrays."""
+        return _groups_of(*self._patterns(), self.moving)
+
+    def _patterns(self) -> tuple[int, bytes, int, bytes]:
+        """The batch's patterns of ``M`` (m, m) and ``C`` (ny, m) (any car's nonzero), as
+        the keys of the closures' caches: sizes and the bytes of boolean arrays."""
         reads = np.any(self.M != 0.0, axis=0)
         outputs = np.any(self.C != 0.0, axis=0)
-        # a Monte Carlo's blocks share their pattern: the closures are found once
-        return _pairs_of(reads.shape[0], reads.tobytes(), outputs.shape[0],
-                         outputs.tobytes()).copy()
+        return reads.shape[0], reads.tobytes(), outputs.shape[0], outputs.tobytes()
 
     def mean_covariance(self, S: np.ndarray) -> np.ndarray:
         """``(1/dt) int_0^dt C e^{M t} S e^{M' t} C' dt``, (n, ny, ny), for ``S = E[s_k s_k']``.
@@ -136,14 +146,10 @@ class Hold:
         (each group's block is closed under ``M``: the integral on it is the whole one's
         restricted to it).
         """
-        reads = np.any(self.M != 0.0, axis=0)
-        outputs = np.any(self.C != 0.0, axis=0)
-        groups = _groups_of(reads.shape[0], reads.tobytes(), outputs.shape[0],
-                            outputs.tobytes(), self.moving)
         n, ny = S.shape[0], self.C.shape[1]
         out = np.zeros((n, ny))
         with np.errstate(invalid="ignore", over="ignore"):
-            for entries, inner, rows in groups:
+            for entries, inner, rows in self.groups():
                 # the integral on the entries below `moving` (a held output's is S itself)
                 W = S[:, entries][:, :, entries]
                 mv = entries[inner]

@@ -142,11 +142,11 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
     wherever eigenvalues repeat (sensors with the same noise, a car symmetric left to
     right), so that a change of the loop by rounding alone (a BLAS build, an equivalent
     formula) drew another sample, up to 6 % of one car's RMS over 0.5 s (2026-12-25);
-    with the symmetric roots it moves the draw by about the square root of the rounding. Drawn together, some states of a whole car's loop are exact functions
-    of the others (under a state law, the force held from the step before is one of the
-    car's state and the road's last samples), so the correlations are then regularised by
-    1e-9, above the solver's round-off (1e-12 of the correlations): a change of 1e-9 of
-    each variance.
+    with the symmetric roots it moves the draw by about the square root of the rounding.
+    Drawn together, some states of a whole car's loop are exact functions of the others
+    (under a state law, the force held from the step before is one of the car's state and
+    the road's last samples), so the correlations are then regularised by 1e-9, above
+    the solver's round-off (1e-12 of the correlations): a change of 1e-9 of each variance.
     """
     S = np.asarray(covariance, dtype=float)
     n, ns, _ = S.shape
@@ -175,7 +175,7 @@ def stationary_draws(covariance: np.ndarray, seed: int, indices: Sequence[int], 
         # what the road fixes has no variance left: round-off, not a motion of its own
         mu[mu < 1e-12 * max(mu.max(), 0.0)] = 0.0
         out[b, r0:] = Lr @ er
-        out[b, :r0] = W @ er + ((Q * np.sqrt(mu)) @ Q.T) @ ez
+        out[b, :r0] = W @ er + Q @ (np.sqrt(mu) * (Q.T @ ez))
     return out
 
 
