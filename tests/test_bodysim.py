@@ -339,11 +339,19 @@ def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options
     run = dict(car=car, duration=0.4, samples=9, seed=11, record="series", **options)
     staged = simulate(ctrl, RandomRoad("D", 80.0), **run)
     loop = body_closed_loop(car, RandomRoad("D", 80.0), law=bodysim.body_law(ctrl, car, 1e-3))
-    assert loop.staged is not None and loop.staged.command.shape[1] == len(car.corners)
+    assert loop.staged is not None and loop.command.shape[1] == len(car.corners)
     ns = loop.n_states
-    # the collapsed loop is the staged one with its forces substituted
+    # the collapsed loop is the staged one with its staged quantities substituted
     K = loop.staged.command[0]
     nd = loop.G.shape[2]
+    # the kernel's stage, row by row (each reading the rows before it), is the same v
+    stage = loop.staged.stage[0]
+    assert stage.shape == (K.shape[0], ns + nd + K.shape[0])
+    assert not np.any(stage[:, ns + nd:][np.triu_indices(K.shape[0])])
+    v = np.zeros_like(K)
+    for i in range(K.shape[0]):
+        v[i] = stage[i, :ns + nd] + stage[i, ns + nd:] @ v
+    np.testing.assert_allclose(v, K, rtol=0, atol=1e-13 * np.abs(K).max())
     np.testing.assert_allclose(loop.F[0], loop.staged.F[0] + loop.staged.G[0][:, nd:] @ K[:, :ns],
                                rtol=0, atol=1e-13 * np.abs(loop.F).max())
     monkeypatch.setattr(bodysim, "body_closed_loops", lambda *a, **k: dataclasses.replace(

@@ -577,9 +577,14 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     ns, nd = start, nt + nn
     sp, sr, sc, sa, sn = (states[k] for k in ("plant", "road", "controller", "actuator",
                                                "noise"))
-    # every row below is a function of [xi; d; u]: the force u = Ku [xi; d] is staged,
-    # computed once per step and read by the rows it moves (_kernel's stage)
-    nz = ns + nd + nw
+    # every row below is a function of [xi; d; v]: the quantities v = [m; u] are staged,
+    # computed once per step, in order, and read by the rows they move (_kernel's stage):
+    # the samples m that a law of the sensors reads, then its forces u from them
+    reads = [] if law is None or law.measures == "state" else [
+        sensors.index(r) for r in law.reads]
+    nsm = len(reads)
+    sm = slice(ns + nd, ns + nd + nsm)
+    nz = ns + nd + nsm + nw
     X = np.zeros((n, nx, nz))
     X[:, :, sp], X[:, :, sr] = V, back
     Sa = np.zeros((nw, nz))
@@ -587,7 +592,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     Zr = np.zeros((nw, nz))
     Zr[:, sr] = Rw
     U = np.zeros((nw, nz))
-    U[:, ns + nd:] = np.eye(nw)
+    U[:, ns + nd + nsm:] = np.eye(nw)
     # each wheel's road velocity over step k, from the road's state and inputs
     W = np.zeros((nw, nz))
     W[:, sr] = (RwFr - Rw) / dt
@@ -598,10 +603,19 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     if nn:
         Ys[:, :, sn] += np.eye(nn)
     Ku = np.zeros((n, nw, ns + nd))
+    # the staged quantities, each over [xi; d; v] and the v before it (the kernel's order)
+    stage = np.zeros((n, nsm + nw, nz))
     if law is not None:
-        Mm = X if law.measures == "state" else Ys[:, [sensors.index(r) for r in law.reads]]
+        Mm = X if law.measures == "state" else Ys[:, reads]
         Ku = law.Dc @ Mm[:, :, :ns + nd]
         Ku[:, :, sc] += law.Cc
+        if nsm:
+            # the law as the ECU runs it: its samples, then u = Cc c + Dc m
+            stage[:, :nsm] = Mm
+            stage[:, nsm:, sm] = law.Dc
+            stage[:, nsm:, sc] = law.Cc
+        else:
+            stage[:, :, :ns + nd] = Ku
     # the force on the car at the sample: the lag's state, or the command itself
     Fu = Sa if lag else U
     Pp = np.concatenate([X, np.broadcast_to(Sa, (n,) + Sa.shape)], axis=1) if lag else X
@@ -619,19 +633,31 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
                                              for s in sensors])
     if nc:
         T[:, sc, sc] += law.Ac
-        T[:, sc] += law.Bc @ Mm
+        if nsm:
+            T[:, sc, sm] += law.Bc
+        else:
+            T[:, sc] += law.Bc @ Mm
     measured = ("travel_measured", "acc_measured")
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co, Do = rows(shown)
-    HJ = np.concatenate([Co @ X + Do @ Fu, Ys, np.broadcast_to(Zr, (n,) + Zr.shape)], axis=1)
+    # the samples the law reads are staged: their outputs read them
+    Yo = Ys.copy()
+    if nsm:
+        Yo[:, reads] = 0.0
+        Yo[:, reads, sm] = np.eye(nsm)
+    HJ = np.concatenate([Co @ X + Do @ Fu, Yo, np.broadcast_to(Zr, (n,) + Zr.shape)], axis=1)
     outputs = tuple(shown) + sensors + corner_signals("road_height", first.model)
     hold = _body_hold(A, B, E, actuator, dt, Pp, Sa, Zr, U, W, states, ns, Co, Do, Cm, Dm)
     F, G, H, J = T[:, :, :ns], T[:, :, ns:], HJ[:, :, :ns], HJ[:, :, ns:]
-    K = Ku
+    # v over [xi; d], for the loop over [xi; d] (_collapsed)
+    K = np.concatenate([stage[:, :nsm, :ns + nd], Ku], axis=1)
     if comfort:
         Bo, Dclip = np.zeros((n, ns, 1)), np.zeros((n, len(outputs), 1))
         F, G, H, J, K, _, Dclip = append_wk(F, G, H, J, K, Bo, Dclip, dt,
                                             outputs.index("acc"))
+        nf = F.shape[1] - ns
+        stage = np.concatenate([stage[:, :, :ns], np.zeros((n, nsm + nw, nf)),
+                                stage[:, :, ns:]], axis=2)
         hold = hold_wk(hold, H, J, Dclip)
         outputs += ("acc_weighted",)
         # the filter's states before the road's, so that the road stays the loop's last
@@ -640,6 +666,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
         order = np.r_[np.arange(r0), np.arange(ns, ns + nq), np.arange(r0, ns)]
         F, G, H = F[:, order][:, :, order], G[:, order], H[:, :, order]
         K = K[:, :, np.r_[order, np.arange(F.shape[1], K.shape[2])]]
+        stage = stage[:, :, np.r_[order, np.arange(F.shape[1], stage.shape[2])]]
         hold = dataclasses.replace(
             hold, P=hold.P[:, :, np.r_[order, np.arange(F.shape[1], hold.P.shape[2])]])
         states["filters"] = slice(r0, r0 + nq)
@@ -648,8 +675,8 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     else:
         states["filters"] = slice(ns, ns)
     staged = ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
-                        outputs=outputs, states=states, hold=hold)
-    return _collapsed(staged, nd)
+                        outputs=outputs, states=states, hold=hold, stage=stage)
+    return _collapsed(staged, nd, nsm)
 
 
 def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -668,11 +695,12 @@ def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
     return out
 
 
-def _collapsed(staged: ClosedLoop, nd: int) -> ClosedLoop:
-    """The loop over ``[xi; d]`` of a loop whose last inputs are its staged forces ``u =
-    K [xi; d]`` (``command``): ``F = F0 + Gu Kx``, ``G = Gd + Gu Kd``, and so ``H``,
-    ``J`` and the Hold's ``P``; ``staged`` is kept as the loop's :attr:`staged`, which
-    the simulator runs (a row that no force moves is the same in both, bit for bit)."""
+def _collapsed(staged: ClosedLoop, nd: int, nq: int = 0) -> ClosedLoop:
+    """The loop over ``[xi; d]`` of a loop whose last inputs are its staged quantities
+    ``v = K [xi; d]`` (``command``: ``nq`` samples, then the forces): ``F = F0 + Gv Kx``,
+    ``G = Gd + Gv Kd``, and so ``H``, ``J`` and the Hold's ``P``; ``staged`` is kept as
+    the loop's :attr:`staged`, which the simulator runs (a row that nothing staged moves
+    is the same in both, bit for bit). Its ``command`` is the forces' rows."""
     ns = staged.n_states
     K = staged.command
     F, G = _plus(staged.F, staged.G[:, :, nd:], K[:, :, :ns]), _plus(
@@ -681,7 +709,8 @@ def _collapsed(staged: ClosedLoop, nd: int) -> ClosedLoop:
         staged.J[:, :, :nd], staged.J[:, :, nd:], K[:, :, ns:])
     P = staged.hold.P
     hold = dataclasses.replace(staged.hold, P=_plus(P[:, :, :ns + nd], P[:, :, ns + nd:], K))
-    return dataclasses.replace(staged, F=F, G=G, H=H, J=J, hold=hold, staged=staged)
+    return dataclasses.replace(staged, F=F, G=G, H=H, J=J, hold=hold, staged=staged,
+                               command=K[:, nq:], stage=None)
 
 
 def _body_hold(A, B, E, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,

@@ -279,7 +279,7 @@ def kernel_matrices(loop: ClosedLoop, road: DelayLines | None = None) -> tuple:
     start is at rest).
     """
     S = np.zeros((loop.F.shape[0], 0, loop.F.shape[1] + loop.G.shape[2])) \
-        if loop.staged is None else loop.staged.command
+        if loop.staged is None else loop.staged.stage
     run = loop if loop.staged is None else loop.staged
     if road is not None:
         r0 = run.states["road"].start

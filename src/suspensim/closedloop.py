@@ -388,6 +388,10 @@ class ClosedLoop:
     #: they move read them once instead of the law's every term (the simulator's kernel
     #: runs it; everything else reads the loop over ``[xi; d]``). None: nothing staged.
     staged: ClosedLoop | None = None
+    #: The staged quantities' rows as the kernel computes them, in order: row ``i`` over
+    #: ``[xi; d; v]``, reading only the ``v`` before it (a whole car's law: its measured
+    #: samples, then its forces from them). None: not a staged loop.
+    stage: np.ndarray | None = None
 
     @property
     def n_states(self) -> int:
