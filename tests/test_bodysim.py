@@ -364,6 +364,61 @@ def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options
         np.testing.assert_allclose(staged.rms[k], dense.rms[k], rtol=1e-11, err_msg=k)
 
 
+@pytest.mark.parametrize("model,name,options", [
+    ("full", "fslqr", {}),
+    ("full", "lqr", {"comfort": True}),
+    ("half", "h2", {"actuator": __import__("suspensim.actuator", fromlist=["Actuator"])
+                    .Actuator(bandwidth_hz=25.0)}),
+    ("full", "passive", {}),
+])
+def test_the_kernels_stage_gives_the_loop_over_xi_d(model, name, options):
+    """The kernel's loop reads its staged quantities (the road under the wheels, the
+    law's samples, its forces, the body's accelerations, each block from the ones
+    before it): computed in that order, its next state, outputs and held quantities are
+    the loop's over ``[xi; d]`` to rounding, for cars whose CG sits at different places
+    (each its own corner geometry), a law of the sensors or of the state, a lag,
+    comfort."""
+    from suspensim import bodysim
+    from suspensim.bodyloop import body_closed_loops
+    from suspensim.sensors import DEFAULT_NOISE
+    from suspensim.signals import corner_signals
+
+    base = OTHER if model == "full" else HalfCar(ms=700.0, iy=1000.0, a=1.1, b=1.6)
+    cars = [base, base.replace(a=base.a + 0.3, b=base.b - 0.3, ms=base.ms * 1.1)]
+    law = None if name == "passive" else bodysim.body_law(
+        make_controller(name, PAPER_VEHICLE), base, 1e-3)
+    loop = body_closed_loops(cars, RandomRoad("C", 70.0), law=law, noise=DEFAULT_NOISE,
+                             **options)
+    run = loop.staged
+    ns, nd = loop.n_states, loop.G.shape[2]
+    nv = run.stage.shape[1]
+    rng = np.random.default_rng(3)
+    for b in range(len(cars)):
+        xd = rng.standard_normal(ns + nd)
+        z = np.concatenate([xd, np.zeros(nv)])
+        for i in range(nv):
+            z[ns + nd + i] = run.stage[b, i] @ z
+        for staged_rows, rows in ((np.concatenate([run.F[b], run.G[b]], axis=1),
+                                   np.concatenate([loop.F[b], loop.G[b]], axis=1)),
+                                  (np.concatenate([run.H[b], run.J[b]], axis=1),
+                                   np.concatenate([loop.H[b], loop.J[b]], axis=1)),
+                                  (run.hold.P[b], loop.hold.P[b])):
+            want = rows @ xd
+            np.testing.assert_allclose(staged_rows @ z, want, rtol=0,
+                                       atol=1e-12 * np.abs(rows).max() * np.abs(xd).max())
+    # and each car's loop is its own (its geometry, not the first car's): as built alone
+    for b, car in enumerate(cars):
+        alone = body_closed_loops([car], RandomRoad("C", 70.0), law=law, noise=DEFAULT_NOISE,
+                                  **options)
+        for A, B in ((alone.F[0], loop.F[b]), (alone.G[0], loop.G[b]),
+                     (alone.H[0], loop.H[b]), (alone.J[0], loop.J[b])):
+            np.testing.assert_allclose(B, A, rtol=0, atol=1e-13 * np.abs(A).max())
+    # the corners' accelerations read the body's: three terms each (two on a half car)
+    corner = [loop.outputs.index(k) for k in corner_signals("acc", model)]
+    terms = np.any(np.concatenate([run.H, run.J], axis=2)[:, corner] != 0.0, axis=0)
+    assert np.all(np.count_nonzero(terms, axis=1) == (3 if model == "full" else 2))
+
+
 def test_an_unstable_whole_car_is_named_by_its_monte_carlo_index():
     """The refusal names the car as the Monte Carlo counts it (``first_vehicle`` on), not
     its place in the block (sky-hook's default gain at 2 ms destabilises this full car)."""

@@ -832,8 +832,9 @@ def _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag):
 
 @njit(cache=True, nogil=True)
 def _stage(S, ptr, idx, z, v):
-    """The staged quantities ``v = S z`` of a step (the whole car's forces), before the
-    rows that read them. A call, not inlined into the step: inlined, it slowed the quarter
+    """The staged quantities ``v = S z`` of a step (a whole car's road under its wheels,
+    its law's samples and forces, its body's accelerations), row by row before the rows
+    that read them: ``v`` is the end of ``z``, so a row reads the rows staged before it. A call, not inlined into the step: inlined, it slowed the quarter
     car's loop (which stages nothing) by a third, as :func:`_taps` did."""
     if z.shape[1] == LANES:
         _rows(S, ptr, idx, z, v)
@@ -1099,12 +1100,14 @@ def _run_lanes(F, G, H, J, seed, first, streams, sources, random_road, road_stat
     steps, its upper triangle column by column; with ``sumouter`` of no columns they are skipped
     (the at-the-samples statistics alone).
 
-    ``stage`` (keyword of the Python wrapper: ``S`` (n, nv, ns+nd)) computes ``v = S [xi;
-    d]`` first in each step, and every other row reads ``[xi; d; v]``: ``G`` and ``J``
-    (and ``P``) then have ``nd + nv`` columns, of which the last ``nv`` are ``v``, not
-    drawn (``sources`` names the ``nd`` drawn inputs). A whole car's loop stages its
-    forces so (``bodyloop``): every row that the force moves reads the force once, not
-    the law's every term. Without it no quantity is staged.
+    ``stage`` (keyword of the Python wrapper: ``S`` (n, nv, ns+nd+nv)) computes ``v``
+    first in each step, row by row in order, ``v_i = S_i [xi; d; v]``, each row reading
+    only the ``v`` before it; every other row reads ``[xi; d; v]``: ``G`` and ``J`` (and
+    ``P``) then have ``nd + nv`` columns, of which the last ``nv`` are ``v``, not drawn
+    (``sources`` names the ``nd`` drawn inputs). A whole car's loop stages so
+    (``bodyloop``) the road under its wheels, its law's samples, the forces computed
+    from them and the body's accelerations: every row that one of them moves reads it
+    once, not the terms it is made of. Without it no quantity is staged.
 
     ``pairs`` (keyword of the Python wrapper: (2, p) unsigned) sums only those entries
     ``(i, j)`` of ``s_k s_k'`` into ``sumouter`` (n, p) (``closedloop.Hold.pairs``: the

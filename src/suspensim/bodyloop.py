@@ -30,7 +30,8 @@ from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
 from .law import DiscreteLaw
 from .roads import WHITE_NOISE_INTENSITY, Bump, RandomRoad
 from .sensors import NO_NOISE, SensorNoise
-from .signals import ACCELEROMETERS, INSTANTS, Instant, corner_signals
+from .signals import (ACCELEROMETERS, BODY_ACCELERATION, BODY_MOTIONS, INSTANTS, Instant,
+                      corner_signals)
 
 __all__ = [
     "ACCELEROMETERS",
@@ -222,6 +223,16 @@ def _warps(cars) -> np.ndarray | None:
     loop's Python; the test checks it against that)."""
     warp = _warp(cars[0])
     return None if warp is None else np.repeat(warp[None], len(cars), axis=0)
+
+
+def _corner_geometries(cars) -> np.ndarray:
+    """Each car's corner geometry (:attr:`FullCar.corner_geometry`), (n, corners,
+    motions); the first's alone, (1, ...), when the cars share the place of their CG (a
+    Monte Carlo's sampled cars do: their wheelbase and track are one loop's already)."""
+    first = cars[0]
+    if all(c.a == first.a and c.b == first.b for c in cars):
+        return first.corner_geometry[None]
+    return np.stack([c.corner_geometry for c in cars])
 
 
 def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
@@ -577,45 +588,55 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     ns, nd = start, nt + nn
     sp, sr, sc, sa, sn = (states[k] for k in ("plant", "road", "controller", "actuator",
                                                "noise"))
-    # every row below is a function of [xi; d; v]: the quantities v = [m; u] are staged,
-    # computed once per step, in order, and read by the rows they move (_kernel's stage):
-    # the samples m that a law of the sensors reads, then its forces u from them
+    # every row below is a function of [xi; d; v]: the quantities v are staged, computed
+    # once per step in this order, each block from the ones before it, and read by the
+    # rows they move (_kernel's stage): the road under the wheels (each wheel's road
+    # velocity over the step; the warp's road term), the samples m that a law of the
+    # sensors reads, its forces u, the body's accelerations
     reads = [] if law is None or law.measures == "state" else [
         sensors.index(r) for r in law.reads]
-    nsm = len(reads)
-    sm = slice(ns + nd, ns + nd + nsm)
-    nz = ns + nd + nsm + nw
+    body = [BODY_ACCELERATION[m] for m in BODY_MOTIONS[first.model]]
+    nsm, nb, nq = len(reads), len(body), 0 if warps is None else 1
+    o = ns + nd
+    sw = slice(o, o + nw)
+    sq = slice(sw.stop, sw.stop + nq)
+    sm = slice(sq.stop, sq.stop + nsm)
+    su = slice(sm.stop, sm.stop + nw)
+    sb = slice(su.stop, su.stop + nb)
+    nz = sb.stop
+    stage = np.zeros((n, nz - o, nz))
     X = np.zeros((n, nx, nz))
-    X[:, :, sp], X[:, :, sr] = V, back
+    X[:, :, sp] = V
+    if nq:
+        drop = int(np.setdiff1d(np.arange(nx), keep)[0])
+        X[:, drop, sq] = 1.0
+        stage[:, sq.start - o, sr] = back[:, drop]
     Sa = np.zeros((nw, nz))
     Sa[:, sa] = np.eye(nw)
     Zr = np.zeros((nw, nz))
     Zr[:, sr] = Rw
     U = np.zeros((nw, nz))
-    U[:, ns + nd + nsm:] = np.eye(nw)
+    U[:, su] = np.eye(nw)
     # each wheel's road velocity over step k, from the road's state and inputs
+    stage[:, :nw, sr] = (RwFr - Rw) / dt
+    stage[:, :nw, ns:ns + nt] = Rw @ Gr / dt
     W = np.zeros((nw, nz))
-    W[:, sr] = (RwFr - Rw) / dt
-    W[:, ns:ns + nt] = Rw @ Gr / dt
+    W[:, sw] = np.eye(nw)
     # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
     Cm, Dm = rows(sensors)
     Ys = Cm @ X + Dm @ Sa
     if nn:
         Ys[:, :, sn] += np.eye(nn)
-    Ku = np.zeros((n, nw, ns + nd))
-    # the staged quantities, each over [xi; d; v] and the v before it (the kernel's order)
-    stage = np.zeros((n, nsm + nw, nz))
     if law is not None:
         Mm = X if law.measures == "state" else Ys[:, reads]
-        Ku = law.Dc @ Mm[:, :, :ns + nd]
-        Ku[:, :, sc] += law.Cc
         if nsm:
-            # the law as the ECU runs it: its samples, then u = Cc c + Dc m
-            stage[:, :nsm] = Mm
-            stage[:, nsm:, sm] = law.Dc
-            stage[:, nsm:, sc] = law.Cc
+            stage[:, sm.start - o:sm.stop - o] = Mm
+        # the law as the ECU runs it: u = Cc c + Dc m, from its samples (or the state)
+        stage[:, su.start - o:su.stop - o, sc] = law.Cc
+        if nsm:
+            stage[:, su.start - o:su.stop - o, sm] = law.Dc
         else:
-            stage[:, :, :ns + nd] = Ku
+            stage[:, su.start - o:su.stop - o] += law.Dc @ Mm
     # the force on the car at the sample: the lag's state, or the command itself
     Fu = Sa if lag else U
     Pp = np.concatenate([X, np.broadcast_to(Sa, (n,) + Sa.shape)], axis=1) if lag else X
@@ -640,23 +661,36 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     measured = ("travel_measured", "acc_measured")
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co, Do = rows(shown)
+    HJo = Co @ X + Do @ Fu
+    # the body's accelerations staged; each corner's is the body's at its place, T_c a
+    ib = [shown.index(k) for k in body]
+    stage[:, sb.start - o:] = HJo[:, ib]
+    HJo[:, ib] = 0.0
+    HJo[:, ib, sb] = np.eye(nb)
+    ic = [shown.index(k) for k in corner_signals("acc", first.model)]
+    HJo[:, ic] = 0.0
+    HJo[:, ic, sb] = _corner_geometries(cars)
     # the samples the law reads are staged: their outputs read them
     Yo = Ys.copy()
     if nsm:
         Yo[:, reads] = 0.0
         Yo[:, reads, sm] = np.eye(nsm)
-    HJ = np.concatenate([Co @ X + Do @ Fu, Yo, np.broadcast_to(Zr, (n,) + Zr.shape)], axis=1)
+    HJ = np.concatenate([HJo, Yo, np.broadcast_to(Zr, (n,) + Zr.shape)], axis=1)
     outputs = tuple(shown) + sensors + corner_signals("road_height", first.model)
     hold = _body_hold(A, B, E, actuator, dt, Pp, Sa, Zr, U, W, states, ns, Co, Do, Cm, Dm)
     F, G, H, J = T[:, :, :ns], T[:, :, ns:], HJ[:, :, :ns], HJ[:, :, ns:]
-    # v over [xi; d], for the loop over [xi; d] (_collapsed)
-    K = np.concatenate([stage[:, :nsm, :ns + nd], Ku], axis=1)
+    # v over [xi; d], for the loop over [xi; d] (_collapsed): each block from those before
+    K = np.zeros((n, nz - o, o))
+    for block in (slice(sw.start, sq.stop), sm, su, sb):
+        rows_ = slice(block.start - o, block.stop - o)
+        K[:, rows_] = stage[:, rows_, :o] + stage[:, rows_, o:block.start] @ K[:, :rows_.start]
+    forces = slice(su.start - o, su.stop - o)
     if comfort:
         Bo, Dclip = np.zeros((n, ns, 1)), np.zeros((n, len(outputs), 1))
         F, G, H, J, K, _, Dclip = append_wk(F, G, H, J, K, Bo, Dclip, dt,
                                             outputs.index("acc"))
         nf = F.shape[1] - ns
-        stage = np.concatenate([stage[:, :, :ns], np.zeros((n, nsm + nw, nf)),
+        stage = np.concatenate([stage[:, :, :ns], np.zeros((n, stage.shape[1], nf)),
                                 stage[:, :, ns:]], axis=2)
         hold = hold_wk(hold, H, J, Dclip)
         outputs += ("acc_weighted",)
@@ -676,7 +710,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
         states["filters"] = slice(ns, ns)
     staged = ClosedLoop(F, G, H, J, dt, isinstance(road, RandomRoad), command=K,
                         outputs=outputs, states=states, hold=hold, stage=stage)
-    return _collapsed(staged, nd, nsm)
+    return _collapsed(staged, nd, forces)
 
 
 def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -695,12 +729,12 @@ def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
     return out
 
 
-def _collapsed(staged: ClosedLoop, nd: int, nq: int = 0) -> ClosedLoop:
+def _collapsed(staged: ClosedLoop, nd: int, forces: slice) -> ClosedLoop:
     """The loop over ``[xi; d]`` of a loop whose last inputs are its staged quantities
-    ``v = K [xi; d]`` (``command``: ``nq`` samples, then the forces): ``F = F0 + Gv Kx``,
-    ``G = Gd + Gv Kd``, and so ``H``, ``J`` and the Hold's ``P``; ``staged`` is kept as
-    the loop's :attr:`staged`, which the simulator runs (a row that nothing staged moves
-    is the same in both, bit for bit). Its ``command`` is the forces' rows."""
+    ``v = K [xi; d]`` (``command``): ``F = F0 + Gv Kx``, ``G = Gd + Gv Kd``, and so
+    ``H``, ``J`` and the Hold's ``P``; ``staged`` is kept as the loop's :attr:`staged`,
+    which the simulator runs (a row that nothing staged moves is the same in both, bit
+    for bit). Its ``command`` is the rows ``forces`` of ``K``, the law's."""
     ns = staged.n_states
     K = staged.command
     F, G = _plus(staged.F, staged.G[:, :, nd:], K[:, :, :ns]), _plus(
@@ -710,7 +744,7 @@ def _collapsed(staged: ClosedLoop, nd: int, nq: int = 0) -> ClosedLoop:
     P = staged.hold.P
     hold = dataclasses.replace(staged.hold, P=_plus(P[:, :, :ns + nd], P[:, :, ns + nd:], K))
     return dataclasses.replace(staged, F=F, G=G, H=H, J=J, hold=hold, staged=staged,
-                               command=K[:, nq:], stage=None)
+                               command=K[:, forces], stage=None)
 
 
 def _body_hold(A, B, E, actuator: Actuator, dt: float, Pp, Sa, Zr, Ku, W, states, ns: int,

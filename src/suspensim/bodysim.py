@@ -270,8 +270,8 @@ def kernel_matrices(loop: ClosedLoop, road: DelayLines | None = None) -> tuple:
 
     Returns ``(F, G, H, J, P, S, delay)`` (:func:`compact_delay`, :func:`compacted`),
     ``P`` the Hold's (over ``[xi; d]``, for the continuous-time RMS), ``S`` the staged
-    forces' rows (``ClosedLoop.staged``: then ``G``, ``J`` and ``P`` have the forces as
-    their last inputs; no rows for a loop that stages nothing). The chains and taps are
+    quantities' rows (``ClosedLoop.stage``, in order: then ``G``, ``J`` and ``P`` have
+    them as their last inputs; no rows for a loop that stages nothing). The chains and taps are
     found on every car of the block at once: the links that any car's ``F``, ``H``,
     Hold's ``P`` or ``S`` reads are kept. A loop built on the road's kept states alone
     (``road``, :func:`road_delay`) is already compact: its delay lines are ``road``'s,

@@ -383,14 +383,15 @@ class ClosedLoop:
     outputs: tuple[str, ...] = OUTPUTS
     states: Mapping[str, slice] = field(default_factory=dict)
     hold: Hold | None = None
-    #: The same loop with the law's forces staged (a whole car's): its last inputs are
-    #: the forces ``u = command [xi; d]``, computed first in each step, so that the rows
-    #: they move read them once instead of the law's every term (the simulator's kernel
-    #: runs it; everything else reads the loop over ``[xi; d]``). None: nothing staged.
+    #: The same loop with quantities staged (a whole car's): its last inputs are ``v =
+    #: command [xi; d]`` (the road under the wheels, the law's samples, its forces, the
+    #: body's accelerations), computed first in each step, so that the rows they move
+    #: read them once instead of the terms they are made of (the simulator's kernel runs
+    #: it; everything else reads the loop over ``[xi; d]``). None: nothing staged.
     staged: ClosedLoop | None = None
-    #: The staged quantities' rows as the kernel computes them, in order: row ``i`` over
-    #: ``[xi; d; v]``, reading only the ``v`` before it (a whole car's law: its measured
-    #: samples, then its forces from them). None: not a staged loop.
+    #: A staged loop's ``v`` as the kernel computes it, in order: row ``i`` over ``[xi;
+    #: d; v]``, reading only the ``v`` before it (the forces from the law's samples, say).
+    #: None: not a staged loop.
     stage: np.ndarray | None = None
 
     @property
