@@ -307,6 +307,44 @@ def test_block_stationary_covariance_is_bartels_stewarts(car, name, tracks):
     np.testing.assert_array_equal(again, S)
 
 
+@pytest.mark.parametrize("car,name", [
+    (FullCar(), "fslqr"),
+    (FullCar(), "h2"),
+    (FullCar(), "skyhook"),
+    (HalfCar(), "skyhook"),
+    (OTHER, "fslqr"),
+])
+def test_a_whole_cars_stationary_covariance_holds_in_every_entry(car, name):
+    """``S = F S F' + G G'`` entry by entry, each relative to its own two variances: the
+    loop of a law with its forces (newtons) beside travel (metres) and rates. Solved on
+    the loop as it is, scipy's Bartels and Stewart was off by up to 1.8e-3 in these
+    units (the H2 full car; a residual measured against the largest entry, a force's
+    variance, did not see it); the car's block against the Kronecker product's direct
+    solve of the same equation, refined."""
+    import scipy.linalg
+
+    from suspensim import bodysim
+    from suspensim.bodyloop import body_closed_loop, stationary_covariance
+    from suspensim.closedloop import solve_stein
+    from suspensim.sensors import DEFAULT_NOISE
+
+    law = bodysim.body_law(make_controller(name, PAPER_VEHICLE), car, 1e-3)
+    loop = body_closed_loop(car, RandomRoad("C", 100.0), law=law, noise=DEFAULT_NOISE)
+    S = stationary_covariance(loop)
+    F, G = loop.F[0], loop.G[0]
+    d = np.sqrt(np.diag(S))
+    assert np.abs((S - F @ S @ F.T - G @ G.T) / np.outer(d, d)).max() < 1e-11
+    r0 = loop.states["road"].start
+    A, Q = F[:r0, :r0], G[:r0] @ G[:r0].T + 1e-6 * np.eye(r0)
+    # the Kronecker solve is ill-conditioned too (rcond 1e-24 on H2's): refined once
+    direct = scipy.linalg.solve_discrete_lyapunov(A, Q, method="direct")
+    direct = direct + scipy.linalg.solve_discrete_lyapunov(A, A @ direct @ A.T + Q - direct,
+                                                           method="direct")
+    X = solve_stein(A, Q)
+    d = np.sqrt(np.diag(direct))
+    assert np.abs((X - direct) / np.outer(d, d)).max() < 1e-9
+
+
 def test_identical_tracks_start_stationary():
     r = simulate(make_controller("lqr", PAPER_VEHICLE), RandomRoad("C", 80.0), car=FullCar(),
                  duration=0.3, samples=2, seed=5, tracks="identical")

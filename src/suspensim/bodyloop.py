@@ -26,7 +26,7 @@ from ._checks import (SuspensionError, UnstableDesignError, check_choice, check_
                       check_positive, check_shape, check_time_step)
 from .actuator import IDEAL_ACTUATOR, Actuator
 from .bodies import FullCar, HalfCar, state_space, state_space_arrays
-from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable
+from .closedloop import ClosedLoop, Hold, append_wk, hold_wk, require_stable, solve_stein
 from .law import DiscreteLaw
 from .roads import WHITE_NOISE_INTENSITY, Bump, RandomRoad
 from .sensors import NO_NOISE, SensorNoise
@@ -223,6 +223,22 @@ def _warps(cars) -> np.ndarray | None:
     loop's Python; the test checks it against that)."""
     warp = _warp(cars[0])
     return None if warp is None else np.repeat(warp[None], len(cars), axis=0)
+
+
+def _force_states(law: DiscreteLaw, staged: int) -> list[tuple[int, int]]:
+    """``(i, j)`` for each state ``i`` of ``law`` whose update is its force ``j``
+    (``[Ac Bc]`` row ``i`` is ``[Cc Dc]`` row ``j``, exactly), when the law reads its
+    ``staged`` samples (``staged`` > 0): then ``c_i[k+1] = u_j[k]``."""
+    if not staged:
+        return []
+    step = np.concatenate([law.Ac, law.Bc], axis=1)
+    force = np.concatenate([law.Cc, law.Dc], axis=1)
+    pairs = []
+    for i, row in enumerate(step):
+        same = np.flatnonzero(np.all(force == row, axis=1))
+        if same.size:
+            pairs.append((i, int(same[0])))
+    return pairs
 
 
 def _corner_geometries(cars) -> np.ndarray:
@@ -591,8 +607,9 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     # every row below is a function of [xi; d; v]: the quantities v are staged, computed
     # once per step in this order, each block from the ones before it, and read by the
     # rows they move (_kernel's stage): the road under the wheels (each wheel's road
-    # velocity over the step; the warp's road term), the samples m that a law of the
-    # sensors reads, its forces u, the body's accelerations
+    # velocity over the step; the warp's road term), the body's accelerations but the
+    # force's part (the accelerometers' and the body's share it), the samples m that a
+    # law of the sensors reads, its forces u, the body's accelerations
     reads = [] if law is None or law.measures == "state" else [
         sensors.index(r) for r in law.reads]
     body = [BODY_ACCELERATION[m] for m in BODY_MOTIONS[first.model]]
@@ -600,7 +617,8 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     o = ns + nd
     sw = slice(o, o + nw)
     sq = slice(sw.stop, sw.stop + nq)
-    sm = slice(sq.stop, sq.stop + nsm)
+    sx = slice(sq.stop, sq.stop + nb)
+    sm = slice(sx.stop, sx.stop + nsm)
     su = slice(sm.stop, sm.stop + nw)
     sb = slice(su.stop, su.stop + nb)
     nz = sb.stop
@@ -622,9 +640,20 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     stage[:, :nw, ns:ns + nt] = Rw @ Gr / dt
     W = np.zeros((nw, nz))
     W[:, sw] = np.eye(nw)
+    # the body's accelerations from its motion alone, staged; under the force acting at
+    # kT- (an accelerometer's, at its corner) or under the new force (the body's)
+    Cb, Db = rows(body)
+    stage[:, sx.start - o:sx.stop - o] = Cb @ X
+    Xb = np.zeros((nb, nz))
+    Xb[:, sx] = np.eye(nb)
+    geometry = _corner_geometries(cars)
     # the sensors at kT-, under the force acting then, plus their noise (eq. 7 per corner)
     Cm, Dm = rows(sensors)
     Ys = Cm @ X + Dm @ Sa
+    accelerometers = [i for i, k in enumerate(sensors) if k.startswith("acc_measured")]
+    at = [corner_signals("acc_measured", first.model).index(sensors[i])
+          for i in accelerometers]
+    Ys[:, accelerometers] = geometry[:, at] @ Xb + Dm[:, accelerometers] @ Sa
     if nn:
         Ys[:, :, sn] += np.eye(nn)
     if law is not None:
@@ -658,18 +687,23 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
             T[:, sc, sm] += law.Bc
         else:
             T[:, sc] += law.Bc @ Mm
+        # a state that is the law's own force of the step (FSLQR's and H2's are: eq. 22's
+        # force one step late) reads that force: the same sum, bit for bit, made once
+        for i, j in _force_states(law, nsm):
+            T[:, sc.start + i] = 0.0
+            T[:, sc.start + i, su.start + j] = 1.0
     measured = ("travel_measured", "acc_measured")
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co, Do = rows(shown)
     HJo = Co @ X + Do @ Fu
     # the body's accelerations staged; each corner's is the body's at its place, T_c a
     ib = [shown.index(k) for k in body]
-    stage[:, sb.start - o:] = HJo[:, ib]
+    stage[:, sb.start - o:] = Xb + Db @ Fu
     HJo[:, ib] = 0.0
     HJo[:, ib, sb] = np.eye(nb)
     ic = [shown.index(k) for k in corner_signals("acc", first.model)]
     HJo[:, ic] = 0.0
-    HJo[:, ic, sb] = _corner_geometries(cars)
+    HJo[:, ic, sb] = geometry
     # the samples the law reads are staged: their outputs read them
     Yo = Ys.copy()
     if nsm:
@@ -681,7 +715,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     F, G, H, J = T[:, :, :ns], T[:, :, ns:], HJ[:, :, :ns], HJ[:, :, ns:]
     # v over [xi; d], for the loop over [xi; d] (_collapsed): each block from those before
     K = np.zeros((n, nz - o, o))
-    for block in (slice(sw.start, sq.stop), sm, su, sb):
+    for block in (slice(sw.start, sq.stop), sx, sm, su, sb):
         rows_ = slice(block.start - o, block.stop - o)
         K[:, rows_] = stage[:, rows_, :o] + stage[:, rows_, o:block.start] @ K[:, :rows_.start]
     forces = slice(su.start - o, su.stop - o)
@@ -828,8 +862,8 @@ def stationary_covariance(loop: ClosedLoop) -> np.ndarray:
         if road.stop == loop.n_states:
             S, _ = block_stationary_covariance(F, G, road)
         else:
-            S = scipy.linalg.solve_discrete_lyapunov(F, G @ G.T)
-            S = S + scipy.linalg.solve_discrete_lyapunov(F, F @ S @ F.T + G @ G.T - S)
+            S = solve_stein(F, G @ G.T)
+            S = S + solve_stein(F, F @ S @ F.T + G @ G.T - S)
     return 0.5 * (S + S.T)
 
 
@@ -851,7 +885,7 @@ def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_
     A, B, R = F[:r0, :r0], F[:r0, r0:], F[r0:, r0:]
     Gz, Gr = G[:r0], G[r0:]
     if road.stop != n or F[r0:, :r0].any() or np.triu(R, 1).any():
-        return scipy.linalg.solve_discrete_lyapunov(F, G @ G.T), None
+        return solve_stein(F, G @ G.T), None
     Srr = road_part if road_part is not None else scipy.linalg.solve_discrete_lyapunov(
         R, Gr @ Gr.T)
     Q = B @ Srr @ R.T + Gz @ Gr.T
@@ -871,8 +905,7 @@ def block_stationary_covariance(F: np.ndarray, G: np.ndarray, road: slice, road_
                 lus[pole] = scipy.linalg.lu_factor(eye - pole * A)
             Szr[:, j] = scipy.linalg.lu_solve(lus[pole], rhs)
     cross = A @ Szr @ B.T
-    Szz = scipy.linalg.solve_discrete_lyapunov(A, cross + cross.T + B @ Srr @ B.T
-                                               + Gz @ Gz.T)
+    Szz = solve_stein(A, cross + cross.T + B @ Srr @ B.T + Gz @ Gz.T)
     S = np.empty((n, n))
     S[:r0, :r0], S[:r0, r0:], S[r0:, :r0], S[r0:, r0:] = Szz, Szr, Szr.T, Srr
     return 0.5 * (S + S.T), Srr

@@ -32,6 +32,7 @@ __all__ = [
     "inter_sample_mean_square",
     "append_wk",
     "hold_wk",
+    "solve_stein",
     "STATE_BLOCKS",
 ]
 
@@ -774,6 +775,24 @@ def _blocks(plant: int, controller: int, actuator: int, noise: int,
         out[name] = slice(start, start + sizes[name])
         start += sizes[name]
     return out
+
+
+def solve_stein(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """``X = A X A' + Q`` (the discrete Lyapunov equation), solved on ``A`` balanced by
+    powers of two.
+
+    A whole car's loop mixes metres, radians and newtons (its entries span twelve orders
+    of magnitude). On it as it is, scipy's Bartels and Stewart lost up to three digits of
+    the stationary covariance: each entry over the geometric mean of its two variances
+    was off by 2e-5 on the FSLQR full car, 1.4e-4 on sky-hook's and 1.8e-3 on H2's
+    (measured 2026-12-25 against the Kronecker product's direct solve, which agrees with
+    this to 1e-11). Balanced (``diag(1/s) A diag(s)``, Osborne's iteration without
+    permutation, :func:`scipy.linalg.matrix_balance`), the same equation to the bit,
+    since the scalings are powers of two, is solved to 1e-11 or better, and faster.
+    """
+    _, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    X = scipy.linalg.solve_discrete_lyapunov(A / s[:, None] * s, Q / s[:, None] / s)
+    return X * s[:, None] * s
 
 
 def append_wk(F, G, H, J, K, Bo, Do, dt, acc: int):

@@ -35,7 +35,7 @@ from .._blas import one_blas_thread
 from .._checks import SuspensionError, check_int, check_positive, check_time_step
 from ..bodies import FullCar, HalfCar, state_space
 from ..bodyloop import block_stationary_covariance, body_closed_loop
-from ..closedloop import continuous_poles
+from ..closedloop import continuous_poles, solve_stein
 from ..law import DiscreteLaw
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
@@ -488,7 +488,11 @@ class _Loop:
     @staticmethod
     def _stein(A, schur_b, C):
         """``X`` of ``X = A X B + C`` (A small, B the road block, its Schur form given):
-        Bartels and Stewart's recursion on the two triangular forms."""
+        Bartels and Stewart's recursion on the two triangular forms, ``A`` balanced by
+        powers of two (``X = D Y``, ``Y = (D^-1 A D) Y B + D^-1 C``: the car's units span
+        twelve orders of magnitude; :func:`~suspensim.closedloop.solve_stein`)."""
+        _, (d, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        A, C = A / d[:, None] * d, C / d[:, None]
         Ta, Ua = scipy.linalg.schur(A, output="complex")
         Tb, Ub = schur_b
         D = Ua.conj().T @ C @ Ub
@@ -498,7 +502,7 @@ class _Loop:
             rhs = D[i] + (Ta[i, i + 1:] @ Y[i + 1:]) @ Tb
             Y[i] = scipy.linalg.solve_triangular(eye - Ta[i, i] * Tb, rhs, trans="T",
                                                  check_finite=False)
-        return (Ua @ Y @ Ub.conj().T).real
+        return (Ua @ Y @ Ub.conj().T).real * d[:, None]
 
     def cost(self, phi, scale, *, gradient: bool = True):
         """``E[z'z]`` and its exact gradient in ``phi`` (Levine and Athans' adjoint
@@ -528,14 +532,14 @@ class _Loop:
             Sxr = self._stein(A, road["R'"], B @ RSrr.T + road["Qxr"])
             BSrx = B @ Sxr.T
             Qxx = A @ BSrx.T + BSrx @ A.T + B @ Srr @ B.T + self.G[:n] @ self.G[:n].T + Gn @ Gn.T
-            Sxx = scipy.linalg.solve_discrete_lyapunov(A, 0.5 * (Qxx + Qxx.T))
+            Sxx = solve_stein(A, 0.5 * (Qxx + Qxx.T))
             Sxx = 0.5 * (Sxx + Sxx.T)
             CzS = np.hstack([Cx @ Sxx + Cr @ Sxr.T, Cx @ Sxr + Cr @ Srr])
             value = float(np.sum(CzS * Cz) + np.sum(Jn * Jn))
             if not gradient:
                 return value, None
             Qz = Cz.T @ Cz
-            Pxx = scipy.linalg.solve_discrete_lyapunov(A.T, Qz[:n, :n])
+            Pxx = solve_stein(A.T, Qz[:n, :n])
             Pxx = 0.5 * (Pxx + Pxx.T)
             Pxr = self._stein(A.T, road["R"], A.T @ Pxx @ B + Qz[:n, n:])
             # rows of P F S that the gains' dF (the car's rows only) meet
