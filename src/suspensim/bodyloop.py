@@ -247,8 +247,16 @@ def _corner_geometries(cars) -> np.ndarray:
     Monte Carlo's sampled cars do: their wheelbase and track are one loop's already)."""
     first = cars[0]
     if all(c.a == first.a and c.b == first.b for c in cars):
-        return first.corner_geometry[None]
-    return np.stack([c.corner_geometry for c in cars])
+        return _geometry(first)[None]
+    return np.stack([_geometry(c) for c in cars])
+
+
+@functools.lru_cache(maxsize=64)
+def _geometry(car) -> np.ndarray:
+    """``car.corner_geometry``, read-only, once per car (a block asks for it each time)."""
+    g = car.corner_geometry
+    g.setflags(write=False)
+    return g
 
 
 def _warp_bases(warps: np.ndarray, E_road: np.ndarray):
@@ -626,7 +634,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     X = np.zeros((n, nx, nz))
     X[:, :, sp] = V
     if nq:
-        drop = int(np.setdiff1d(np.arange(nx), keep)[0])
+        drop = nx * (nx - 1) // 2 - int(keep.sum())  # the one index keep leaves out
         X[:, drop, sq] = 1.0
         stage[:, sq.start - o, sr] = back[:, drop]
     Sa = np.zeros((nw, nz))
@@ -757,9 +765,12 @@ def _plus(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> np.ndarray:
     stationary draw of a near-singular covariance magnified to 2e-5 of a state.
     """
     out = np.array(A, order="C")
-    rows = np.flatnonzero(np.any(B != 0.0, axis=(0, 2)))
+    moved = B != 0.0
+    rows = np.flatnonzero(np.any(moved, axis=(0, 2)))
     if rows.size:
-        out[:, rows] += B[:, rows] @ K
+        # and only the staged quantities that some row reads
+        cols = np.flatnonzero(np.any(moved, axis=(0, 1)))
+        out[:, rows] += B[:, rows][:, :, cols] @ K[:, cols]
     return out
 
 
