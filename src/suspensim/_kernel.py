@@ -834,8 +834,9 @@ def _taps(z, ring, mask, k, heads, tap_state, tap_chain, tap_lag):
 def _stage(S, ptr, idx, z, v):
     """The staged quantities ``v = S z`` of a step (a whole car's road under its wheels,
     its law's samples and forces, its body's accelerations), row by row before the rows
-    that read them: ``v`` is the end of ``z``, so a row reads the rows staged before it. A call, not inlined into the step: inlined, it slowed the quarter
-    car's loop (which stages nothing) by a third, as :func:`_taps` did."""
+    that read them: ``v`` is the end of ``z``, so a row reads the rows staged before it.
+    A call, not inlined into the step: inlined, it slowed the quarter car's loop (which
+    stages nothing) by a third, as :func:`_taps` did."""
     if z.shape[1] == LANES:
         _rows(S, ptr, idx, z, v)
     else:
