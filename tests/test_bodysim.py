@@ -365,7 +365,7 @@ def test_identical_tracks_start_stationary():
                        .Actuator(bandwidth_hz=25.0)}),
 ])
 def test_the_staged_forces_run_as_the_dense_loop(monkeypatch, car, name, options):
-    """The kernel runs a whole car's loop with its forces staged (computed once per step,
+    """The kernel runs a whole car's loop with quantities staged (computed once per step,
     then read by the rows they move); the same loop over ``[xi; d]`` alone, every row
     reading the law's every term, gives the same numbers to rounding."""
     import dataclasses

@@ -704,7 +704,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     shown = [k for k in ss.outputs if not k.startswith(measured)]
     Co, Do = rows(shown)
     HJo = Co @ X + Do @ Fu
-    # the body's accelerations staged; each corner's is the body's at its place, T_c a
+    # the body's accelerations staged (a); each corner's is the body's at its place, T_c a
     ib = [shown.index(k) for k in body]
     stage[:, sb.start - o:] = Xb + Db @ Fu
     HJo[:, ib] = 0.0
@@ -861,8 +861,8 @@ def stationary_covariance(loop: ClosedLoop) -> np.ndarray:
     (:func:`block_stationary_covariance`: the road's own equation, the car-road block in
     the Schur basis of the car's, then the car's small Lyapunov equation), which the
     simulator's stationary start shares, so that analyze and simulate give the same
-    exact numbers. Otherwise Bartels and Stewart's method
-    (:func:`scipy.linalg.solve_discrete_lyapunov`) and one step of iterative refinement
+    exact numbers. Otherwise Bartels and Stewart's method on the loop balanced
+    (:func:`~suspensim.closedloop.solve_stein`) and one step of iterative refinement
     (the same solve on the residual): the delay line's shift chain makes the whole solve
     ill-conditioned (to 1e-8 of an RMS alone; 1e-10 refined, as a decoupled half car
     against two quarter cars shows).

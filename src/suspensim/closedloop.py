@@ -781,7 +781,7 @@ def solve_stein(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """``X = A X A' + Q`` (the discrete Lyapunov equation), solved on ``A`` balanced by
     powers of two.
 
-    A whole car's loop mixes metres, radians and newtons (its entries span twelve orders
+    A whole car's loop mixes metres, radians and newtons (its entries span thirteen orders
     of magnitude). On it as it is, scipy's Bartels and Stewart lost up to three digits of
     the stationary covariance: each entry over the geometric mean of its two variances
     was off by 2e-5 on the FSLQR full car, 1.4e-4 on sky-hook's and 1.8e-3 on H2's

@@ -489,8 +489,8 @@ class _Loop:
     def _stein(A, schur_b, C):
         """``X`` of ``X = A X B + C`` (A small, B the road block, its Schur form given):
         Bartels and Stewart's recursion on the two triangular forms, ``A`` balanced by
-        powers of two (``X = D Y``, ``Y = (D^-1 A D) Y B + D^-1 C``: the car's units span
-        twelve orders of magnitude; :func:`~suspensim.closedloop.solve_stein`)."""
+        powers of two (``X = D Y``, ``Y = (D^-1 A D) Y B + D^-1 C``: the car's entries span
+        thirteen orders of magnitude; :func:`~suspensim.closedloop.solve_stein`)."""
         _, (d, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
         A, C = A / d[:, None] * d, C / d[:, None]
         Ta, Ua = scipy.linalg.schur(A, output="complex")
