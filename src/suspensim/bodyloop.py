@@ -631,12 +631,17 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     sb = slice(su.stop, su.stop + nb)
     nz = sb.stop
     stage = np.zeros((n, nz - o, nz))
+
+    def row(block: slice) -> slice:
+        """The rows of ``stage`` that compute the staged columns ``block``."""
+        return slice(block.start - o, block.stop - o)
+
     X = np.zeros((n, nx, nz))
     X[:, :, sp] = V
     if nq:
         drop = nx * (nx - 1) // 2 - int(keep.sum())  # the one index keep leaves out
         X[:, drop, sq] = 1.0
-        stage[:, sq.start - o, sr] = back[:, drop]
+        stage[:, row(sq), sr] = back[:, drop:drop + 1]
     Sa = np.zeros((nw, nz))
     Sa[:, sa] = np.eye(nw)
     Zr = np.zeros((nw, nz))
@@ -644,14 +649,14 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     U = np.zeros((nw, nz))
     U[:, su] = np.eye(nw)
     # each wheel's road velocity over step k, from the road's state and inputs
-    stage[:, :nw, sr] = (RwFr - Rw) / dt
-    stage[:, :nw, ns:ns + nt] = Rw @ Gr / dt
+    stage[:, row(sw), sr] = (RwFr - Rw) / dt
+    stage[:, row(sw), ns:ns + nt] = Rw @ Gr / dt
     W = np.zeros((nw, nz))
     W[:, sw] = np.eye(nw)
     # the body's accelerations from its motion alone, staged; under the force acting at
     # kT- (an accelerometer's, at its corner) or under the new force (the body's)
     Cb, Db = rows(body)
-    stage[:, sx.start - o:sx.stop - o] = Cb @ X
+    stage[:, row(sx)] = Cb @ X
     Xb = np.zeros((nb, nz))
     Xb[:, sx] = np.eye(nb)
     geometry = _corner_geometries(cars)
@@ -667,13 +672,13 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     if law is not None:
         Mm = X if law.measures == "state" else Ys[:, reads]
         if nsm:
-            stage[:, sm.start - o:sm.stop - o] = Mm
+            stage[:, row(sm)] = Mm
         # the law as the ECU runs it: u = Cc c + Dc m, from its samples (or the state)
-        stage[:, su.start - o:su.stop - o, sc] = law.Cc
+        stage[:, row(su), sc] = law.Cc
         if nsm:
-            stage[:, su.start - o:su.stop - o, sm] = law.Dc
+            stage[:, row(su), sm] = law.Dc
         else:
-            stage[:, su.start - o:su.stop - o] += law.Dc @ Mm
+            stage[:, row(su)] += law.Dc @ Mm
     # the force on the car at the sample: the lag's state, or the command itself
     Fu = Sa if lag else U
     Pp = np.concatenate([X, np.broadcast_to(Sa, (n,) + Sa.shape)], axis=1) if lag else X
@@ -706,7 +711,7 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     HJo = Co @ X + Do @ Fu
     # the body's accelerations staged (a); each corner's is the body's at its place, T_c a
     ib = [shown.index(k) for k in body]
-    stage[:, sb.start - o:] = Xb + Db @ Fu
+    stage[:, row(sb)] = Xb + Db @ Fu
     HJo[:, ib] = 0.0
     HJo[:, ib, sb] = np.eye(nb)
     ic = [shown.index(k) for k in corner_signals("acc", first.model)]
@@ -724,9 +729,9 @@ def body_closed_loops(cars, road: RandomRoad | Bump, *, dt: float = 1e-3,
     # v over [xi; d], for the loop over [xi; d] (_collapsed): each block from those before
     K = np.zeros((n, nz - o, o))
     for block in (slice(sw.start, sq.stop), sx, sm, su, sb):
-        rows_ = slice(block.start - o, block.stop - o)
-        K[:, rows_] = stage[:, rows_, :o] + stage[:, rows_, o:block.start] @ K[:, :rows_.start]
-    forces = slice(su.start - o, su.stop - o)
+        at = row(block)
+        K[:, at] = stage[:, at, :o] + stage[:, at, o:block.start] @ K[:, :at.start]
+    forces = row(su)
     if comfort:
         Bo, Dclip = np.zeros((n, ns, 1)), np.zeros((n, len(outputs), 1))
         F, G, H, J, K, _, Dclip = append_wk(F, G, H, J, K, Bo, Dclip, dt,

@@ -33,6 +33,7 @@ __all__ = [
     "append_wk",
     "hold_wk",
     "solve_stein",
+    "balancing",
     "STATE_BLOCKS",
 ]
 
@@ -790,9 +791,17 @@ def solve_stein(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     permutation, :func:`scipy.linalg.matrix_balance`), the same equation to the bit,
     since the scalings are powers of two, is solved to 1e-11 or better, and faster.
     """
-    _, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    s = balancing(A)
     X = scipy.linalg.solve_discrete_lyapunov(A / s[:, None] * s, Q / s[:, None] / s)
     return X * s[:, None] * s
+
+
+def balancing(A: np.ndarray) -> np.ndarray:
+    """The powers of two ``s`` that balance ``A``: ``diag(1/s) A diag(s)`` has rows and
+    columns of like norms (Osborne's iteration without permutation,
+    :func:`scipy.linalg.matrix_balance`); exact scalings, for :func:`solve_stein` and the
+    designs' Stein equations."""
+    return scipy.linalg.matrix_balance(A, permute=False, separate=True)[1][0]
 
 
 def append_wk(F, G, H, J, K, Bo, Do, dt, acc: int):

@@ -35,7 +35,7 @@ from .._blas import one_blas_thread
 from .._checks import SuspensionError, check_int, check_positive, check_time_step
 from ..bodies import FullCar, HalfCar, state_space
 from ..bodyloop import block_stationary_covariance, body_closed_loop
-from ..closedloop import continuous_poles, solve_stein
+from ..closedloop import balancing, continuous_poles, solve_stein
 from ..law import DiscreteLaw
 from ..roads import WHITE_NOISE_INTENSITY, RandomRoad
 from ..sensors import DEFAULT_NOISE, SensorNoise
@@ -491,7 +491,7 @@ class _Loop:
         Bartels and Stewart's recursion on the two triangular forms, ``A`` balanced by
         powers of two (``X = D Y``, ``Y = (D^-1 A D) Y B + D^-1 C``: the car's entries span
         thirteen orders of magnitude; :func:`~suspensim.closedloop.solve_stein`)."""
-        _, (d, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        d = balancing(A)
         A, C = A / d[:, None] * d, C / d[:, None]
         Ta, Ua = scipy.linalg.schur(A, output="complex")
         Tb, Ub = schur_b
